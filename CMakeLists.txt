@@ -1,0 +1,33 @@
+cmake_minimum_required(VERSION 3.25)
+# C is needed: VTK's CMake config pulls in MPI's C target.
+project(meltsim VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "" FORCE)
+endif()
+
+option(MELTSIM_BUILD_TESTS "Build the test suite" ON)
+option(MELTSIM_BUILD_BENCH "Build the benchmarks" ON)
+
+list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
+include(MeltsimDependencies)
+include(MeltsimEmbed)
+
+add_compile_options(-Wall -Wextra)
+
+add_subdirectory(geometry)
+add_subdirectory(solver)
+add_subdirectory(postprocess)
+add_subdirectory(app)
+
+if(MELTSIM_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(MELTSIM_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,3 @@
+# Benchmarks: not tests. Each prints ratios against a baseline measured in the same run.
+add_executable(bench_geometry bench_geometry.cpp)
+target_link_libraries(bench_geometry PRIVATE meltsim::geometry)

@@ -1,0 +1,11 @@
+# Postprocess: writers (VTK XML), later analysis, off-screen rendering, plots and reports.
+add_library(meltsim_postprocess
+  src/geometry_writer_vtk.cpp
+  src/geometry_outputs.cpp
+)
+add_library(meltsim::postprocess ALIAS meltsim_postprocess)
+target_include_directories(meltsim_postprocess PUBLIC include)
+target_link_libraries(meltsim_postprocess
+  PUBLIC meltsim::solver
+  PRIVATE VTK::CommonCore VTK::CommonDataModel VTK::IOXML)
+vtk_module_autoinit(TARGETS meltsim_postprocess MODULES VTK::CommonCore VTK::CommonDataModel VTK::IOXML)

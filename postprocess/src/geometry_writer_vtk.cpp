@@ -1,0 +1,61 @@
+#include <meltsim/postprocess/geometry_writer.hpp>
+
+#include <vtkCellArray.h>
+#include <vtkCellData.h>
+#include <vtkFieldData.h>
+#include <vtkIntArray.h>
+#include <vtkNew.h>
+#include <vtkPoints.h>
+#include <vtkPolyData.h>
+#include <vtkStringArray.h>
+#include <vtkXMLPolyDataWriter.h>
+
+#include <stdexcept>
+
+namespace meltsim::postprocess {
+
+void write_geometry_vtp(const std::filesystem::path& file, const geometry::GeometryModel& model) {
+  vtkNew<vtkPoints> points;
+  points->SetDataTypeToDouble();
+  vtkNew<vtkCellArray> triangles;
+  vtkNew<vtkIntArray> part;
+  part->SetName("part");
+  vtkNew<vtkStringArray> names;
+  names->SetName("part_names");
+  for (std::size_t i = 0; i < model.parts.size(); ++i) {
+    const auto& mesh = model.parts[i].mesh;
+    const vtkIdType offset = points->GetNumberOfPoints();
+    for (const auto& v : mesh.vertices) points->InsertNextPoint(v.x(), v.y(), v.z());
+    for (const auto& t : mesh.triangles) {
+      const vtkIdType ids[3] = {offset + t[0], offset + t[1], offset + t[2]};
+      triangles->InsertNextCell(3, ids);
+      part->InsertNextValue(static_cast<int>(i));
+    }
+    names->InsertNextValue(model.parts[i].name);
+  }
+  vtkNew<vtkPolyData> poly;
+  poly->SetPoints(points);
+  poly->SetPolys(triangles);
+  poly->GetCellData()->AddArray(part);
+  poly->GetFieldData()->AddArray(names);
+
+  auto tmp = file;
+  tmp += ".tmp";
+  vtkNew<vtkXMLPolyDataWriter> writer;
+  writer->SetFileName(tmp.string().c_str());
+  writer->SetInputData(poly);
+  writer->SetDataModeToAppended();
+  writer->SetCompressorTypeToZLib();
+  if (writer->Write() != 1) {
+    std::filesystem::remove(tmp);
+    throw std::runtime_error("cannot write " + file.string());
+  }
+  std::error_code ec;
+  std::filesystem::rename(tmp, file, ec);
+  if (ec) {
+    std::filesystem::remove(tmp);
+    throw std::runtime_error("cannot write " + file.string() + ": " + ec.message());
+  }
+}
+
+}  // namespace meltsim::postprocess

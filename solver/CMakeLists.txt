@@ -1,0 +1,21 @@
+# Solver: scene -> simulation. For now the scene layer (schema, units, materials) and the bridge
+# from a scene to the geometry module.
+add_library(meltsim_solver
+  src/units.cpp
+  src/scene/schema_resolver.cpp
+  src/scene/scene.cpp
+  src/scene/materials.cpp
+  src/scene/scene_geometry.cpp
+)
+add_library(meltsim::solver ALIAS meltsim_solver)
+target_include_directories(meltsim_solver PUBLIC include PRIVATE src)
+target_link_libraries(meltsim_solver PUBLIC meltsim::geometry nlohmann_json::nlohmann_json)
+
+meltsim_embed_text(TARGET meltsim_solver NAMESPACE meltsim::solver SYMBOL embedded_schema
+  FILES ${CMAKE_CURRENT_SOURCE_DIR}/schema/scene.schema.json)
+file(GLOB MELTSIM_MATERIAL_FILES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/examples/materials/*.json)
+list(SORT MELTSIM_MATERIAL_FILES)
+list(LENGTH MELTSIM_MATERIAL_FILES MELTSIM_MATERIAL_COUNT)
+meltsim_embed_text(TARGET meltsim_solver NAMESPACE meltsim::solver SYMBOL embedded_materials
+  FILES ${MELTSIM_MATERIAL_FILES})
+target_compile_definitions(meltsim_solver PRIVATE MELTSIM_MATERIAL_COUNT=${MELTSIM_MATERIAL_COUNT})

@@ -1,0 +1,9 @@
+meltsim_add_test(NAME unit_geometry LABEL unit
+  SOURCES test_triangle_mesh.cpp test_stl.cpp
+  LIBS meltsim::geometry)
+meltsim_add_test(NAME unit_scene LABEL unit
+  SOURCES test_units.cpp test_scene.cpp
+  LIBS meltsim::solver)
+meltsim_add_test(NAME unit_cli LABEL unit
+  SOURCES test_cli.cpp
+  LIBS meltsim::solver)

@@ -1,0 +1,174 @@
+// The scene layer: schema validation, units, defaults, overrides, materials.
+#include <meltsim/solver/materials.hpp>
+#include <meltsim/solver/scene.hpp>
+#include <meltsim/solver/scene_geometry.hpp>
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+#include <numbers>
+
+using meltsim::solver::SceneError;
+using nlohmann::json;
+namespace solver = meltsim::solver;
+
+namespace {
+const std::filesystem::path examples = std::filesystem::path(MELTSIM_SOURCE_DIR) / "examples";
+
+json minimal_apparatus() { return json::parse(R"({"geometry": {"kind": "melting_apparatus"}})"); }
+
+// The key of the SceneError that resolving `doc` raises ("" if it resolves).
+std::string error_key(json doc, const std::vector<std::string>& overrides = {}) {
+  try {
+    solver::geometry_spec(solver::resolve_scene(std::move(doc), examples / "scenes", overrides));
+  } catch (const SceneError& e) {
+    return e.key;
+  }
+  return "";
+}
+
+std::string error_text(json doc, const std::vector<std::string>& overrides = {}) {
+  try {
+    solver::geometry_spec(solver::resolve_scene(std::move(doc), examples / "scenes", overrides));
+  } catch (const SceneError& e) {
+    return e.what();
+  }
+  return "";
+}
+}  // namespace
+
+TEST(Scene, ShippedExamplesResolve) {
+  for (const char* name : {"apparatus.json", "screw.json", "box.json"}) {
+    SCOPED_TRACE(name);
+    const auto scene = solver::load_scene(examples / "scenes" / name);
+    EXPECT_NO_THROW(solver::geometry_spec(scene));
+  }
+}
+
+TEST(Scene, UnitsBecomeSIAndDefaultsAreFilled) {
+  const auto s = solver::load_scene(examples / "scenes" / "apparatus.json").resolved;
+  EXPECT_DOUBLE_EQ(s["geometry"]["ring"]["diameter"].get<double>(), 0.3);
+  EXPECT_DOUBLE_EQ(s["geometry"]["ring"]["temperature"].get<double>(), 473.15);
+  EXPECT_DOUBLE_EQ(s["geometry"]["ring"]["grooves"]["width"].get<double>(), 0.0055);
+  EXPECT_NEAR(s["geometry"]["ring"]["grooves"]["helix_angle"].get<double>(), 30 * std::numbers::pi / 180, 1e-15);
+  EXPECT_DOUBLE_EQ(s["particles"]["fill"]["mass"].get<double>(), 0.012);
+  EXPECT_DOUBLE_EQ(s["numerics"]["dt"].get<double>(), 5e-6);
+  EXPECT_DOUBLE_EQ(s["geometry"]["stamp"]["force"].get<double>(), 1000);
+  // defaults the file does not give
+  EXPECT_DOUBLE_EQ(s["geometry"]["prechamber"]["wall_thickness"].get<double>(), 0.005);
+  EXPECT_EQ(s["numerics"]["thermal_interval"].get<int>(), 1);
+  EXPECT_DOUBLE_EQ(s["geometry"]["stamp"]["position"].get<double>(), 0.12);  // = prechamber height
+  // the material is expanded to SI values
+  EXPECT_DOUBLE_EQ(s["material"]["latent_heat"].get<double>(), 80e3);
+  EXPECT_DOUBLE_EQ(s["material"]["melting_temperature"].get<double>(), 418.15);
+  EXPECT_EQ(s["material"]["name"], "pp-moplen-rp210g");
+}
+
+TEST(Scene, MinimalApparatusGetsThePapersDefaults) {
+  const auto s = solver::resolve_scene(minimal_apparatus()).resolved;
+  EXPECT_EQ(s["geometry"]["ring"]["grooves"]["count"], 17);
+  EXPECT_EQ(s["geometry"]["ring"]["grooves"]["pattern"], "helical");
+  EXPECT_DOUBLE_EQ(s["geometry"]["ring"]["rpm"].get<double>(), 3);
+  EXPECT_EQ(s["physics"]["melting"]["shells"], 3);
+}
+
+TEST(Scene, OverridesParseJsonElseString) {
+  const auto s = solver::resolve_scene(minimal_apparatus(), {},
+                                       {"physics.melting.shells=10", "geometry.ring.grooves.width=6 mm",
+                                        "geometry.ring.grooves.pattern=axial", "physics.gravity=[0, 0, -1]"})
+                     .resolved;
+  EXPECT_EQ(s["physics"]["melting"]["shells"], 10);
+  EXPECT_DOUBLE_EQ(s["geometry"]["ring"]["grooves"]["width"].get<double>(), 0.006);
+  EXPECT_EQ(s["geometry"]["ring"]["grooves"]["pattern"], "axial");
+  EXPECT_DOUBLE_EQ(s["physics"]["gravity"][2].get<double>(), -1);
+}
+
+TEST(Scene, UnknownKeyNamesPathAndSuggests) {
+  auto doc = minimal_apparatus();
+  doc["geometry"]["ring"]["grooves"] = {{"cout", 8}};
+  EXPECT_EQ(error_key(doc), "geometry.ring.grooves.cout");
+  EXPECT_NE(error_text(doc).find("did you mean 'count'"), std::string::npos) << error_text(doc);
+  EXPECT_EQ(error_key(minimal_apparatus(), {"physics.melting.shell=3"}), "physics.melting.shell");
+}
+
+TEST(Scene, BadUnitAndWrongQuantity) {
+  EXPECT_EQ(error_key(minimal_apparatus(), {"geometry.ring.diameter=300 mmm"}), "geometry.ring.diameter");
+  EXPECT_NE(error_text(minimal_apparatus(), {"geometry.ring.diameter=300 mmm"}).find("unknown unit"), std::string::npos);
+  EXPECT_NE(error_text(minimal_apparatus(), {"geometry.ring.diameter=3 kg"}).find("not a length"), std::string::npos);
+}
+
+TEST(Scene, NegativeAndZeroSizesNameTheKey) {
+  EXPECT_EQ(error_key(minimal_apparatus(), {"geometry.ring.diameter=-300 mm"}), "geometry.ring.diameter");
+  EXPECT_EQ(error_key(minimal_apparatus(), {"geometry.prechamber.width=0"}), "geometry.prechamber.width");
+  EXPECT_EQ(error_key(minimal_apparatus(), {"geometry.ring.grooves.depth=0 mm"}), "geometry.ring.grooves.depth");
+  EXPECT_EQ(error_text(minimal_apparatus(), {"particles.diameter=-3 mm"}),
+            "particles.diameter: expected a length > 0, got \"-3 mm\"");
+}
+
+TEST(Scene, GeometryRulesAcrossKeys) {
+  EXPECT_EQ(error_key(minimal_apparatus(), {"geometry.ring.grooves.width=60 mm"}), "geometry.ring.grooves.width");
+  EXPECT_EQ(error_key(minimal_apparatus(), {"geometry.ring.grooves.depth=200 mm"}), "geometry.ring.grooves.depth");
+  EXPECT_EQ(error_key(minimal_apparatus(), {"geometry.prechamber.depth=50 mm"}), "geometry.prechamber.depth");
+  auto screw = json::parse(R"({"geometry": {"kind": "screw_extruder"}})");
+  EXPECT_EQ(error_key(screw, {"geometry.screw.clearance=2 mm"}), "geometry.screw.clearance");
+}
+
+TEST(Scene, EnumsAndKindsSuggest) {
+  EXPECT_NE(error_text(minimal_apparatus(), {"geometry.ring.grooves.pattern=helicl"}).find("did you mean 'helical'"),
+            std::string::npos);
+  EXPECT_EQ(error_key(json::parse(R"({"geometry": {"kind": "melting_aparatus"}})")), "geometry.kind");
+  EXPECT_NE(error_text(json::parse(R"({"geometry": {"kind": "melting_aparatus"}})")).find("melting_apparatus"),
+            std::string::npos);
+  EXPECT_EQ(error_key(json::parse(R"({"name": "x"})")), "geometry");
+}
+
+TEST(Scene, TypesAndRanges) {
+  EXPECT_EQ(error_key(minimal_apparatus(), {"physics.melting.shells=0"}), "physics.melting.shells");
+  EXPECT_EQ(error_key(minimal_apparatus(), {"physics.melting.shells=201"}), "physics.melting.shells");
+  EXPECT_EQ(error_key(minimal_apparatus(), {"physics.melting.shells=2.5"}), "physics.melting.shells");
+  EXPECT_EQ(error_key(minimal_apparatus(), {"physics.melting.r_min=1"}), "physics.melting.r_min");
+  EXPECT_EQ(error_key(minimal_apparatus(), {"output.vtk=\"yes\""}), "output.vtk");
+  EXPECT_EQ(error_key(minimal_apparatus(), {"physics.gravity=[0, 0]"}), "physics.gravity");
+  EXPECT_EQ(error_key(minimal_apparatus(), {"numerics.dt=soon"}), "numerics.dt");
+  EXPECT_EQ(error_key(minimal_apparatus(), {"numerics.dt=auto"}), "");
+  // A bare angle is radians (SI): 30 would be far beyond the allowed range.
+  EXPECT_NE(error_text(minimal_apparatus(), {"geometry.ring.grooves.helix_angle=30"}).find("80 deg"), std::string::npos);
+}
+
+TEST(Scene, MaterialsByNameBaseAndErrors) {
+  EXPECT_EQ(solver::shipped_material_names(), std::vector<std::string>{"pp-moplen-rp210g"});
+  auto doc = minimal_apparatus();
+  doc["material"] = {{"base", "pp-moplen-rp210g"}, {"latent_heat", "60 J/g"}};
+  const auto s = solver::resolve_scene(doc).resolved;
+  EXPECT_DOUBLE_EQ(s["material"]["latent_heat"].get<double>(), 60e3);
+  EXPECT_DOUBLE_EQ(s["material"]["density"].get<double>(), 900);
+  EXPECT_NE(error_text(minimal_apparatus(), {"material=pp-moplen"}).find("did you mean 'pp-moplen-rp210g'"),
+            std::string::npos);
+  doc["material"]["latent_heat"] = "-1 kJ/kg";
+  EXPECT_EQ(error_key(doc), "material.latent_heat");
+  doc = minimal_apparatus();
+  doc["material"] = {{"density", 900}};
+  EXPECT_EQ(error_key(doc).rfind("material.", 0), 0u);  // incomplete without a base
+}
+
+TEST(Scene, ParticlesFillNeedsMassOrCount) {
+  EXPECT_EQ(error_key(minimal_apparatus(), {"particles.fill={}"}), "particles.fill");
+  EXPECT_EQ(error_key(minimal_apparatus(), {"particles.fill={\"mass\": \"12 g\", \"count\": 5}"}), "particles.fill");
+}
+
+TEST(Scene, SyntaxErrorsGiveLineAndColumn) {
+  const auto dir = std::filesystem::temp_directory_path() / "meltsim_scene_test";
+  std::filesystem::create_directories(dir);
+  const auto file = dir / "broken.json";
+  {
+    std::ofstream f(file);
+    f << "{\n  \"geometry\": {\n    \"kind\": \"box\",\n    \"size\": [1, 2 3]\n  }\n}\n";
+  }
+  try {
+    solver::load_scene(file);
+    FAIL() << "expected a SceneError";
+  } catch (const SceneError& e) {
+    EXPECT_NE(std::string(e.what()).find("broken.json:4:"), std::string::npos) << e.what();
+  }
+}
