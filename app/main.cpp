@@ -36,7 +36,8 @@ int main(int argc, char** argv) {
                "Scenes are JSON files (see shared/SCENE.md); meltsim check SCENE validates one."};
   app.set_version_flag("--version", MELTSIM_VERSION);
   app.require_subcommand(1);
-  std::vector<Command> commands{add_geometry_command(app), add_check_command(app), add_materials_command(app)};
+  std::vector<Command> commands{add_geometry_command(app), add_check_command(app), add_materials_command(app),
+                               add_run_command(app)};
   if (argc > 1 && argv[1][0] != '-') {
     bool known = false;
     std::string names;

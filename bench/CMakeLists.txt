@@ -1,3 +1,6 @@
 # Benchmarks: not tests. Each prints ratios against a baseline measured in the same run.
 add_executable(bench_geometry bench_geometry.cpp)
 target_link_libraries(bench_geometry PRIVATE meltsim::geometry)
+
+add_executable(bench_dem bench_dem.cpp liggghts_reference.cpp)
+target_link_libraries(bench_dem PRIVATE meltsim::solver)

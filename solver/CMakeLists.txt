@@ -1,15 +1,24 @@
-# Solver: scene -> simulation. For now the scene layer (schema, units, materials) and the bridge
-# from a scene to the geometry module.
+# Solver: scene -> simulation: the scene layer (schema, units, materials, scene -> geometry) and the
+# DEM (particles, contacts, walls, time loop).
 add_library(meltsim_solver
   src/units.cpp
   src/scene/schema_resolver.cpp
   src/scene/scene.cpp
   src/scene/materials.cpp
   src/scene/scene_geometry.cpp
+  src/dem/particles.cpp
+  src/dem/neighbor_list.cpp
+  src/dem/force_kernel.cpp
+  src/dem/motion.cpp
+  src/dem/mesh_wall.cpp
+  src/dem/walls.cpp
+  src/dem/dem_system.cpp
+  src/particle_fill.cpp
+  src/simulation.cpp
 )
 add_library(meltsim::solver ALIAS meltsim_solver)
 target_include_directories(meltsim_solver PUBLIC include PRIVATE src)
-target_link_libraries(meltsim_solver PUBLIC meltsim::geometry nlohmann_json::nlohmann_json)
+target_link_libraries(meltsim_solver PUBLIC meltsim::geometry nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX)
 
 meltsim_embed_text(TARGET meltsim_solver NAMESPACE meltsim::solver SYMBOL embedded_schema
   FILES ${CMAKE_CURRENT_SOURCE_DIR}/schema/scene.schema.json)

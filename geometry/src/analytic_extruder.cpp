@@ -14,6 +14,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 
 namespace meltsim::geometry::analytic {
@@ -62,7 +63,7 @@ auto on_cylinder(const Helix& h, double rho) {
 Helix bore_groove_helix(double R, const GrooveParams& g) {
   const bool helical = g.pattern == GroovePattern::helical && g.helix_angle > 0;
   // As for the ring: the helix angle is taken at the cylinder surface (here the bore).
-  return {R + g.depth / 2, helical ? R / std::tan(g.helix_angle) : INFINITY};
+  return {R + g.depth / 2, helical ? R / std::tan(g.helix_angle) : std::numeric_limits<double>::infinity()};
 }
 
 double root_radius(const ExtruderParams& p, double x) {

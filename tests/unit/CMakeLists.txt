@@ -7,3 +7,6 @@ meltsim_add_test(NAME unit_scene LABEL unit
 meltsim_add_test(NAME unit_cli LABEL unit
   SOURCES test_cli.cpp
   LIBS meltsim::solver)
+meltsim_add_test(NAME unit_dem LABEL unit
+  SOURCES test_dem_core.cpp test_mesh_wall.cpp
+  LIBS meltsim::solver)

@@ -4,3 +4,15 @@ meltsim_add_test(NAME verification_apparatus_geometry LABEL verification WHOLE
 meltsim_add_test(NAME verification_surface_query LABEL verification
   SOURCES test_surface_query.cpp
   LIBS meltsim::geometry OpenMP::OpenMP_CXX)
+meltsim_add_test(NAME verification_geometry_command LABEL verification WHOLE
+  SOURCES test_geometry_command.cpp
+  LIBS meltsim::geometry nlohmann_json::nlohmann_json)
+meltsim_add_test(NAME verification_dem_contacts LABEL verification
+  SOURCES test_dem_contacts.cpp
+  LIBS meltsim::solver)
+meltsim_add_test(NAME verification_dem_scenes LABEL verification
+  SOURCES test_dem_scenes.cpp
+  LIBS meltsim::solver)
+meltsim_add_test(NAME verification_extruder_geometry LABEL verification
+  SOURCES test_extruder_geometry.cpp
+  LIBS meltsim::geometry)

@@ -77,11 +77,9 @@ StlSceneParams stl(const json& j, const std::filesystem::path& dir) {
   StlSceneParams p;
   const std::string u = j.at("units");
   p.scale = u == "mm" ? 1e-3 : u == "cm" ? 1e-2 : u == "in" ? 0.0254 : 1.0;
-  int i = 0;
   for (const auto& part : j.at("parts")) {
     const std::filesystem::path file = part.at("file").get<std::string>();
-    p.parts.push_back({dir / file, part.value("name", file.stem().string() + (i ? "" : ""))});
-    ++i;
+    p.parts.push_back({dir / file, part.value("name", file.stem().string())});
   }
   if (j.contains("domain")) {
     g::Aabb box;
@@ -134,7 +132,11 @@ GeometrySpec geometry_spec(const Scene& scene) {
   } catch (const g::ParameterError& e) {
     throw SceneError("geometry." + e.key, e.what());
   }
-  return stl(j, scene.directory());
+  StlSceneParams p = stl(j, scene.directory());
+  for (std::size_t i = 0; i < p.parts.size(); ++i)
+    if (!std::filesystem::is_regular_file(p.parts[i].file))
+      throw SceneError("geometry.parts[" + std::to_string(i) + "].file", "no such file: " + p.parts[i].file.string());
+  return p;
 }
 
 g::GeometryModel build_geometry(const Scene& scene, const g::BuildOptions& options) {

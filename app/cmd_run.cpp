@@ -1,0 +1,90 @@
+// meltsim run SCENE --out DIR: simulate a scene, write its outputs, print the key numbers.
+#include "cli.hpp"
+
+#include <meltsim/postprocess/run_writer.hpp>
+#include <meltsim/solver/scene.hpp>
+#include <meltsim/solver/simulation.hpp>
+
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <thread>
+
+namespace meltsim::app {
+
+namespace {
+
+// Progress on a terminal (one line, rewritten), plain log lines every 10 s otherwise.
+class Console : public solver::RunObserver {
+ public:
+  Console(bool quiet, solver::RunObserver& writer) : quiet_(quiet), tty_(isatty(STDERR_FILENO)), writer_(writer) {}
+  void row(const solver::TimeseriesRow& r) override { writer_.row(r); }
+  void snapshot(const solver::Snapshot& s) override { writer_.snapshot(s); }
+  void warning(const std::string& w) override {
+    if (tty_ && line_) std::fputc('\n', stderr), line_ = false;
+    std::fprintf(stderr, "warning: %s\n", w.c_str());
+  }
+  void progress(const std::string& phase, double t, double end, double rate) override {
+    if (quiet_) return;
+    const auto now = std::chrono::steady_clock::now();
+    if (phase != phase_) phase_ = phase, phase_start_ = now;
+    const double since = std::chrono::duration<double>(now - last_).count();
+    if (since < (tty_ ? 0.5 : 10.0)) return;
+    last_ = now;
+    const double spent = std::chrono::duration<double>(now - phase_start_).count();
+    const double eta = t > 0 ? spent * (end - t) / t : 0;
+    std::fprintf(stderr, "%s%-8s t = %8.4f s of %g s  %5.1f %%  ETA %6.0f s  %.3g particle-steps/s%s", tty_ ? "\r" : "",
+                 phase.c_str(), t, end, end > 0 ? 100 * t / end : 100.0, eta, rate, tty_ ? "   " : "\n");
+    line_ = tty_;
+  }
+  void done() {
+    if (line_) std::fputc('\n', stderr);
+  }
+
+ private:
+  bool quiet_, tty_, line_ = false;
+  solver::RunObserver& writer_;
+  std::string phase_;
+  std::chrono::steady_clock::time_point last_{}, phase_start_{};
+};
+
+}  // namespace
+
+Command add_run_command(CLI::App& app) {
+  auto* cmd = app.add_subcommand("run", "Simulate a scene: timeseries.csv, summary.json, particles_final.csv, vtk/");
+  auto opts = std::make_shared<SceneOptions>();
+  opts->add_to(*cmd);
+  auto out = std::make_shared<std::string>("run-out");
+  auto threads = std::make_shared<int>(0);
+  auto quiet = std::make_shared<bool>(false);
+  cmd->add_option("--out,-o", *out, "Output folder")->capture_default_str();
+  cmd->add_option("--threads,-t", *threads, "OpenMP threads (default: numerics.threads, 0 = all cores)")
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_flag("--quiet,-q", *quiet, "No progress output");
+  return {cmd, [opts, out, threads, quiet] {
+            const auto scene = solver::load_scene(opts->scene, opts->overrides);
+            int n = *threads ? *threads : scene.resolved["numerics"]["threads"].get<int>();
+            if (n <= 0) n = int(std::max(1u, std::thread::hardware_concurrency()));
+            solver::Simulation sim(scene, n);  // bad input fails here, before anything is written
+            prepare_output_dir(*out);
+            postprocess::RunWriter writer(*out, scene);
+            Console console(*quiet, writer);
+            const auto summary = sim.run(console);
+            console.done();
+            writer.finish(summary, sim.snapshot());
+            if (summary.status != "ok") {
+              std::fprintf(stderr, "error: %s\n", summary.reason.c_str());
+              return int(kFailed);
+            }
+            if (!*quiet)
+              std::printf("done: %.4g s simulated in %zu steps of %.3g s (%.0f %% of the Rayleigh time), %zu particles, "
+                          "%.3g particle-steps/s on %d threads, wall time %.1f s\nresults in %s/\n",
+                          summary.simulated_time_s, summary.steps, summary.dt_s, 100 * summary.rayleigh_fraction,
+                          summary.particles_final, summary.particle_steps_per_s, summary.threads, summary.wall_time_s,
+                          out->c_str());
+            return int(kOk);
+          }};
+}
+
+}  // namespace meltsim::app

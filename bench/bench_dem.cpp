@@ -1,0 +1,91 @@
+// DEM throughput: a dense bed of ~2000 particles (3.5 mm, PP-like, Hertz + history, E = 1e8 Pa,
+// dt = 5e-6 s) settling in a box, in meltsim at 1 and 2 threads and in LIGGGHTS 3.8.0 on the same
+// initial positions, in the same run. Prints particle-steps per second, the ratios, and the state
+// both reach (mean height, kinetic energy) as a check that they computed the same thing.
+//   bench_dem [steps] [runs]
+#include "liggghts_reference.hpp"
+
+#include <meltsim/solver/dem/dem_system.hpp>
+
+#include <omp.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+
+using namespace meltsim;
+using solver::dem::DemSettings;
+using solver::dem::DemSystem;
+
+namespace {
+struct Ours {
+  double rate = 0, mean_z = 0, kinetic = 0;
+};
+
+Ours run_ours(const bench::DemBenchCase& c, int threads) {
+  omp_set_num_threads(threads);
+  solver::dem::Particles p;
+  p.density = c.density;
+  for (const auto& x : bench::initial_positions(c)) p.add(x[0], x[1], x[2], c.diameter / 2);
+  solver::dem::Walls walls;
+  const char* names[6] = {"xmin", "xmax", "ymin", "ymax", "zmin", "zmax"};
+  for (int f = 0; f < 6; ++f) walls.add_plane(names[f], f / 2, (f % 2) * c.box[f / 2], f % 2 ? -1 : 1, 293.15);
+  DemSettings s;
+  // Walls of the same material as the particles, as in the LIGGGHTS input (one atom type).
+  s.particle_particle = s.particle_wall = solver::dem::MaterialPair::between(
+      c.youngs_modulus, c.poisson, c.youngs_modulus, c.poisson, c.restitution, c.friction, 0.0, 1.0, false);
+  s.dt = c.dt;
+  s.skin = 0.5 * c.diameter / 2;
+  s.domain.expand(geometry::Vec3(-0.01, -0.01, -0.01));
+  s.domain.expand(geometry::Vec3(c.box[0] + 0.01, c.box[1] + 0.01, c.box[2] + 0.01));
+  DemSystem dem(std::move(p), std::move(walls), s);
+  const auto t0 = std::chrono::steady_clock::now();
+  for (int k = 0; k < c.steps; ++k) dem.step();
+  const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  Ours o;
+  o.rate = double(c.particles) * c.steps / secs;
+  const auto& q = dem.particles();
+  for (std::size_t i = 0; i < q.size(); ++i) {
+    o.mean_z += q.z[i] / q.size();
+    o.kinetic += 0.5 * q.mass[i] * (q.vx[i] * q.vx[i] + q.vy[i] * q.vy[i] + q.vz[i] * q.vz[i]);
+  }
+  return o;
+}
+
+Ours median(const bench::DemBenchCase& c, int threads, int runs) {
+  std::vector<Ours> r;
+  for (int k = 0; k < runs; ++k) r.push_back(run_ours(c, threads));
+  std::sort(r.begin(), r.end(), [](const Ours& a, const Ours& b) { return a.rate < b.rate; });
+  return r[r.size() / 2];
+}
+}  // namespace
+
+int main(int argc, char** argv) {
+  bench::DemBenchCase c;
+  if (argc > 1) c.steps = std::atoi(argv[1]);
+  const int runs = argc > 2 ? std::atoi(argv[2]) : 3;
+  std::printf("DEM bench: %d particles, d = %.1f mm, E = %.0e Pa, dt = %.0e s, %d steps, median of %d runs\n",
+              c.particles, c.diameter * 1e3, c.youngs_modulus, c.dt, c.steps, runs);
+  const Ours one = median(c, 1, runs), two = median(c, 2, runs);
+  std::printf("%-28s %14s %12s %14s\n", "", "particle-steps/s", "mean z [mm]", "KE [J]");
+  std::printf("%-28s %14.4g %12.3f %14.4g\n", "meltsim, 1 thread", one.rate, one.mean_z * 1e3, one.kinetic);
+  std::printf("%-28s %14.4g %12.3f %14.4g\n", "meltsim, 2 threads", two.rate, two.mean_z * 1e3, two.kinetic);
+  std::printf("speed-up 1 -> 2 threads: %.2f (target >= 1.7)\n", two.rate / one.rate);
+  if (!bench::liggghts_available()) {
+    std::printf("LIGGGHTS not found on PATH (apt-get install liggghts): no comparison\n");
+    return 0;
+  }
+  const auto work = std::filesystem::temp_directory_path() / "meltsim_bench_liggghts";
+  std::filesystem::create_directories(work);
+  const auto l1 = bench::run_liggghts(c, work, 1);
+  if (!l1.ok) {
+    std::printf("LIGGGHTS failed: %s\n", l1.error.c_str());
+    return 1;
+  }
+  std::printf("%-28s %14.4g %12.3f %14.4g\n", "LIGGGHTS 3.8.0, 1 process", l1.particle_steps_per_second,
+              l1.mean_z_final * 1e3, l1.kinetic_energy_final);
+  std::printf("meltsim / LIGGGHTS, 1 thread: %.2f (target >= 3)\n", one.rate / l1.particle_steps_per_second);
+  return 0;
+}

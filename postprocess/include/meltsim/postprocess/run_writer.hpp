@@ -1,0 +1,35 @@
+#pragma once
+// The files of `meltsim run` (shared/SCENE.md): scene.resolved.json, timeseries.csv (rewritten
+// atomically at every row, so it can be read while the run goes on), particle snapshots for
+// ParaView (vtk/particles_NNNNN.vtp + vtk/particles.pvd), and at the end particles_final.csv and
+// summary.json.
+#include <meltsim/solver/scene.hpp>
+#include <meltsim/solver/simulation.hpp>
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace meltsim::postprocess {
+
+class RunWriter : public solver::RunObserver {
+ public:
+  RunWriter(const std::filesystem::path& out_dir, const solver::Scene& scene);
+  void row(const solver::TimeseriesRow& row) override;
+  void snapshot(const solver::Snapshot& s) override;
+  // particles_final.csv and summary.json (with `extra` keys merged in).
+  void finish(const solver::RunSummary& summary, const solver::Snapshot& final_state, const nlohmann::json& extra = {});
+  // Only summary.json: for runs that fail before they start.
+  static void write_failed_summary(const std::filesystem::path& out_dir, const std::string& reason);
+
+ private:
+  std::filesystem::path dir_;
+  bool vtk_ = true;
+  std::string csv_;
+  std::vector<std::pair<double, std::string>> snapshots_;  // time, file (relative to vtk/)
+};
+
+// Writes a particle snapshot as VTK XML PolyData (position, velocity, diameter, temperature, id).
+void write_particles_vtp(const std::filesystem::path& file, const solver::Snapshot& s);
+
+}  // namespace meltsim::postprocess

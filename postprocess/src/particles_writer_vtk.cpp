@@ -1,0 +1,62 @@
+#include <meltsim/postprocess/run_writer.hpp>
+
+#include <vtkCellArray.h>
+#include <vtkDoubleArray.h>
+#include <vtkNew.h>
+#include <vtkPointData.h>
+#include <vtkPoints.h>
+#include <vtkPolyData.h>
+#include <vtkUnsignedIntArray.h>
+#include <vtkXMLPolyDataWriter.h>
+
+#include <stdexcept>
+
+namespace meltsim::postprocess {
+
+void write_particles_vtp(const std::filesystem::path& file, const solver::Snapshot& s) {
+  const auto& p = *s.particles;
+  const auto n = vtkIdType(p.size());
+  vtkNew<vtkPoints> points;
+  points->SetDataTypeToDouble();
+  points->SetNumberOfPoints(n);
+  vtkNew<vtkCellArray> verts;
+  vtkNew<vtkDoubleArray> velocity, diameter, temperature;
+  vtkNew<vtkUnsignedIntArray> id;
+  velocity->SetName("velocity");
+  velocity->SetNumberOfComponents(3);
+  velocity->SetNumberOfTuples(n);
+  diameter->SetName("diameter");
+  diameter->SetNumberOfTuples(n);
+  temperature->SetName("temperature");
+  temperature->SetNumberOfTuples(n);
+  id->SetName("id");
+  id->SetNumberOfTuples(n);
+  for (vtkIdType i = 0; i < n; ++i) {
+    points->SetPoint(i, p.x[i], p.y[i], p.z[i]);
+    velocity->SetTuple3(i, p.vx[i], p.vy[i], p.vz[i]);
+    diameter->SetValue(i, 2 * p.radius[i]);
+    temperature->SetValue(i, s.temperature_K);
+    id->SetValue(i, p.id[i]);
+    verts->InsertNextCell(1, &i);
+  }
+  vtkNew<vtkPolyData> poly;
+  poly->SetPoints(points);
+  poly->SetVerts(verts);
+  for (vtkDataArray* a : {static_cast<vtkDataArray*>(velocity), static_cast<vtkDataArray*>(diameter),
+                          static_cast<vtkDataArray*>(temperature), static_cast<vtkDataArray*>(id)})
+    poly->GetPointData()->AddArray(a);
+  auto tmp = file;
+  tmp += ".tmp";
+  vtkNew<vtkXMLPolyDataWriter> writer;
+  writer->SetFileName(tmp.string().c_str());
+  writer->SetInputData(poly);
+  writer->SetDataModeToAppended();
+  writer->SetCompressorTypeToZLib();
+  if (writer->Write() != 1) {
+    std::filesystem::remove(tmp);
+    throw std::runtime_error("cannot write " + file.string());
+  }
+  std::filesystem::rename(tmp, file);
+}
+
+}  // namespace meltsim::postprocess

@@ -1,0 +1,68 @@
+#include <meltsim/postprocess/geometry_outputs.hpp>
+#include <meltsim/postprocess/run_writer.hpp>
+
+#include <cstdio>
+#include <sstream>
+
+namespace meltsim::postprocess {
+
+namespace {
+std::string number(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.10g", v);
+  return buf;
+}
+}  // namespace
+
+RunWriter::RunWriter(const std::filesystem::path& out_dir, const solver::Scene& scene) : dir_(out_dir) {
+  vtk_ = scene.resolved["output"]["vtk"];
+  if (vtk_) std::filesystem::create_directories(dir_ / "vtk");
+  write_text_atomically(dir_ / "scene.resolved.json", scene.resolved.dump(2) + "\n");
+  const auto cols = solver::TimeseriesRow::columns();
+  for (std::size_t c = 0; c < cols.size(); ++c) csv_ += (c ? "," : "") + cols[c];
+  csv_ += "\n";
+}
+
+void RunWriter::row(const solver::TimeseriesRow& row) {
+  const auto v = row.values();
+  for (std::size_t c = 0; c < v.size(); ++c) csv_ += (c ? "," : "") + number(v[c]);
+  csv_ += "\n";
+  write_text_atomically(dir_ / "timeseries.csv", csv_);
+}
+
+void RunWriter::snapshot(const solver::Snapshot& s) {
+  if (!vtk_) return;
+  char name[64];
+  std::snprintf(name, sizeof name, "particles_%05d.vtp", s.index);
+  write_particles_vtp(dir_ / "vtk" / name, s);
+  snapshots_.emplace_back(s.time_s, name);
+  std::ostringstream pvd;
+  pvd << "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\">\n  <Collection>\n";
+  for (const auto& [t, f] : snapshots_)
+    pvd << "    <DataSet timestep=\"" << number(t) << "\" part=\"0\" file=\"" << f << "\"/>\n";
+  pvd << "  </Collection>\n</VTKFile>\n";
+  write_text_atomically(dir_ / "vtk" / "particles.pvd", pvd.str());
+}
+
+void RunWriter::finish(const solver::RunSummary& summary, const solver::Snapshot& s, const nlohmann::json& extra) {
+  std::string csv = "id,x,y,z,vx,vy,vz,diameter,mass,temperature_mean_K,temperature_surface_K,temperature_center_K,shells\n";
+  const auto& p = *s.particles;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    csv += std::to_string(p.id[i]);
+    for (double v : {p.x[i], p.y[i], p.z[i], p.vx[i], p.vy[i], p.vz[i], 2 * p.radius[i], p.mass[i], s.temperature_K,
+                     s.temperature_K, s.temperature_K})
+      csv += "," + number(v);
+    csv += ",1\n";
+  }
+  write_text_atomically(dir_ / "particles_final.csv", csv);
+  nlohmann::json j = summary.to_json();
+  j.update(extra);
+  write_text_atomically(dir_ / "summary.json", j.dump(2) + "\n");
+}
+
+void RunWriter::write_failed_summary(const std::filesystem::path& out_dir, const std::string& reason) {
+  nlohmann::json j = {{"status", "failed"}, {"reason", reason}};
+  write_text_atomically(out_dir / "summary.json", j.dump(2) + "\n");
+}
+
+}  // namespace meltsim::postprocess

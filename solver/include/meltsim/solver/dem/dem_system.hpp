@@ -1,0 +1,66 @@
+#pragma once
+// The solid phase: particles, walls, the neighbour list and the contact kernel, advanced with
+// velocity Verlet (translation and rotation), as LIGGGHTS' nve/sphere.
+#include <meltsim/geometry/types.hpp>
+#include <meltsim/solver/dem/force_kernel.hpp>
+#include <meltsim/solver/dem/neighbor_list.hpp>
+#include <meltsim/solver/dem/particles.hpp>
+#include <meltsim/solver/dem/walls.hpp>
+
+#include <memory>
+
+namespace meltsim::solver::dem {
+
+struct DemSettings {
+  std::string normal = "hertz", tangential = "history", rolling = "none";
+  MaterialPair particle_particle, particle_wall;
+  Vec3 gravity{0, 0, -9.81};
+  double dt = 1e-5;
+  double skin = 0;                 // 0: a quarter of the largest diameter
+  geometry::Aabb domain;           // particles outside are removed and counted
+};
+
+// Rayleigh time of the smallest particle (shared/DESIGN.md): pi r sqrt(rho/G) / (0.1631 nu + 0.8766).
+double rayleigh_time(double radius, double density, double youngs_modulus, double poisson_ratio);
+
+class DemSystem {
+ public:
+  DemSystem(Particles particles, Walls walls, const DemSettings& settings);
+
+  void step();                        // one time step
+  void set_walls_moving(bool moving) { walls_moving_ = moving; }  // off while a fill settles
+
+  double time() const { return time_; }
+  std::size_t steps() const { return steps_; }
+  double dt() const { return settings_.dt; }
+  Particles& particles() { return p_; }
+  const Particles& particles() const { return p_; }
+  Walls& walls() { return walls_; }
+  const std::vector<WallLoad>& wall_loads() const { return loads_; }
+  const NeighborList& neighbors() const { return list_; }
+  const ForceKernel& kernel() const { return *kernel_; }
+  std::size_t lost() const { return lost_; }            // particles that left the domain
+  double lost_mass() const { return lost_mass_; }       // kg
+  double dissipated() const { return dissipated_; }     // J, contacts so far
+  double kinetic_energy() const;                        // J, translation + rotation
+  double gravity_work() const { return gravity_work_; } // J, by gravity so far (energy book)
+
+ private:
+  void forces();
+  void remove_lost();
+
+  Particles p_;
+  Walls walls_;
+  DemSettings settings_;
+  std::unique_ptr<ForceKernel> kernel_;
+  NeighborList list_;
+  std::vector<WallContact> contacts_;
+  std::vector<WallLoad> loads_;
+  std::vector<std::uint8_t> flags_;
+  bool walls_moving_ = true;
+  double time_ = 0;
+  std::size_t steps_ = 0, lost_ = 0;
+  double lost_mass_ = 0, dissipated_ = 0, gravity_work_ = 0;
+};
+
+}  // namespace meltsim::solver::dem

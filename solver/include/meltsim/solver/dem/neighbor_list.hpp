@@ -1,0 +1,60 @@
+#pragma once
+// Cell list + Verlet skin: a half list of particle pairs (i < j) closer than r_i + r_j + skin, rebuilt
+// only when a particle has moved more than skin / 2. Each pair carries the contact history of its
+// interaction (tangential spring, rolling torque), handed over to the new list at a rebuild by the
+// particles' ids. Every few rebuilds the particles are re-sorted by cell, so neighbours sit close in
+// memory.
+#include <meltsim/geometry/types.hpp>
+#include <meltsim/solver/dem/particles.hpp>
+
+#include <cstdint>
+#include <vector>
+
+namespace meltsim::solver::dem {
+
+class NeighborList {
+ public:
+  // `domain`: where particles can be (outside it they are removed before an update).
+  NeighborList(const geometry::Aabb& domain, double skin, int history_per_pair, int sort_every = 10);
+
+  // Rebuilds if needed (or if `force`); may re-sort `p`. Returns true when it rebuilt.
+  bool update(Particles& p, bool force = false);
+  // Removes the flagged particles, keeping the contact history of the others for the next update.
+  std::size_t remove(Particles& p, const std::vector<std::uint8_t>& flags);
+
+  // CSR half list: the neighbours of i are j[start[i] .. start[i+1]), all with index > i.
+  std::vector<std::uint32_t> start, j;
+  std::vector<double> history;  // history_per_pair values per pair, oriented from i to j
+  int history_per_pair() const { return stride_; }
+  double skin() const { return skin_; }
+  std::size_t rebuilds() const { return rebuilds_; }
+  std::size_t pairs() const { return j.size(); }
+
+ private:
+  bool needs_rebuild(const Particles& p) const;
+  void sort_by_cell(Particles& p);
+  void build(const Particles& p);
+  void save_history(const Particles& p);
+  void restore_history(const Particles& p);
+  int cell_of(double x, double y, double z) const;
+
+  geometry::Aabb domain_;
+  double skin_;
+  int stride_;
+  int sort_every_;
+  std::size_t rebuilds_ = 0;
+  double cell_ = 0;
+  int nx_ = 0, ny_ = 0, nz_ = 0;
+  std::vector<double> x0_, y0_, z0_;     // positions at the last build
+  std::vector<int> cell_start_, cell_particles_, particle_cell_, fill_;
+  std::vector<std::uint32_t> order_;
+  struct Saved {
+    std::uint64_t key;  // lower id << 32 | higher id
+    std::size_t offset;
+  };
+  std::vector<Saved> saved_;
+  std::vector<double> saved_history_;
+  bool saved_pending_ = false;  // history saved by remove(), not yet restored
+};
+
+}  // namespace meltsim::solver::dem

@@ -1,0 +1,51 @@
+#pragma once
+// Particles as a structure of arrays: one vector per component, so per-particle loops vectorise and
+// threads touch disjoint memory. Other modules (heat, shells) keep their own per-particle arrays and
+// attach them, so that re-sorting and removal keep every array in step.
+#include <cstdint>
+#include <vector>
+
+namespace meltsim::solver::dem {
+
+struct Particles {
+  std::vector<double> x, y, z;     // position, m
+  std::vector<double> vx, vy, vz;  // velocity, m/s
+  std::vector<double> wx, wy, wz;  // angular velocity, rad/s
+  std::vector<double> fx, fy, fz;  // force, N (accumulated each step)
+  std::vector<double> tx, ty, tz;  // torque, N m
+  // Velocities at the end of the step being computed, predicted from the last accelerations: the
+  // contact damping uses them, which makes the restitution second-order accurate in dt (with the
+  // half-step velocity, as in LIGGGHTS' nve/sphere, it is first order: 1 % off at e = 0.1).
+  std::vector<double> pvx, pvy, pvz, pwx, pwy, pwz;
+  std::vector<double> radius;      // m
+  std::vector<double> mass;        // kg
+  std::vector<std::uint32_t> id;   // stable through re-sorting and removal
+  double density = 0;              // kg/m^3, one material per scene
+
+  std::size_t size() const { return x.size(); }
+  void reserve(std::size_t n);
+  // Returns the new particle's index.
+  std::size_t add(double px, double py, double pz, double r, double ux = 0, double uy = 0, double uz = 0);
+  void clear_forces();
+  double inertia(std::size_t i) const { return 0.4 * mass[i] * radius[i] * radius[i]; }  // solid sphere
+
+  // Per-particle arrays of other modules (`stride` values per particle) follow every reorder/removal.
+  void attach(std::vector<double>* array, int stride = 1);
+  void detach(std::vector<double>* array);
+  // New order: the particle now at `order[k]` moves to k. `order` must be a permutation.
+  void permute(const std::vector<std::uint32_t>& order);
+  // Removes the particles with remove[i] != 0, keeping the order of the rest; returns how many.
+  std::size_t remove(const std::vector<std::uint8_t>& remove);
+
+ private:
+  std::vector<std::vector<double>*> doubles();  // every built-in per-particle double array
+  struct Attached {
+    std::vector<double>* array;
+    int stride;
+  };
+  std::vector<Attached> attached_;
+  std::vector<double> scratch_;
+  std::uint32_t next_id_ = 0;
+};
+
+}  // namespace meltsim::solver::dem

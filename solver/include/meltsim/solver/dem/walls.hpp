@@ -1,0 +1,68 @@
+#pragma once
+// The walls of a scene: plane walls (box scenes) and triangle-mesh parts (ring, stamp, screw, ...),
+// each with its rigid motion and temperature. Finds this step's particle-wall contacts and keeps
+// their history (tangential spring) per particle, keyed by wall and triangle.
+#include <meltsim/geometry/triangle_mesh.hpp>
+#include <meltsim/solver/dem/force_kernel.hpp>
+#include <meltsim/solver/dem/mesh_wall.hpp>
+#include <meltsim/solver/dem/motion.hpp>
+#include <meltsim/solver/dem/particles.hpp>
+
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace meltsim::solver::dem {
+
+struct WallPart {
+  std::string name;
+  double temperature = 293.15;  // K
+  RigidMotion motion;
+  // a plane: the half space axis-coordinate >= position (sign +1) or <= position (sign -1) is free
+  int axis = -1;
+  double position = 0;
+  int sign = 1;
+  std::unique_ptr<MeshWall> mesh;  // or a triangle mesh in its body frame
+  bool is_plane() const { return axis >= 0; }
+};
+
+class Walls {
+ public:
+  static constexpr int kSlots = 8;  // wall contacts a particle can hold history for
+
+  std::size_t add_plane(const std::string& name, int axis, double position, int sign, double temperature);
+  std::size_t add_mesh(const std::string& name, const geometry::TriangleMesh& body_mesh, RigidMotion motion,
+                       double temperature, double bin_size);
+  std::size_t size() const { return parts_.size(); }
+  WallPart& part(std::size_t i) { return parts_[i]; }
+  const WallPart& part(std::size_t i) const { return parts_[i]; }
+
+  // Allocates the per-particle history (call once the particles exist, before the run).
+  void attach(Particles& p, int history_per_contact, double skin);
+  // Advances every moving part by dt; `loads` are last step's forces on the parts (servo input).
+  void move(double dt, const std::vector<WallLoad>& loads);
+  // This step's contacts, with pointers into the per-particle history.
+  void contacts(const Particles& p, std::vector<WallContact>& out);
+
+ private:
+  double* slot_for(std::size_t particle, double key, int touched[kSlots], int& used);
+  void mesh_contacts(std::size_t part, const Particles& p, std::size_t i);
+
+  std::vector<WallPart> parts_;
+  int history_ = 0;
+  double skin_ = 0;
+  std::vector<double> keys_;     // kSlots per particle; -1 = free
+  std::vector<double> history_values_;  // kSlots * history_ per particle
+  // Mesh candidate triangles per particle id and part, refreshed when the particle has moved
+  // (in the part's body frame) more than skin / 2 since.
+  struct Candidates {
+    Vec3 at = Vec3::Constant(1e300);
+    std::vector<std::uint32_t> triangles;
+  };
+  std::vector<std::vector<Candidates>> candidates_;  // [part][particle id]
+  std::vector<double> scratch_hist_;
+  std::vector<MeshContact> found_;
+  std::vector<WallContact>* out_ = nullptr;
+};
+
+}  // namespace meltsim::solver::dem

@@ -1,0 +1,104 @@
+#pragma once
+// A scene turned into a running simulation: geometry -> walls with their motions, particles,
+// time step, the time loop, and what it reports. Writers are not known here: the run hands rows,
+// snapshots and the summary to a RunObserver (postprocess plugs its writers in).
+#include <meltsim/solver/dem/dem_system.hpp>
+#include <meltsim/solver/scene.hpp>
+
+#include <nlohmann/json.hpp>
+
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace meltsim::solver {
+
+// One row of timeseries.csv (shared/SCENE.md); columns that do not apply yet stay 0.
+struct TimeseriesRow {
+  double time_s = 0;
+  std::size_t particles = 0;
+  double solid_mass_kg = 0, molten_mass_percent = 0, melting_rate_g_per_min = 0, zeta_eq28_percent = 0;
+  double mean_temperature_K = 0, max_temperature_K = 0, kinetic_energy_J = 0;
+  double stamp_force_N = 0, stamp_position_m = 0;
+  double heat_walls_J = 0, heat_friction_J = 0, heat_convection_J = 0, latent_heat_J = 0;
+  double melt_volume_m3 = 0, melt_out_kg = 0;
+  double dissipated_J = 0;  // contact dissipation so far (mechanical energy book)
+  static std::vector<std::string> columns();
+  std::vector<double> values() const;
+};
+
+struct Snapshot {
+  double time_s = 0;
+  int index = 0;
+  const dem::Particles* particles = nullptr;
+  double temperature_K = 0;  // uniform until heat transfer is on
+  struct PartPose {
+    std::string name;
+    Eigen::Matrix4d transform;  // body -> world
+  };
+  std::vector<PartPose> parts;
+};
+
+struct RunSummary {
+  std::string status = "ok";  // ok | failed | interrupted
+  std::string reason;
+  double wall_time_s = 0, simulated_time_s = 0, settle_time_s = 0, dt_s = 0, rayleigh_fraction = 0;
+  std::size_t steps = 0, particles_initial = 0, particles_final = 0, particles_lost = 0;
+  double particle_steps_per_s = 0;
+  double solid_mass_initial_kg = 0, solid_mass_final_kg = 0, molten_mass_percent = 0;
+  double melting_rate_g_per_min = 0, energy_balance_relative_error = 0;
+  std::vector<std::string> modules;
+  int threads = 1;
+  std::string contact_model;
+  nlohmann::json to_json() const;
+};
+
+class RunObserver {
+ public:
+  virtual ~RunObserver() = default;
+  virtual void row(const TimeseriesRow&) {}
+  virtual void snapshot(const Snapshot&) {}
+  // Progress: phase ("settling" | "running"), simulated time, end time, particle-steps per second.
+  virtual void progress(const std::string& /*phase*/, double /*t*/, double /*end*/, double /*rate*/) {}
+  virtual void warning(const std::string&) {}
+};
+
+// A numerical blow-up or an impossible state found during a run: stops it with a diagnostic.
+struct RunFailure : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+class Simulation {
+ public:
+  // Builds everything the scene needs; throws SceneError for bad input (exit 2).
+  Simulation(const Scene& scene, int threads);
+  ~Simulation();
+
+  // Runs settle + end_time; never throws for numerical failures (the summary says failed).
+  RunSummary run(RunObserver& observer);
+
+  const dem::DemSystem& dem() const { return *dem_; }
+  Snapshot snapshot() const { return make_snapshot(-1); }  // the current state
+  double dt() const { return dt_; }
+  const std::vector<std::string>& warnings() const { return warnings_; }
+
+ private:
+  TimeseriesRow make_row() const;
+  Snapshot make_snapshot(int index) const;
+  void check_health() const;
+
+  const Scene& scene_;
+  std::unique_ptr<dem::DemSystem> dem_;
+  int threads_ = 1;
+  double dt_ = 0, rayleigh_ = 0, settle_ = 0, end_ = 0, interval_ = 0;
+  double temperature_ = 293.15;
+  double initial_mass_ = 0;
+  std::size_t initial_count_ = 0;
+  int stamp_ = -1;               // wall index of the servo stamp, if any
+  double stamp_face0_ = 0;       // initial height of the stamp's face
+  double time0_ = 0;             // DEM time when end_time starts counting (after settling)
+  std::vector<std::string> warnings_;
+  std::vector<std::string> modules_;
+};
+
+}  // namespace meltsim::solver

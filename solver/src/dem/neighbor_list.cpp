@@ -1,0 +1,133 @@
+#include <meltsim/solver/dem/neighbor_list.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <stdexcept>
+
+namespace meltsim::solver::dem {
+
+NeighborList::NeighborList(const geometry::Aabb& domain, double skin, int history_per_pair, int sort_every)
+    : domain_(domain), skin_(skin), stride_(history_per_pair), sort_every_(sort_every) {
+  if (!(skin > 0)) throw std::invalid_argument("neighbour skin must be > 0");
+}
+
+int NeighborList::cell_of(double x, double y, double z) const {
+  auto idx = [&](double v, double lo, int n) { return std::clamp(int((v - lo) / cell_), 0, n - 1); };
+  return (idx(z, domain_.lo.z(), nz_) * ny_ + idx(y, domain_.lo.y(), ny_)) * nx_ + idx(x, domain_.lo.x(), nx_);
+}
+
+bool NeighborList::needs_rebuild(const Particles& p) const {
+  if (x0_.size() != p.size()) return true;
+  const double limit = 0.25 * skin_ * skin_;  // (skin / 2)^2
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const double dx = p.x[i] - x0_[i], dy = p.y[i] - y0_[i], dz = p.z[i] - z0_[i];
+    if (dx * dx + dy * dy + dz * dz > limit) return true;
+  }
+  return false;
+}
+
+bool NeighborList::update(Particles& p, bool force) {
+  if (!force && !needs_rebuild(p)) return false;
+  const double r_max = p.size() ? *std::max_element(p.radius.begin(), p.radius.end()) : skin_;
+  cell_ = 2 * r_max + skin_;
+  const geometry::Vec3 ext = domain_.size();
+  nx_ = std::max(1, int(ext.x() / cell_)), ny_ = std::max(1, int(ext.y() / cell_)), nz_ = std::max(1, int(ext.z() / cell_));
+  // Cells at least `cell_` wide: stretch them to fill the domain exactly.
+  cell_ = std::max({ext.x() / nx_, ext.y() / ny_, ext.z() / nz_, cell_});
+  nx_ = std::max(1, int(std::ceil(ext.x() / cell_))), ny_ = std::max(1, int(std::ceil(ext.y() / cell_)));
+  nz_ = std::max(1, int(std::ceil(ext.z() / cell_)));
+  if (!saved_pending_) save_history(p);
+  saved_pending_ = false;
+  if (sort_every_ > 0 && rebuilds_ % sort_every_ == 0) sort_by_cell(p);
+  build(p);
+  restore_history(p);
+  x0_ = p.x, y0_ = p.y, z0_ = p.z;
+  ++rebuilds_;
+  return true;
+}
+
+std::size_t NeighborList::remove(Particles& p, const std::vector<std::uint8_t>& flags) {
+  if (!saved_pending_) save_history(p);  // by id, so it survives the renumbering
+  saved_pending_ = true;
+  x0_.clear();  // forces the next update to rebuild
+  return p.remove(flags);
+}
+
+void NeighborList::sort_by_cell(Particles& p) {
+  const std::size_t n = p.size();
+  particle_cell_.resize(n);
+  for (std::size_t i = 0; i < n; ++i) particle_cell_[i] = cell_of(p.x[i], p.y[i], p.z[i]);
+  order_.resize(n);
+  std::iota(order_.begin(), order_.end(), 0u);
+  std::stable_sort(order_.begin(), order_.end(), [&](auto a, auto b) { return particle_cell_[a] < particle_cell_[b]; });
+  p.permute(order_);
+}
+
+void NeighborList::build(const Particles& p) {
+  const std::size_t n = p.size();
+  const int cells = nx_ * ny_ * nz_;
+  cell_start_.assign(cells + 1, 0);
+  particle_cell_.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    particle_cell_[i] = cell_of(p.x[i], p.y[i], p.z[i]);
+    ++cell_start_[particle_cell_[i] + 1];
+  }
+  std::partial_sum(cell_start_.begin(), cell_start_.end(), cell_start_.begin());
+  cell_particles_.resize(n);
+  fill_.assign(cell_start_.begin(), cell_start_.end() - 1);
+  for (std::size_t i = 0; i < n; ++i) cell_particles_[fill_[particle_cell_[i]]++] = int(i);
+  start.assign(n + 1, 0);
+  j.clear();
+  for (std::size_t i = 0; i < n; ++i) {
+    const int c = particle_cell_[i];
+    const int cx = c % nx_, cy = (c / nx_) % ny_, cz = c / (nx_ * ny_);
+    for (int kz = std::max(0, cz - 1); kz <= std::min(nz_ - 1, cz + 1); ++kz)
+      for (int ky = std::max(0, cy - 1); ky <= std::min(ny_ - 1, cy + 1); ++ky)
+        for (int kx = std::max(0, cx - 1); kx <= std::min(nx_ - 1, cx + 1); ++kx) {
+          const int nc = (kz * ny_ + ky) * nx_ + kx;
+          for (int s = cell_start_[nc]; s < cell_start_[nc + 1]; ++s) {
+            const auto k = std::size_t(cell_particles_[s]);
+            if (k <= i) continue;
+            const double dx = p.x[i] - p.x[k], dy = p.y[i] - p.y[k], dz = p.z[i] - p.z[k];
+            const double cut = p.radius[i] + p.radius[k] + skin_;
+            if (dx * dx + dy * dy + dz * dz < cut * cut) j.push_back(std::uint32_t(k));
+          }
+        }
+    // Neighbours in index order: the force loop then walks memory forwards.
+    std::sort(j.begin() + start[i], j.end());
+    start[i + 1] = std::uint32_t(j.size());
+  }
+}
+
+void NeighborList::save_history(const Particles& p) {
+  saved_.clear();
+  saved_history_.clear();
+  if (stride_ == 0 || start.size() != p.size() + 1) return;
+  for (std::size_t i = 0; i < p.size(); ++i)
+    for (std::uint32_t k = start[i]; k < start[i + 1]; ++k) {
+      const double* h = &history[std::size_t(k) * stride_];
+      if (std::all_of(h, h + stride_, [](double v) { return v == 0; })) continue;  // not in contact
+      const std::uint64_t a = p.id[i], b = p.id[j[k]];
+      const double sign = a < b ? 1.0 : -1.0;  // stored oriented from the lower id to the higher
+      saved_.push_back({a < b ? (a << 32 | b) : (b << 32 | a), saved_history_.size()});
+      for (int s = 0; s < stride_; ++s) saved_history_.push_back(sign * h[s]);
+    }
+  std::sort(saved_.begin(), saved_.end(), [](const Saved& x, const Saved& y) { return x.key < y.key; });
+}
+
+void NeighborList::restore_history(const Particles& p) {
+  history.assign(j.size() * std::size_t(stride_), 0.0);
+  if (saved_.empty()) return;
+  for (std::size_t i = 0; i < p.size(); ++i)
+    for (std::uint32_t k = start[i]; k < start[i + 1]; ++k) {
+      const std::uint64_t a = p.id[i], b = p.id[j[k]];
+      const std::uint64_t key = a < b ? (a << 32 | b) : (b << 32 | a);
+      auto it = std::lower_bound(saved_.begin(), saved_.end(), key, [](const Saved& s, std::uint64_t v) { return s.key < v; });
+      if (it == saved_.end() || it->key != key) continue;
+      const double sign = a < b ? 1.0 : -1.0;
+      for (int s = 0; s < stride_; ++s) history[std::size_t(k) * stride_ + s] = sign * saved_history_[it->offset + s];
+    }
+}
+
+}  // namespace meltsim::solver::dem

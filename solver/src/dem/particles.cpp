@@ -1,0 +1,84 @@
+#include <meltsim/solver/dem/particles.hpp>
+
+#include <algorithm>
+#include <numbers>
+#include <stdexcept>
+
+namespace meltsim::solver::dem {
+
+namespace {
+template <class T>
+void apply_order(std::vector<T>& v, const std::vector<std::uint32_t>& order, std::vector<T>& tmp) {
+  tmp.resize(v.size());
+  for (std::size_t k = 0; k < order.size(); ++k) tmp[k] = v[order[k]];
+  v.swap(tmp);
+}
+
+template <class T>
+std::size_t compact(std::vector<T>& v, const std::vector<std::uint8_t>& remove, int stride) {
+  std::size_t w = 0;
+  for (std::size_t i = 0; i < remove.size(); ++i) {
+    if (remove[i]) continue;
+    for (int s = 0; s < stride; ++s) v[w * stride + s] = v[i * stride + s];
+    ++w;
+  }
+  v.resize(w * stride);
+  return w;
+}
+}  // namespace
+
+std::vector<std::vector<double>*> Particles::doubles() {
+  return {&x, &y, &z, &vx, &vy, &vz, &wx, &wy, &wz, &fx, &fy, &fz, &tx, &ty, &tz, &pvx, &pvy, &pvz, &pwx, &pwy, &pwz,
+          &radius, &mass};
+}
+
+void Particles::reserve(std::size_t n) {
+  for (auto* v : doubles()) v->reserve(n);
+  id.reserve(n);
+}
+
+std::size_t Particles::add(double px, double py, double pz, double r, double ux, double uy, double uz) {
+  if (!attached_.empty()) throw std::logic_error("Particles::add after modules attached their arrays");
+  x.push_back(px), y.push_back(py), z.push_back(pz);
+  vx.push_back(ux), vy.push_back(uy), vz.push_back(uz);
+  for (auto* v : {&wx, &wy, &wz, &fx, &fy, &fz, &tx, &ty, &tz, &pwx, &pwy, &pwz}) v->push_back(0.0);
+  pvx.push_back(ux), pvy.push_back(uy), pvz.push_back(uz);
+  radius.push_back(r);
+  mass.push_back(density * 4.0 / 3.0 * std::numbers::pi * r * r * r);
+  id.push_back(next_id_++);
+  return size() - 1;
+}
+
+void Particles::clear_forces() {
+  std::fill(fx.begin(), fx.end(), 0.0), std::fill(fy.begin(), fy.end(), 0.0), std::fill(fz.begin(), fz.end(), 0.0);
+  std::fill(tx.begin(), tx.end(), 0.0), std::fill(ty.begin(), ty.end(), 0.0), std::fill(tz.begin(), tz.end(), 0.0);
+}
+
+void Particles::attach(std::vector<double>* array, int stride) { attached_.push_back({array, stride}); }
+
+void Particles::detach(std::vector<double>* array) {
+  std::erase_if(attached_, [&](const Attached& a) { return a.array == array; });
+}
+
+void Particles::permute(const std::vector<std::uint32_t>& order) {
+  for (auto* v : doubles()) apply_order(*v, order, scratch_);
+  std::vector<std::uint32_t> ids(id.size());
+  for (std::size_t k = 0; k < order.size(); ++k) ids[k] = id[order[k]];
+  id.swap(ids);
+  for (const auto& a : attached_) {
+    scratch_.resize(a.array->size());
+    for (std::size_t k = 0; k < order.size(); ++k)
+      for (int s = 0; s < a.stride; ++s) scratch_[k * a.stride + s] = (*a.array)[order[k] * a.stride + s];
+    a.array->swap(scratch_);
+  }
+}
+
+std::size_t Particles::remove(const std::vector<std::uint8_t>& flags) {
+  const std::size_t before = size();
+  for (auto* v : doubles()) compact(*v, flags, 1);
+  compact(id, flags, 1);
+  for (const auto& a : attached_) compact(*a.array, flags, a.stride);
+  return before - size();
+}
+
+}  // namespace meltsim::solver::dem

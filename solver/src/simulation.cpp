@@ -1,0 +1,359 @@
+#include <meltsim/geometry/builder.hpp>
+#include <meltsim/geometry/surface_query.hpp>
+#include <meltsim/solver/particle_fill.hpp>
+#include <meltsim/solver/scene_geometry.hpp>
+#include <meltsim/solver/simulation.hpp>
+
+#include <omp.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+
+namespace meltsim::solver {
+
+using geometry::Vec3;
+using nlohmann::json;
+
+std::vector<std::string> TimeseriesRow::columns() {
+  return {"time_s", "particles", "solid_mass_kg", "molten_mass_percent", "melting_rate_g_per_min",
+          "zeta_eq28_percent", "mean_temperature_K", "max_temperature_K", "kinetic_energy_J", "stamp_force_N",
+          "stamp_position_m", "heat_walls_J", "heat_friction_J", "heat_convection_J", "latent_heat_J",
+          "melt_volume_m3", "melt_out_kg", "dissipated_J"};
+}
+
+std::vector<double> TimeseriesRow::values() const {
+  return {time_s, double(particles), solid_mass_kg, molten_mass_percent, melting_rate_g_per_min, zeta_eq28_percent,
+          mean_temperature_K, max_temperature_K, kinetic_energy_J, stamp_force_N, stamp_position_m, heat_walls_J,
+          heat_friction_J, heat_convection_J, latent_heat_J, melt_volume_m3, melt_out_kg, dissipated_J};
+}
+
+json RunSummary::to_json() const {
+  return {{"status", status}, {"reason", reason}, {"wall_time_s", wall_time_s}, {"simulated_time_s", simulated_time_s},
+          {"settle_time_s", settle_time_s}, {"steps", steps}, {"dt_s", dt_s}, {"rayleigh_fraction", rayleigh_fraction},
+          {"particles_initial", particles_initial}, {"particles_final", particles_final},
+          {"particles_lost", particles_lost}, {"particle_steps_per_s", particle_steps_per_s},
+          {"solid_mass_initial_kg", solid_mass_initial_kg}, {"solid_mass_final_kg", solid_mass_final_kg},
+          {"molten_mass_percent", molten_mass_percent}, {"melting_rate_g_per_min", melting_rate_g_per_min},
+          {"melting_rate_window_s", nullptr}, {"energy_balance_relative_error", energy_balance_relative_error},
+          {"modules", modules}, {"threads", threads}, {"contact_model", contact_model}};
+}
+
+namespace {
+
+Vec3 vec(const json& a) { return {a[0].get<double>(), a[1].get<double>(), a[2].get<double>()}; }
+
+// Everything the walls and particles need from the geometry of one scene kind.
+struct SceneWalls {
+  dem::Walls walls;
+  geometry::Aabb domain;     // particles outside are lost
+  geometry::Aabb fill_box;   // where a fill places particles
+  std::vector<geometry::SurfaceQuery> solids;  // for the fill's clearance (body frame = world at t = 0)
+  std::vector<std::pair<int, double>> planes;  // box scenes: (axis*2 + side, position)
+  int stamp = -1;
+  double stamp_face = 0;
+};
+
+double wall_temperature(const json& walls_temperature, const char* face) {
+  if (walls_temperature.is_number()) return walls_temperature.get<double>();
+  return walls_temperature.value(face, 293.15);
+}
+
+SceneWalls box_walls(const json& g, double d_max) {
+  SceneWalls s;
+  const Vec3 lo = vec(g["origin"]), size = vec(g["size"]);
+  const json& walls = g["walls"];
+  const char* faces[6] = {"xmin", "xmax", "ymin", "ymax", "zmin", "zmax"};
+  for (int f = 0; f < 6; ++f) {
+    bool open = false;
+    for (const auto& o : walls["open"]) open = open || o == faces[f];
+    if (open) continue;
+    const int axis = f / 2, side = f % 2;
+    const double pos = lo[axis] + side * size[axis];
+    s.walls.add_plane(faces[f], axis, pos, side ? -1 : +1, wall_temperature(walls["temperature"], faces[f]));
+    s.planes.emplace_back(f, pos);
+  }
+  s.fill_box.expand(lo);
+  s.fill_box.expand(lo + size);
+  s.domain = s.fill_box;
+  // Open faces: particles may leave; a margin of a few diameters before they count as lost.
+  s.domain.lo -= Vec3::Constant(2 * d_max);
+  s.domain.hi += Vec3::Constant(2 * d_max);
+  return s;
+}
+
+void add_part(SceneWalls& s, const geometry::Part& part, dem::RigidMotion motion, double temperature, double bin) {
+  s.walls.add_mesh(part.name, part.mesh, motion, temperature, bin);
+  s.solids.emplace_back(part.mesh);
+}
+
+SceneWalls apparatus_walls(const Scene& scene, double d_max, double bin) {
+  const json& g = scene.resolved["geometry"];
+  auto spec = std::get<geometry::ApparatusParams>(geometry_spec(scene));
+  const auto model = geometry::build_apparatus(spec, {false, {}});
+  SceneWalls s;
+  const double R = spec.ring.diameter / 2;
+  add_part(s, *model.find("ring"), dem::RigidMotion::rotate(Vec3::UnitX(), Vec3(0, 0, -R), g["ring"]["rpm"]),
+           g["ring"]["temperature"], bin);
+  add_part(s, *model.find("prechamber"), dem::RigidMotion::fixed(), g["prechamber"]["temperature"], bin);
+  s.stamp = int(s.walls.size());
+  add_part(s, *model.find("stamp"),
+           dem::RigidMotion::servo(-Vec3::UnitZ(), g["stamp"]["force"], g["stamp"]["max_speed"]),
+           g["stamp"]["temperature"], bin);
+  s.stamp_face = spec.stamp.position;
+  const auto& c = spec.prechamber;
+  // Granules live in the channel (and its grooves); one that gets past the walls is lost.
+  const double deepest = R - (spec.ring.grooves.active() ? spec.ring.grooves.depth : 0.0);
+  const double z_low = std::sqrt(deepest * deepest - c.width * c.width / 4) - R - d_max;
+  s.domain.expand(Vec3(-c.depth / 2 - d_max, -c.width / 2 - d_max, z_low));
+  s.domain.expand(Vec3(c.depth / 2 + d_max, c.width / 2 + d_max, c.height + spec.stamp.thickness + d_max));
+  s.fill_box.expand(Vec3(-c.depth / 2, -c.width / 2, 0.0));
+  s.fill_box.expand(Vec3(c.depth / 2, c.width / 2, spec.stamp.position));
+  return s;
+}
+
+SceneWalls extruder_walls(const Scene& scene, double d_max, double bin) {
+  const json& g = scene.resolved["geometry"];
+  auto spec = std::get<geometry::ExtruderParams>(geometry_spec(scene));
+  const auto model = geometry::build_extruder(spec, {false, {}});
+  SceneWalls s;
+  const json& t = g["barrel"]["temperature"];
+  add_part(s, *model.find("barrel"), dem::RigidMotion::fixed(), t.is_array() ? t[0].get<double>() : t.get<double>(), bin);
+  add_part(s, *model.find("screw"), dem::RigidMotion::rotate(Vec3::UnitX(), Vec3::Zero(), g["screw"]["rpm"]),
+           g["screw"]["temperature"], bin);
+  const double Rb = spec.barrel.diameter / 2 + spec.barrel.grooves.depth;
+  s.domain.expand(Vec3(-d_max, -Rb - d_max, -Rb - d_max));
+  s.domain.expand(Vec3(spec.barrel.length + d_max, Rb + d_max, Rb + spec.barrel.wall_thickness + 0.05));
+  // The hopper opening: particles are placed in the channel below it.
+  s.fill_box.expand(Vec3(spec.hopper.position, -spec.hopper.width / 2, -spec.barrel.diameter / 2));
+  s.fill_box.expand(Vec3(spec.hopper.position + spec.hopper.length, spec.hopper.width / 2, spec.barrel.diameter / 2));
+  return s;
+}
+
+SceneWalls stl_walls(const Scene& scene, double bin) {
+  const json& g = scene.resolved["geometry"];
+  const auto model = build_geometry(scene);
+  SceneWalls s;
+  const auto& parts = g["parts"];
+  for (std::size_t k = 0; k < model.parts.size(); ++k) {
+    const json& m = parts[k].value("motion", json::object());
+    dem::RigidMotion motion = dem::RigidMotion::fixed();
+    if (m.contains("rotate"))
+      motion = dem::RigidMotion::rotate(vec(m["rotate"]["axis"]), vec(m["rotate"]["origin"]), m["rotate"]["rpm"]);
+    else if (m.contains("translate"))
+      motion = dem::RigidMotion::translate(vec(m["translate"]["velocity"]));
+    else if (m.contains("servo"))
+      motion = dem::RigidMotion::servo(vec(m["servo"]["axis"]), m["servo"]["force"], m["servo"]["max_speed"]);
+    if (motion.kind() == dem::RigidMotion::Kind::servo && s.stamp < 0) s.stamp = int(k);
+    add_part(s, model.parts[k], motion, parts[k]["temperature"], bin);
+  }
+  if (!g.contains("domain")) throw SceneError("geometry.domain", "an stl scene needs a domain box around its parts");
+  s.domain.expand(vec(g["domain"]["box"][0]));
+  s.domain.expand(vec(g["domain"]["box"][1]));
+  s.fill_box = s.domain;
+  return s;
+}
+
+std::string fmt(const char* f, double a, double b = 0) {
+  char buf[256];
+  std::snprintf(buf, sizeof buf, f, a, b);
+  return buf;
+}
+
+}  // namespace
+
+Simulation::~Simulation() = default;
+
+Simulation::Simulation(const Scene& scene, int threads) : scene_(scene), threads_(threads) {
+  const json& r = scene.resolved;
+  const json& mat = r["material"];
+  const json& contact = r["physics"]["contact"];
+  const json& num = r["numerics"];
+  const double d_max = largest_diameter(r["particles"]["diameter"]);
+  const double d_min = smallest_diameter(r["particles"]["diameter"]);
+  const double E = contact.contains("youngs_modulus") ? contact["youngs_modulus"].get<double>() : mat["youngs_modulus"].get<double>();
+  const double nu = mat["poisson_ratio"];
+  const double E_wall = mat.value("wall_youngs_modulus", 2e11), nu_wall = mat.value("wall_poisson_ratio", 0.3);
+  const double skin = 0.5 * 0.5 * d_max;
+
+  // Time step: a fraction of the Rayleigh time of the smallest particle.
+  rayleigh_ = dem::rayleigh_time(d_min / 2, mat["density"], E, nu);
+  if (num["dt"] == "auto") {
+    dt_ = num["rayleigh_fraction"].get<double>() * rayleigh_;
+  } else {
+    dt_ = num["dt"];
+    const double f = dt_ / rayleigh_;
+    if (f > 0.5 && !num["force_dt"].get<bool>())
+      throw SceneError("numerics.dt", fmt("%.3g s is %.0f %% of the Rayleigh time", dt_, 100 * f) +
+                                          fmt(" (%.3g s); above 50 %% contacts are unstable. Use a smaller dt, \"auto\", or numerics.force_dt", rayleigh_));
+    if (f > 0.2) warnings_.push_back(fmt("numerics.dt = %.3g s is %.0f %% of the Rayleigh time (above the usual 20 %%)", dt_, 100 * f));
+  }
+
+  const std::string kind = r["geometry"]["kind"];
+  const double bin = d_max + skin;
+  SceneWalls s = kind == "box"                 ? box_walls(r["geometry"], d_max)
+                 : kind == "melting_apparatus" ? apparatus_walls(scene, d_max, bin)
+                 : kind == "screw_extruder"    ? extruder_walls(scene, d_max, bin)
+                                               : stl_walls(scene, bin);
+  stamp_ = s.stamp;
+  stamp_face0_ = s.stamp_face;
+
+  FillRegion region;
+  region.box = s.fill_box;
+  region.domain = s.domain;
+  region.clearance = [&s](const Vec3& x) {
+    double c = std::numeric_limits<double>::max();
+    for (const auto& q : s.solids) c = std::min(c, q.signed_distance(x));
+    for (auto [face, pos] : s.planes) c = std::min(c, face % 2 ? pos - x[face / 2] : x[face / 2] - pos);
+    return c;
+  };
+  dem::Particles particles = make_particles(r["particles"], mat["density"], region);
+  temperature_ = r["particles"]["temperature"];
+  initial_count_ = particles.size();
+  for (double m : particles.mass) initial_mass_ += m;
+
+  dem::DemSettings settings;
+  settings.normal = contact["normal"], settings.tangential = contact["tangential"], settings.rolling = contact["rolling"];
+  const bool limit = contact.value("limit_force", false);
+  const double v_char = contact.value("characteristic_velocity", 1.0);
+  settings.particle_particle = dem::MaterialPair::between(E, nu, E, nu, mat["restitution"], mat["friction"],
+                                                          mat["rolling_friction"], v_char, limit);
+  settings.particle_wall = dem::MaterialPair::between(E, nu, E_wall, nu_wall, mat["restitution"], mat["wall_friction"],
+                                                      mat["rolling_friction"], v_char, limit);
+  settings.gravity = vec(r["physics"]["gravity"]);
+  settings.dt = dt_;
+  settings.skin = skin;
+  settings.domain = s.domain;
+  omp_set_num_threads(threads_);
+  dem_ = std::make_unique<dem::DemSystem>(std::move(particles), std::move(s.walls), settings);
+  if (dem_->lost()) throw SceneError("particles", std::to_string(dem_->lost()) + " particles start outside the domain");
+
+  settle_ = r["particles"].contains("fill") ? num["settle_time"].get<double>() : 0.0;
+  end_ = num["end_time"];
+  interval_ = r["output"]["interval"];
+  modules_ = {"dem"};
+  if (dem_->walls().size()) modules_.push_back("walls");
+}
+
+TimeseriesRow Simulation::make_row() const {
+  TimeseriesRow row;
+  const auto& p = dem_->particles();
+  row.time_s = std::max(0.0, dem_->time() - time0_);
+  row.particles = p.size();
+  for (double m : p.mass) row.solid_mass_kg += m;
+  row.mean_temperature_K = row.max_temperature_K = temperature_;
+  row.kinetic_energy_J = dem_->kinetic_energy();
+  if (stamp_ >= 0) {
+    const auto& motion = dem_->walls().part(stamp_).motion;
+    row.stamp_force_N = motion.servo_force();
+    row.stamp_position_m = stamp_face0_ + motion.shift().dot(Vec3::UnitZ());
+  }
+  row.dissipated_J = dem_->dissipated();
+  return row;
+}
+
+Snapshot Simulation::make_snapshot(int index) const {
+  Snapshot s;
+  s.time_s = std::max(0.0, dem_->time() - time0_);
+  s.index = index;
+  s.particles = &dem_->particles();
+  s.temperature_K = temperature_;
+  for (std::size_t w = 0; w < dem_->walls().size(); ++w) {
+    const auto& part = dem_->walls().part(w);
+    if (part.is_plane()) continue;
+    Eigen::Matrix4d T = Eigen::Matrix4d::Identity();
+    const Vec3 o = part.motion.to_world(Vec3::Zero());
+    for (int c = 0; c < 3; ++c) T.block<3, 1>(0, c) = part.motion.to_world_direction(Vec3::Unit(c));
+    T.block<3, 1>(0, 3) = o;
+    s.parts.push_back({part.name, T});
+  }
+  return s;
+}
+
+void Simulation::check_health() const {
+  const auto& p = dem_->particles();
+  // A particle faster than this has gained energy from nowhere (too large a time step, or a
+  // particle created inside a wall): stop before NaNs reach the outputs.
+  const double v_limit = 50.0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const double v2 = p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i];
+    if (!std::isfinite(v2) || !std::isfinite(p.x[i] + p.y[i] + p.z[i]) || v2 > v_limit * v_limit) {
+      char buf[400];
+      std::snprintf(buf, sizeof buf,
+                    "numerical blow-up: particle %u at t = %.6g s (step %zu) moves at %.3g m/s at (%.4g, %.4g, %.4g) m; "
+                    "likely cause: the time step (%.3g s, %.0f %% of the Rayleigh time) is too large for the contact "
+                    "stiffness, or a wall moves through the particles too fast",
+                    p.id[i], dem_->time() - time0_, dem_->steps(), std::sqrt(v2), p.x[i], p.y[i], p.z[i], dt_,
+                    100 * dt_ / rayleigh_);
+      throw RunFailure(buf);
+    }
+  }
+}
+
+RunSummary Simulation::run(RunObserver& observer) {
+  for (const auto& w : warnings_) observer.warning(w);
+  RunSummary sum;
+  sum.threads = threads_;
+  sum.dt_s = dt_;
+  sum.rayleigh_fraction = dt_ / rayleigh_;
+  sum.particles_initial = initial_count_;
+  sum.solid_mass_initial_kg = initial_mass_;
+  sum.contact_model = dem_->kernel().name();
+  sum.modules = modules_;
+  sum.settle_time_s = settle_;
+  const auto start = std::chrono::steady_clock::now();
+  auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(); };
+  std::size_t particle_steps = 0;
+  const std::size_t report_every = std::max<std::size_t>(1, std::size_t(0.01 / dt_));  // progress every 10 ms simulated
+  try {
+    omp_set_num_threads(threads_);
+    // Settling: walls at rest, time does not count yet.
+    dem_->set_walls_moving(false);
+    while (dem_->time() < settle_ - 0.5 * dt_) {
+      dem_->step();
+      particle_steps += dem_->particles().size();
+      if (dem_->steps() % report_every == 0) {
+        check_health();
+        observer.progress("settling", dem_->time(), settle_, particle_steps / std::max(elapsed(), 1e-9));
+      }
+    }
+    dem_->set_walls_moving(true);
+    time0_ = dem_->time();
+    int snapshot = 0;
+    observer.row(make_row());
+    observer.snapshot(make_snapshot(snapshot++));
+    double next_output = interval_;
+    const std::size_t steps_total = std::size_t(std::llround(end_ / dt_));
+    for (std::size_t k = 1; k <= steps_total; ++k) {
+      dem_->step();
+      particle_steps += dem_->particles().size();
+      const double t = dem_->time() - time0_;
+      if (k % report_every == 0) {
+        check_health();
+        observer.progress("running", t, end_, particle_steps / std::max(elapsed(), 1e-9));
+      }
+      if (t >= next_output - 0.5 * dt_ || k == steps_total) {
+        check_health();
+        observer.row(make_row());
+        observer.snapshot(make_snapshot(snapshot++));
+        next_output += interval_;
+      }
+    }
+  } catch (const RunFailure& e) {
+    sum.status = "failed";
+    sum.reason = e.what();
+  }
+  const auto& p = dem_->particles();
+  sum.wall_time_s = elapsed();
+  sum.simulated_time_s = std::max(0.0, dem_->time() - time0_);
+  sum.steps = dem_->steps();
+  sum.particles_final = p.size();
+  sum.particles_lost = dem_->lost();
+  sum.particle_steps_per_s = particle_steps / std::max(sum.wall_time_s, 1e-9);
+  for (double m : p.mass) sum.solid_mass_final_kg += m;
+  if (dem_->lost()) observer.warning(std::to_string(dem_->lost()) + " particles left the domain and were removed");
+  return sum;
+}
+
+}  // namespace meltsim::solver

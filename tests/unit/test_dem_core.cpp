@@ -1,0 +1,188 @@
+// DEM building blocks: particle arrays, the neighbour list against brute force, history hand-over,
+// coefficient formulas, the Rayleigh time, the fill.
+#include <meltsim/solver/dem/contact_models.hpp>
+#include <meltsim/solver/dem/dem_system.hpp>
+#include <meltsim/solver/dem/neighbor_list.hpp>
+#include <meltsim/solver/particle_fill.hpp>
+#include <meltsim/solver/scene.hpp>
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+#include <set>
+
+using namespace meltsim::solver;
+using namespace meltsim::solver::dem;
+using meltsim::geometry::Aabb;
+using meltsim::geometry::Vec3;
+
+namespace {
+Particles random_cloud(int n, unsigned seed) {
+  Particles p;
+  p.density = 900;
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(0.0, 0.03), r(0.5e-3, 1.5e-3);
+  for (int i = 0; i < n; ++i) p.add(u(rng), u(rng), u(rng), r(rng));
+  return p;
+}
+Aabb cube(double lo, double hi) {
+  Aabb b;
+  b.expand(Vec3::Constant(lo));
+  b.expand(Vec3::Constant(hi));
+  return b;
+}
+std::set<std::pair<std::uint32_t, std::uint32_t>> pairs_by_id(const Particles& p, const NeighborList& l, double skin) {
+  std::set<std::pair<std::uint32_t, std::uint32_t>> s;
+  for (std::size_t i = 0; i < p.size(); ++i)
+    for (auto k = l.start[i]; k < l.start[i + 1]; ++k) {
+      const auto j = l.j[k];
+      EXPECT_GT(j, i);
+      const double d = std::hypot(p.x[i] - p.x[j], p.y[i] - p.y[j], p.z[i] - p.z[j]);
+      EXPECT_LT(d, p.radius[i] + p.radius[j] + skin);
+      s.insert(std::minmax(p.id[i], p.id[j]));
+    }
+  return s;
+}
+}  // namespace
+
+TEST(DemCore, NeighborListMatchesBruteForce) {
+  Particles p = random_cloud(600, 3);
+  const double skin = 0.4e-3;
+  NeighborList list(cube(0, 0.03), skin, 3);
+  list.update(p, true);
+  const auto found = pairs_by_id(p, list, skin);
+  std::size_t expected = 0;
+  for (std::size_t i = 0; i < p.size(); ++i)
+    for (std::size_t j = i + 1; j < p.size(); ++j) {
+      const double d = std::hypot(p.x[i] - p.x[j], p.y[i] - p.y[j], p.z[i] - p.z[j]);
+      if (d < p.radius[i] + p.radius[j] + skin) {
+        ++expected;
+        EXPECT_TRUE(found.count(std::minmax(p.id[i], p.id[j]))) << i << " " << j;
+      }
+    }
+  EXPECT_EQ(found.size(), expected);
+  EXPECT_GT(expected, 100u);
+}
+
+TEST(DemCore, NeighborListRebuildsOnlyAfterHalfASkin) {
+  Particles p = random_cloud(100, 4);
+  NeighborList list(cube(0, 0.03), 1e-3, 0);
+  EXPECT_TRUE(list.update(p));
+  p.x[5] += 0.49e-3;
+  EXPECT_FALSE(list.update(p));
+  p.x[5] += 0.02e-3;
+  EXPECT_TRUE(list.update(p));
+}
+
+TEST(DemCore, HistoryFollowsThePairThroughResortAndRemoval) {
+  Particles p = random_cloud(400, 5);
+  NeighborList list(cube(0, 0.03), 0.4e-3, 3, /*sort_every=*/1);
+  list.update(p, true);
+  // Mark every pair's history with a value derived from its ids, oriented lower id -> higher id.
+  auto tag = [](std::uint32_t a, std::uint32_t b) { return 1000.0 * a + b; };
+  for (std::size_t i = 0; i < p.size(); ++i)
+    for (auto k = list.start[i]; k < list.start[i + 1]; ++k) {
+      const auto a = p.id[i], b = p.id[list.j[k]];
+      const double v = a < b ? tag(a, b) : -tag(b, a);
+      for (int s = 0; s < 3; ++s) list.history[k * 3 + s] = v;
+    }
+  std::vector<std::uint8_t> flags(p.size(), 0);
+  for (std::size_t i = 0; i < p.size(); i += 7) flags[i] = 1;
+  list.remove(p, flags);
+  list.update(p, true);  // re-sorts (sort_every = 1) and rebuilds
+  std::size_t checked = 0;
+  for (std::size_t i = 0; i < p.size(); ++i)
+    for (auto k = list.start[i]; k < list.start[i + 1]; ++k) {
+      const auto a = p.id[i], b = p.id[list.j[k]];
+      const double v = a < b ? tag(a, b) : -tag(b, a);
+      EXPECT_EQ(list.history[k * 3], v);
+      ++checked;
+    }
+  EXPECT_GT(checked, 50u);
+}
+
+TEST(DemCore, AttachedArraysFollowPermuteAndRemove) {
+  Particles p = random_cloud(10, 6);
+  std::vector<double> t(20);
+  for (int i = 0; i < 20; ++i) t[i] = i;  // two values per particle: 2i, 2i+1
+  p.attach(&t, 2);
+  std::vector<std::uint32_t> order{9, 8, 7, 6, 5, 4, 3, 2, 1, 0};
+  p.permute(order);
+  EXPECT_EQ(p.id[0], 9u);
+  EXPECT_EQ(t[0], 18.0);
+  EXPECT_EQ(t[1], 19.0);
+  std::vector<std::uint8_t> flags(10, 0);
+  flags[0] = 1;
+  p.remove(flags);
+  EXPECT_EQ(p.size(), 9u);
+  EXPECT_EQ(p.id[0], 8u);
+  EXPECT_EQ(t.size(), 18u);
+  EXPECT_EQ(t[0], 16.0);
+}
+
+TEST(DemCore, CoefficientsAsLiggghts) {
+  // Equal materials: Y* = E / (2 (1 - v^2)), G* = E / (4 (2 - v)(1 + v)).
+  const auto m = MaterialPair::between(1e8, 0.4, 1e8, 0.4, 0.6, 0.3, 0.0, 1.0, false);
+  EXPECT_NEAR(m.youngs, 1e8 / (2 * (1 - 0.16)), 1e-6);
+  EXPECT_NEAR(m.shear, 1e8 / (4 * 1.6 * 1.4), 1e-6);
+  const double le = std::log(0.6);
+  EXPECT_NEAR(m.beta, le / std::sqrt(le * le + M_PI * M_PI), 1e-15);
+  // Rayleigh time: pi r sqrt(rho / G) / (0.1631 v + 0.8766)
+  const double G = 1e8 / (2 * 1.4);
+  EXPECT_NEAR(rayleigh_time(1.75e-3, 900, 1e8, 0.4), M_PI * 1.75e-3 * std::sqrt(900 / G) / (0.1631 * 0.4 + 0.8766), 1e-18);
+}
+
+TEST(DemCore, UnknownContactModelNamesTheChoices) {
+  try {
+    make_force_kernel("hertzian", "history", "none");
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_STREQ(e.what(), "Unknown normal contact model 'hertzian'. Valid: hertz, hooke");
+  }
+  EXPECT_THROW(make_force_kernel("hertz", "histroy", "none"), std::invalid_argument);
+  EXPECT_EQ(make_force_kernel("hooke", "none", "epsd")->name(), "hooke/none/epsd");
+}
+
+TEST(DemCore, FillIsSeededWithoutOverlapAndRefusesWhatDoesNotFit) {
+  const auto spec = [](int count, int seed) {
+    return nlohmann::json{{"fill", {{"count", count}}}, {"diameter", 3.5e-3}, {"velocity", {0, 0, 0}}, {"seed", seed}};
+  };
+  FillRegion region;
+  region.box = cube(0, 0.04);
+  const Particles a = make_particles(spec(300, 1), 900, region), b = make_particles(spec(300, 1), 900, region),
+                  c = make_particles(spec(300, 2), 900, region);
+  ASSERT_EQ(a.size(), 300u);
+  EXPECT_EQ(a.x, b.x);
+  EXPECT_NE(a.x, c.x);
+  for (std::size_t i = 0; i < a.size(); ++i)
+    for (std::size_t j = i + 1; j < a.size(); ++j)
+      ASSERT_GE(std::hypot(a.x[i] - a.x[j], a.y[i] - a.y[j], a.z[i] - a.z[j]), 3.5e-3);
+  try {
+    make_particles(spec(5000, 1), 900, region);
+    FAIL();
+  } catch (const SceneError& e) {
+    EXPECT_EQ(e.key, "particles.fill");
+  }
+}
+
+TEST(DemCore, FillByMassAndDistributions) {
+  FillRegion region;
+  region.box = cube(0, 0.05);
+  nlohmann::json spec{{"fill", {{"mass", 0.012}}}, {"diameter", 3.5e-3}, {"velocity", {0, 0, 0}}, {"seed", 1}};
+  const Particles p = make_particles(spec, 900, region);
+  double m = 0;
+  for (double v : p.mass) m += v;
+  EXPECT_NEAR(m, 0.012, 0.5 * p.mass[0]);  // the nearest whole particle
+  spec["diameter"] = {{"mean", 3.5e-3}, {"std", 0.3e-3}, {"min", 3e-3}, {"max", 4e-3}};
+  const Particles q = make_particles(spec, 900, region);
+  for (double r : q.radius) {
+    EXPECT_GE(2 * r, 3e-3);
+    EXPECT_LE(2 * r, 4e-3);
+  }
+  spec["diameter"] = {{"table", {{3e-3, 0.5}, {4e-3, 0.5}}}};
+  const Particles t = make_particles(spec, 900, region);
+  double m3 = 0, m4 = 0;
+  for (std::size_t i = 0; i < t.size(); ++i) (t.radius[i] < 1.75e-3 ? m3 : m4) += t.mass[i];
+  EXPECT_NEAR(m3 / (m3 + m4), 0.5, 0.1);  // mass fractions as given
+}
