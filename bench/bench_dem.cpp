@@ -2,7 +2,7 @@
 // dt = 5e-6 s) settling in a box, in meltsim at 1 and 2 threads and in LIGGGHTS 3.8.0 on the same
 // initial positions, in the same run. Prints particle-steps per second, the ratios, and the state
 // both reach (mean height, kinetic energy) as a check that they computed the same thing.
-//   bench_dem [steps] [runs]
+//   bench_dem [steps] [runs] [threads]   (with threads: only that meltsim run, for profiling)
 #include "liggghts_reference.hpp"
 
 #include <meltsim/solver/dem/dem_system.hpp>
@@ -68,6 +68,11 @@ int main(int argc, char** argv) {
   const int runs = argc > 2 ? std::atoi(argv[2]) : 3;
   std::printf("DEM bench: %d particles, d = %.1f mm, E = %.0e Pa, dt = %.0e s, %d steps, median of %d runs\n",
               c.particles, c.diameter * 1e3, c.youngs_modulus, c.dt, c.steps, runs);
+  if (argc > 3) {
+    const Ours o = median(c, std::atoi(argv[3]), runs);
+    std::printf("meltsim, %s threads: %.4g particle-steps/s\n", argv[3], o.rate);
+    return 0;
+  }
   const Ours one = median(c, 1, runs), two = median(c, 2, runs);
   std::printf("%-28s %14s %12s %14s\n", "", "particle-steps/s", "mean z [mm]", "KE [J]");
   std::printf("%-28s %14.4g %12.3f %14.4g\n", "meltsim, 1 thread", one.rate, one.mean_z * 1e3, one.kinetic);

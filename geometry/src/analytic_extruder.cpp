@@ -12,6 +12,8 @@
 // and the section area is integrated over x.
 #include <meltsim/geometry/analytic.hpp>
 
+#include "quadrature.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -20,25 +22,9 @@
 namespace meltsim::geometry::analytic {
 
 namespace {
+using detail::integrate;
 constexpr double pi = std::numbers::pi;
 
-// Gauss-Legendre on [a, b], 64 panels of 4 points (integrands are smooth or have few kinks).
-template <class F>
-double integrate(F f, double a, double b) {
-  static constexpr double x[4] = {-0.8611363115940526, -0.3399810435848563, 0.3399810435848563,
-                                  0.8611363115940526};
-  static constexpr double w[4] = {0.3478548451374538, 0.6521451548625461, 0.6521451548625461,
-                                  0.3478548451374538};
-  if (!(b > a)) return 0;
-  const int panels = 64;
-  const double h = (b - a) / panels;
-  double s = 0;
-  for (int p = 0; p < panels; ++p) {
-    const double c = a + (p + 0.5) * h;
-    for (int i = 0; i < 4; ++i) s += w[i] * f(c + 0.5 * h * x[i]);
-  }
-  return s * 0.5 * h;
-}
 
 // A helix of radius a advancing c per radian (c = inf: a straight line along the axis).
 struct Helix {

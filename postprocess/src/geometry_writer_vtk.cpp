@@ -1,5 +1,7 @@
 #include <meltsim/postprocess/geometry_writer.hpp>
 
+#include "vtk_write.hpp"
+
 #include <vtkCellArray.h>
 #include <vtkCellData.h>
 #include <vtkFieldData.h>
@@ -8,9 +10,7 @@
 #include <vtkPoints.h>
 #include <vtkPolyData.h>
 #include <vtkStringArray.h>
-#include <vtkXMLPolyDataWriter.h>
 
-#include <stdexcept>
 
 namespace meltsim::postprocess {
 
@@ -39,23 +39,7 @@ void write_geometry_vtp(const std::filesystem::path& file, const geometry::Geome
   poly->GetCellData()->AddArray(part);
   poly->GetFieldData()->AddArray(names);
 
-  auto tmp = file;
-  tmp += ".tmp";
-  vtkNew<vtkXMLPolyDataWriter> writer;
-  writer->SetFileName(tmp.string().c_str());
-  writer->SetInputData(poly);
-  writer->SetDataModeToAppended();
-  writer->SetCompressorTypeToZLib();
-  if (writer->Write() != 1) {
-    std::filesystem::remove(tmp);
-    throw std::runtime_error("cannot write " + file.string());
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, file, ec);
-  if (ec) {
-    std::filesystem::remove(tmp);
-    throw std::runtime_error("cannot write " + file.string() + ": " + ec.message());
-  }
+  detail::write_polydata_atomically(file, poly);
 }
 
 }  // namespace meltsim::postprocess

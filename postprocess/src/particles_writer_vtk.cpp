@@ -1,5 +1,7 @@
 #include <meltsim/postprocess/run_writer.hpp>
 
+#include "vtk_write.hpp"
+
 #include <vtkCellArray.h>
 #include <vtkDoubleArray.h>
 #include <vtkNew.h>
@@ -7,9 +9,7 @@
 #include <vtkPoints.h>
 #include <vtkPolyData.h>
 #include <vtkUnsignedIntArray.h>
-#include <vtkXMLPolyDataWriter.h>
 
-#include <stdexcept>
 
 namespace meltsim::postprocess {
 
@@ -45,18 +45,7 @@ void write_particles_vtp(const std::filesystem::path& file, const solver::Snapsh
   for (vtkDataArray* a : {static_cast<vtkDataArray*>(velocity), static_cast<vtkDataArray*>(diameter),
                           static_cast<vtkDataArray*>(temperature), static_cast<vtkDataArray*>(id)})
     poly->GetPointData()->AddArray(a);
-  auto tmp = file;
-  tmp += ".tmp";
-  vtkNew<vtkXMLPolyDataWriter> writer;
-  writer->SetFileName(tmp.string().c_str());
-  writer->SetInputData(poly);
-  writer->SetDataModeToAppended();
-  writer->SetCompressorTypeToZLib();
-  if (writer->Write() != 1) {
-    std::filesystem::remove(tmp);
-    throw std::runtime_error("cannot write " + file.string());
-  }
-  std::filesystem::rename(tmp, file);
+  detail::write_polydata_atomically(file, poly);
 }
 
 }  // namespace meltsim::postprocess

@@ -56,7 +56,7 @@ void RunWriter::finish(const solver::RunSummary& summary, const solver::Snapshot
   }
   write_text_atomically(dir_ / "particles_final.csv", csv);
   nlohmann::json j = summary.to_json();
-  j.update(extra);
+  if (extra.is_object()) j.update(extra);
   write_text_atomically(dir_ / "summary.json", j.dump(2) + "\n");
 }
 

@@ -37,7 +37,7 @@ json RunSummary::to_json() const {
           {"solid_mass_initial_kg", solid_mass_initial_kg}, {"solid_mass_final_kg", solid_mass_final_kg},
           {"molten_mass_percent", molten_mass_percent}, {"melting_rate_g_per_min", melting_rate_g_per_min},
           {"melting_rate_window_s", nullptr}, {"energy_balance_relative_error", energy_balance_relative_error},
-          {"modules", modules}, {"threads", threads}, {"contact_model", contact_model}};
+          {"modules", modules}, {"not_run", not_run}, {"threads", threads}, {"contact_model", contact_model}};
 }
 
 namespace {
@@ -198,6 +198,16 @@ Simulation::Simulation(const Scene& scene, int threads) : scene_(scene), threads
                                                : stl_walls(scene, bin);
   stamp_ = s.stamp;
   stamp_face0_ = s.stamp_face;
+  if (kind == "melting_apparatus") {
+    const json& g = r["geometry"];
+    const double depth = g["ring"]["grooves"]["count"].get<int>() > 0 && g["ring"]["grooves"]["pattern"] != "none"
+                             ? g["ring"]["grooves"]["depth"].get<double>() : 0.0;
+    const double passage = depth + g["prechamber"]["gap"].get<double>();
+    if (passage >= d_min)
+      warnings_.push_back(fmt("granules can ride out under the prechamber walls: groove depth + gap = %.3g mm is not below "
+                              "the smallest granule (%.3g mm); they will be counted as lost",
+                              passage * 1e3, d_min * 1e3));
+  }
 
   FillRegion region;
   region.box = s.fill_box;
@@ -234,6 +244,17 @@ Simulation::Simulation(const Scene& scene, int threads) : scene_(scene), threads
   interval_ = r["output"]["interval"];
   modules_ = {"dem"};
   if (dem_->walls().size()) modules_.push_back("walls");
+  // Heat, melting and the fluid are later stages of this program: say so, never skip them silently.
+  const json& phys = r["physics"];
+  const json& heat = phys["heat"];
+  const bool heat_on = heat.is_boolean() ? heat.get<bool>() : heat.value("enabled", true);
+  for (auto [on, key] : {std::pair{heat_on, "physics.heat"}, std::pair{phys["melting"]["enabled"].get<bool>(), "physics.melting"},
+                         std::pair{phys["fluid"]["enabled"].get<bool>(), "physics.fluid"}})
+    if (on) {
+      not_run_.push_back(key);
+      warnings_.push_back(std::string(key) + " is enabled in the scene but not implemented in this version of meltsim: "
+                          "this run is DEM only (summary.json lists what ran under \"modules\" and what did not under \"not_run\")");
+    }
 }
 
 TimeseriesRow Simulation::make_row() const {
@@ -276,6 +297,17 @@ void Simulation::check_health() const {
   // A particle faster than this has gained energy from nowhere (too large a time step, or a
   // particle created inside a wall): stop before NaNs reach the outputs.
   const double v_limit = 50.0;
+  const auto& lost = dem_->fastest_lost();
+  if (!(lost.speed <= v_limit) || 2 * dem_->lost() > initial_count_) {
+    char buf[400];
+    std::snprintf(buf, sizeof buf,
+                  "numerical blow-up: particle %u left the domain at t = %.6g s at %.3g m/s from (%.4g, %.4g, %.4g) m "
+                  "(%zu of %zu particles lost); likely cause: the time step (%.3g s, %.0f %% of the Rayleigh time) is "
+                  "too large for the contact stiffness",
+                  lost.id, lost.time - time0_, lost.speed, lost.position.x(), lost.position.y(), lost.position.z(),
+                  dem_->lost(), initial_count_, dt_, 100 * dt_ / rayleigh_);
+    throw RunFailure(buf);
+  }
   for (std::size_t i = 0; i < p.size(); ++i) {
     const double v2 = p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i];
     if (!std::isfinite(v2) || !std::isfinite(p.x[i] + p.y[i] + p.z[i]) || v2 > v_limit * v_limit) {
@@ -301,6 +333,7 @@ RunSummary Simulation::run(RunObserver& observer) {
   sum.solid_mass_initial_kg = initial_mass_;
   sum.contact_model = dem_->kernel().name();
   sum.modules = modules_;
+  sum.not_run = not_run_;
   sum.settle_time_s = settle_;
   const auto start = std::chrono::steady_clock::now();
   auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(); };

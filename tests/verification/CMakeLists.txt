@@ -16,3 +16,6 @@ meltsim_add_test(NAME verification_dem_scenes LABEL verification
 meltsim_add_test(NAME verification_extruder_geometry LABEL verification
   SOURCES test_extruder_geometry.cpp
   LIBS meltsim::geometry)
+meltsim_add_test(NAME verification_run_command LABEL verification
+  SOURCES test_run_command.cpp
+  LIBS nlohmann_json::nlohmann_json)

@@ -38,7 +38,10 @@ fs::path generate(const std::string& scene, const std::string& tag, const std::s
   return out;
 }
 
-void expect_report_clean(const fs::path& out, std::size_t parts) {
+// grid_tolerance: how far the Cartesian grid's fluid volume may be from the tetrahedra's; it
+// depends on how well the cells resolve the region (4 mm cells in a 1.5-4.5 mm screw channel:
+// not well).
+void expect_report_clean(const fs::path& out, std::size_t parts, double grid_tolerance) {
   const auto report = nlohmann::json::parse(slurp(out / "geometry.json"));
   ASSERT_EQ(report["parts"].size(), parts);
   for (const auto& p : report["parts"]) {
@@ -55,9 +58,8 @@ void expect_report_clean(const fs::path& out, std::size_t parts) {
   }
   ASSERT_TRUE(report.contains("fluid"));
   EXPECT_GT(report["fluid"]["tetrahedra"].get<int>(), 1000);
-  // The Cartesian grid's fluid volume approximates the tetrahedral mesh's (coarse cells).
   EXPECT_NEAR(report["fluid"]["grid"]["fluid_volume_m3"].get<double>() / report["fluid"]["volume_mesh_m3"].get<double>(),
-              1.0, 0.05);
+              1.0, grid_tolerance);
   for (const char* f : {"geometry.vtp", "fluid.msh"}) EXPECT_TRUE(fs::exists(out / f)) << f;
 }
 
@@ -76,14 +78,14 @@ void expect_identical_folders(const fs::path& a, const fs::path& b) {
 TEST(GeometryCommand, DefaultApparatusIsCleanAndRepeatable) {
   const auto a = generate("examples/scenes/apparatus.json", "apparatus_a");
   const auto b = generate("examples/scenes/apparatus.json", "apparatus_b");
-  expect_report_clean(a, 3);
+  expect_report_clean(a, 3, 0.02);
   expect_identical_folders(a, b);
 }
 
 TEST(GeometryCommand, DefaultScrewIsCleanAndRepeatable) {
   const auto a = generate("examples/scenes/screw.json", "screw_a");
   const auto b = generate("examples/scenes/screw.json", "screw_b");
-  expect_report_clean(a, 2);
+  expect_report_clean(a, 2, 0.10);
   expect_identical_folders(a, b);
 }
 

@@ -51,17 +51,23 @@ void DemSystem::remove_lost() {
     const bool out = !(p_.x[i] >= d.lo.x() && p_.x[i] <= d.hi.x() && p_.y[i] >= d.lo.y() && p_.y[i] <= d.hi.y() &&
                        p_.z[i] >= d.lo.z() && p_.z[i] <= d.hi.z());  // NaN counts as out
     flags_[i] = out;
-    if (out) lost_mass_ += p_.mass[i], ++n;
+    if (!out) continue;
+    lost_mass_ += p_.mass[i], ++n;
+    const double v = std::sqrt(p_.vx[i] * p_.vx[i] + p_.vy[i] * p_.vy[i] + p_.vz[i] * p_.vz[i]);
+    if (!(v <= fastest_lost_.speed)) fastest_lost_ = {p_.id[i], v, time_, Vec3(p_.x[i], p_.y[i], p_.z[i])};
   }
   if (n) lost_ += list_.remove(p_, flags_);
 }
 
 void DemSystem::forces() {
-  p_.clear_forces();
   const std::size_t n = p_.size();
-  const Vec3 g = settings_.gravity;
-  for (std::size_t i = 0; i < n; ++i) {
-    p_.fx[i] = p_.mass[i] * g.x(), p_.fy[i] = p_.mass[i] * g.y(), p_.fz[i] = p_.mass[i] * g.z();
+  const double gx = settings_.gravity.x(), gy = settings_.gravity.y(), gz = settings_.gravity.z();
+  double *fx = p_.fx.data(), *fy = p_.fy.data(), *fz = p_.fz.data(), *tx = p_.tx.data(), *ty = p_.ty.data(),
+         *tz = p_.tz.data();
+  const double* m = p_.mass.data();
+  for (std::size_t i = 0; i < n; ++i) {  // forces start from gravity, torques from zero
+    fx[i] = m[i] * gx, fy[i] = m[i] * gy, fz[i] = m[i] * gz;
+    tx[i] = 0, ty[i] = 0, tz[i] = 0;
   }
   double power = kernel_->pairs(p_, list_, settings_.particle_particle, settings_.dt);
   walls_.contacts(p_, contacts_);
@@ -94,8 +100,12 @@ void DemSystem::step() {
   }
   gravity_work_ += work;
   if (walls_moving_) walls_.move(dt, loads_);
-  remove_lost();
-  list_.update(p_);
+  // Lost particles are looked for when the list is rebuilt: between rebuilds none moves more than
+  // half a skin, and the domain has a margin.
+  if (list_.stale(p_)) {
+    remove_lost();
+    list_.update(p_, true);
+  }
   forces();
   const std::size_t m = p_.size();
 #pragma omp parallel for schedule(static) if (m > kParallelMin)

@@ -52,11 +52,15 @@ class Kernel final : public ForceKernel {
       const double *y = p.y.data(), *z = p.z.data(), *r = p.radius.data(), *ms = p.mass.data();
 #pragma omp for schedule(static, 64)
       for (std::size_t i = 0; i < n; ++i) {
+        // i's values stay in registers across its neighbours; its sums are written once
+        const double xi = x[i], yi = y[i], zi = z[i], ri = r[i], mi = ms[i];
+        const double vxi = p.pvx[i], vyi = p.pvy[i], vzi = p.pvz[i], wxi = p.pwx[i], wyi = p.pwy[i], wzi = p.pwz[i];
+        double fxi = 0, fyi = 0, fzi = 0, txi = 0, tyi = 0, tzi = 0;
         for (std::uint32_t k = list.start[i]; k < list.start[i + 1]; ++k) {
           const std::size_t jj = list.j[k];
           double* h = I::history ? &list.history[std::size_t(k) * I::history] : nullptr;
-          const double dx = x[i] - x[jj], dy = y[i] - y[jj], dz = z[i] - z[jj];
-          const double rs = r[i] + r[jj];
+          const double dx = xi - x[jj], dy = yi - y[jj], dz = zi - z[jj];
+          const double rs = ri + r[jj];
           const double d2 = dx * dx + dy * dy + dz * dz;
           if (d2 >= rs * rs) {
             for (int s = 0; s < I::history; ++s) h[s] = 0;  // contact ended: forget its history
@@ -65,18 +69,18 @@ class Kernel final : public ForceKernel {
           const double d = std::sqrt(d2), inv = 1.0 / d;
           const double nx = dx * inv, ny = dy * inv, nz = dz * inv;
           ContactOutput out;
-          contact<I>(m, nx, ny, nz, rs - d, r[i] * r[jj] / rs, ms[i] * ms[jj] / (ms[i] + ms[jj]), r[i], r[jj],
-                     p.pvx[i] - p.pvx[jj], p.pvy[i] - p.pvy[jj], p.pvz[i] - p.pvz[jj], p.pwx[i], p.pwy[i],
-                     p.pwz[i], p.pwx[jj], p.pwy[jj], p.pwz[jj], dt, h, out);
+          contact<I>(m, nx, ny, nz, rs - d, ri * r[jj] / rs, mi * ms[jj] / (mi + ms[jj]), ri, r[jj], vxi - p.pvx[jj],
+                     vyi - p.pvy[jj], vzi - p.pvz[jj], wxi, wyi, wzi, p.pwx[jj], p.pwy[jj], p.pwz[jj], dt, h, out);
           const double Fx = out.fn * nx + out.ftx, Fy = out.fn * ny + out.fty, Fz = out.fn * nz + out.ftz;
-          fx[i] += Fx, fy[i] += Fy, fz[i] += Fz;
+          fxi += Fx, fyi += Fy, fzi += Fz;
           fx[jj] -= Fx, fy[jj] -= Fy, fz[jj] -= Fz;
           // torque = lever x F_t, the lever -r_i n on i and +r_j n on j (F_t reversed): both -r (n x F_t)
           const double cx = ny * out.ftz - nz * out.fty, cy = nz * out.ftx - nx * out.ftz, cz = nx * out.fty - ny * out.ftx;
-          tx[i] += -r[i] * cx + out.trx, ty[i] += -r[i] * cy + out.try_, tz[i] += -r[i] * cz + out.trz;
+          txi += -ri * cx + out.trx, tyi += -ri * cy + out.try_, tzi += -ri * cz + out.trz;
           tx[jj] += -r[jj] * cx - out.trx, ty[jj] += -r[jj] * cy - out.try_, tz[jj] += -r[jj] * cz - out.trz;
           dissipated += out.dissipation;
         }
+        fx[i] += fxi, fy[i] += fyi, fz[i] += fzi, tx[i] += txi, ty[i] += tyi, tz[i] += tzi;
       }
     }
     for (const auto& b : buffers_)

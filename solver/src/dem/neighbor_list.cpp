@@ -20,11 +20,16 @@ int NeighborList::cell_of(double x, double y, double z) const {
 bool NeighborList::needs_rebuild(const Particles& p) const {
   if (x0_.size() != p.size()) return true;
   const double limit = 0.25 * skin_ * skin_;  // (skin / 2)^2
-  for (std::size_t i = 0; i < p.size(); ++i) {
-    const double dx = p.x[i] - x0_[i], dy = p.y[i] - y0_[i], dz = p.z[i] - z0_[i];
-    if (dx * dx + dy * dy + dz * dz > limit) return true;
+  const std::size_t n = p.size();
+  const double *x = p.x.data(), *y = p.y.data(), *z = p.z.data();
+  const double *x0 = x0_.data(), *y0 = y0_.data(), *z0 = z0_.data();
+  double worst = 0;  // a max over all particles vectorises; an early exit would not
+#pragma omp simd reduction(max : worst)
+  for (std::size_t i = 0; i < n; ++i) {
+    const double dx = x[i] - x0[i], dy = y[i] - y0[i], dz = z[i] - z0[i];
+    worst = std::max(worst, dx * dx + dy * dy + dz * dz);
   }
-  return false;
+  return worst > limit;
 }
 
 bool NeighborList::update(Particles& p, bool force) {

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include <omp.h>
+
 namespace meltsim::solver::dem {
 
 std::size_t Walls::add_plane(const std::string& name, int axis, double position, int sign, double temperature) {
@@ -31,8 +33,10 @@ void Walls::attach(Particles& p, int history_per_contact, double skin) {
   history_ = history_per_contact;
   skin_ = skin;
   keys_.assign(p.size() * kSlots, -1.0);
+  seen_.assign(p.size() * kSlots, -10.0);
   history_values_.assign(p.size() * kSlots * std::max(history_, 1), 0.0);
   p.attach(&keys_, kSlots);
+  p.attach(&seen_, kSlots);
   p.attach(&history_values_, kSlots * std::max(history_, 1));
   std::uint32_t max_id = 0;
   for (auto id : p.id) max_id = std::max(max_id, id);
@@ -46,71 +50,77 @@ void Walls::move(double dt, const std::vector<WallLoad>& loads) {
   }
 }
 
-// The history slot of the contact `key` of particle i: the one it had, else a free one (zeroed).
-double* Walls::slot_for(std::size_t i, double key, int touched[kSlots], int& used) {
+// The history slot of the contact `key` of particle i: the one it had if that contact was seen in
+// the previous step, else a free or ended slot, zeroed.
+double* Walls::slot_for(std::size_t i, double key) {
   double* keys = &keys_[i * kSlots];
+  double* seen = &seen_[i * kSlots];
   const int stride = std::max(history_, 1);
   double* hist = &history_values_[(i * kSlots) * stride];
-  for (int s = 0; s < kSlots; ++s)
-    if (keys[s] == key) {
-      touched[s] = 1;
-      ++used;
+  int free = -1;
+  for (int s = 0; s < kSlots; ++s) {
+    const bool alive = keys[s] >= 0 && seen[s] >= step_ - 1;
+    if (alive && keys[s] == key) {
+      seen[s] = step_;
       return hist + s * stride;
     }
-  for (int s = 0; s < kSlots; ++s)
-    if (keys[s] < 0 && !touched[s]) {
-      keys[s] = key;
-      touched[s] = 1;
-      ++used;
-      std::fill(hist + s * stride, hist + (s + 1) * stride, 0.0);
-      return hist + s * stride;
-    }
-  return nullptr;  // more simultaneous wall contacts than slots: this one goes without history
+    if (!alive && free < 0) free = s;
+  }
+  if (free < 0) return nullptr;  // more simultaneous wall contacts than slots: no history for this one
+  keys[free] = key;
+  seen[free] = step_;
+  std::fill(hist + free * stride, hist + (free + 1) * stride, 0.0);
+  return hist + free * stride;
 }
 
 void Walls::contacts(const Particles& p, std::vector<WallContact>& out) {
-  out.clear();
-  out_ = &out;
-  const int stride = std::max(history_, 1);
-  for (std::size_t i = 0; i < p.size(); ++i) {
-    int touched[kSlots] = {0};
-    int used = 0;
-    const std::size_t first = out.size();
-    for (std::size_t w = 0; w < parts_.size(); ++w) {
-      const WallPart& part = parts_[w];
-      if (part.is_plane()) {
-        const double c = part.axis == 0 ? p.x[i] : part.axis == 1 ? p.y[i] : p.z[i];
-        const double gap = part.sign * (c - part.position);
-        const double overlap = p.radius[i] - gap;
-        if (overlap <= 0) continue;
-        double n[3] = {0, 0, 0};
-        n[part.axis] = part.sign;
-        out.push_back({std::uint32_t(i), std::uint32_t(w), 0, n[0], n[1], n[2], overlap, 0, 0, 0, 0, 0, 0, nullptr});
-      } else {
-        mesh_contacts(w, p, i);
+  step_ += 1;
+  const std::size_t n = p.size();
+  const int threads = n > kParallelMin ? omp_get_max_threads() : 1;
+  thread_contacts_.resize(threads);
+  thread_found_.resize(threads);
+  // Each thread finds the contacts of a contiguous range of particles (so the merged list stays in
+  // particle order, the same for any thread count) and assigns their history slots.
+#pragma omp parallel num_threads(threads)
+  {
+    const int t = omp_get_thread_num();
+    auto& mine = thread_contacts_[t];
+    mine.clear();
+    const std::size_t lo = n * t / threads, hi = n * (t + 1) / threads;
+    for (std::size_t i = lo; i < hi; ++i) {
+      const std::size_t first = mine.size();
+      for (std::size_t w = 0; w < parts_.size(); ++w) {
+        const WallPart& part = parts_[w];
+        if (part.is_plane()) {
+          const double c = part.axis == 0 ? p.x[i] : part.axis == 1 ? p.y[i] : p.z[i];
+          const double overlap = p.radius[i] - part.sign * (c - part.position);
+          if (overlap <= 0) continue;
+          double nrm[3] = {0, 0, 0};
+          nrm[part.axis] = part.sign;
+          mine.push_back({std::uint32_t(i), std::uint32_t(w), 0, nrm[0], nrm[1], nrm[2], overlap, 0, 0, 0, 0, 0, 0, nullptr});
+        } else {
+          mesh_contacts(w, p, i, mine, thread_found_[t]);
+        }
+      }
+      for (std::size_t k = first; k < mine.size(); ++k) {
+        WallContact& c = mine[k];
+        // keyed by wall and feature (the triangle of a mesh); exact in a double below 2^53
+        c.history = slot_for(i, double(c.wall) * 4294967296.0 + double(c.feature));
       }
     }
-    // History: keyed by wall and feature (the triangle for meshes); exact in a double below 2^53.
-    for (std::size_t k = first; k < out.size(); ++k) {
-      WallContact& c = out[k];
-      c.history = slot_for(i, double(c.wall) * 4294967296.0 + double(c.feature), touched, used);
-      if (!c.history) {
-        scratch_hist_.assign(stride, 0.0);
-        c.history = scratch_hist_.data();
-      }
-    }
-    // Contacts that ended forget their history.
-    double* keys = &keys_[i * kSlots];
-    for (int s = 0; s < kSlots; ++s)
-      if (!touched[s] && keys[s] >= 0) {
-        keys[s] = -1;
-        double* h = &history_values_[(i * kSlots + s) * stride];
-        std::fill(h, h + stride, 0.0);
-      }
   }
+  out.clear();
+  for (const auto& v : thread_contacts_) out.insert(out.end(), v.begin(), v.end());
+  const int stride = std::max(history_, 1);
+  for (auto& c : out)
+    if (!c.history) {
+      scratch_hist_.assign(stride, 0.0);
+      c.history = scratch_hist_.data();
+    }
 }
 
-void Walls::mesh_contacts(std::size_t w, const Particles& p, std::size_t i) {
+void Walls::mesh_contacts(std::size_t w, const Particles& p, std::size_t i, std::vector<WallContact>& out,
+                          std::vector<MeshContact>& found) {
   WallPart& part = parts_[w];
   const Vec3 world(p.x[i], p.y[i], p.z[i]);
   const Vec3 body = part.motion.to_body(world);
@@ -125,14 +135,14 @@ void Walls::mesh_contacts(std::size_t w, const Particles& p, std::size_t i) {
     c.at = body;
   }
   if (c.triangles.empty()) return;
-  found_.clear();
-  part.mesh->contacts(body, r, c.triangles, found_);
+  found.clear();
+  part.mesh->contacts(body, r, c.triangles, found);
   const Vec3 spin = part.motion.angular_velocity();
-  for (const auto& m : found_) {
+  for (const auto& m : found) {
     const Vec3 n = part.motion.to_world_direction(m.normal);
     const Vec3 point = part.motion.to_world(m.point);
     const Vec3 v = part.motion.velocity_at(point);
-    out_->push_back({std::uint32_t(i), std::uint32_t(w), m.triangle, n.x(), n.y(), n.z(), m.overlap, v.x(), v.y(),
+    out.push_back({std::uint32_t(i), std::uint32_t(w), m.triangle, n.x(), n.y(), n.z(), m.overlap, v.x(), v.y(),
                      v.z(), spin.x(), spin.y(), spin.z(), nullptr});
   }
 }

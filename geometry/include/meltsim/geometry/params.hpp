@@ -43,7 +43,7 @@ struct ApparatusParams {
     double depth = 0.030;            // along x (the ring's axis)
     double height = 0.120;           // above the ring's top
     double wall_thickness = 0.005;
-    double gap = 0.0005;             // clearance between wall bottoms and the ring
+    double gap = 0.0002;             // clearance between wall bottoms and the ring
   } prechamber;
   struct Stamp {
     double thickness = 0.010;

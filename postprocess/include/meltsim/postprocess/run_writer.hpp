@@ -18,7 +18,8 @@ class RunWriter : public solver::RunObserver {
   void row(const solver::TimeseriesRow& row) override;
   void snapshot(const solver::Snapshot& s) override;
   // particles_final.csv and summary.json (with `extra` keys merged in).
-  void finish(const solver::RunSummary& summary, const solver::Snapshot& final_state, const nlohmann::json& extra = {});
+  void finish(const solver::RunSummary& summary, const solver::Snapshot& final_state,
+              const nlohmann::json& extra = nlohmann::json::object());
   // Only summary.json: for runs that fail before they start.
   static void write_failed_summary(const std::filesystem::path& out_dir, const std::string& reason);
 

@@ -48,6 +48,7 @@ struct RunSummary {
   double solid_mass_initial_kg = 0, solid_mass_final_kg = 0, molten_mass_percent = 0;
   double melting_rate_g_per_min = 0, energy_balance_relative_error = 0;
   std::vector<std::string> modules;
+  std::vector<std::string> not_run;  // physics the scene asks for that this version does not have
   int threads = 1;
   std::string contact_model;
   nlohmann::json to_json() const;
@@ -98,7 +99,7 @@ class Simulation {
   double stamp_face0_ = 0;       // initial height of the stamp's face
   double time0_ = 0;             // DEM time when end_time starts counting (after settling)
   std::vector<std::string> warnings_;
-  std::vector<std::string> modules_;
+  std::vector<std::string> modules_, not_run_;
 };
 
 }  // namespace meltsim::solver

@@ -41,6 +41,13 @@ class DemSystem {
   const ForceKernel& kernel() const { return *kernel_; }
   std::size_t lost() const { return lost_; }            // particles that left the domain
   double lost_mass() const { return lost_mass_; }       // kg
+  // The fastest particle that left the domain so far (a blow-up leaves at high speed).
+  struct LostParticle {
+    std::uint32_t id = 0;
+    double speed = 0, time = 0;
+    Vec3 position = Vec3::Zero();
+  };
+  const LostParticle& fastest_lost() const { return fastest_lost_; }
   double dissipated() const { return dissipated_; }     // J, contacts so far
   double kinetic_energy() const;                        // J, translation + rotation
   double gravity_work() const { return gravity_work_; } // J, by gravity so far (energy book)
@@ -61,6 +68,7 @@ class DemSystem {
   double time_ = 0;
   std::size_t steps_ = 0, lost_ = 0;
   double lost_mass_ = 0, dissipated_ = 0, gravity_work_ = 0;
+  LostParticle fastest_lost_;
 };
 
 }  // namespace meltsim::solver::dem

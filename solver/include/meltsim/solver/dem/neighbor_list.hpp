@@ -19,6 +19,8 @@ class NeighborList {
 
   // Rebuilds if needed (or if `force`); may re-sort `p`. Returns true when it rebuilt.
   bool update(Particles& p, bool force = false);
+  // True when a particle has moved more than skin / 2 since the last build (or the count changed).
+  bool stale(const Particles& p) const { return needs_rebuild(p); }
   // Removes the flagged particles, keeping the contact history of the others for the next update.
   std::size_t remove(Particles& p, const std::vector<std::uint8_t>& flags);
 

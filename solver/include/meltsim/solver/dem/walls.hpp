@@ -45,14 +45,19 @@ class Walls {
   void contacts(const Particles& p, std::vector<WallContact>& out);
 
  private:
-  double* slot_for(std::size_t particle, double key, int touched[kSlots], int& used);
-  void mesh_contacts(std::size_t part, const Particles& p, std::size_t i);
+  double* slot_for(std::size_t particle, double key);
+  void mesh_contacts(std::size_t part, const Particles& p, std::size_t i, std::vector<WallContact>& out,
+                     std::vector<MeshContact>& found);
 
   std::vector<WallPart> parts_;
   int history_ = 0;
   double skin_ = 0;
-  std::vector<double> keys_;     // kSlots per particle; -1 = free
-  std::vector<double> history_values_;  // kSlots * history_ per particle
+  // Per particle, kSlots history slots: the contact's key (wall << 32 | feature, -1 = free), the
+  // step it was last seen in, and its history values. A slot not seen in the previous step has
+  // ended: it is reused (and zeroed) lazily, so ending contacts costs nothing.
+  std::vector<double> keys_, seen_;
+  std::vector<double> history_values_;
+  double step_ = 0;
   // Mesh candidate triangles per particle id and part, refreshed when the particle has moved
   // (in the part's body frame) more than skin / 2 since.
   struct Candidates {
@@ -61,8 +66,8 @@ class Walls {
   };
   std::vector<std::vector<Candidates>> candidates_;  // [part][particle id]
   std::vector<double> scratch_hist_;
-  std::vector<MeshContact> found_;
-  std::vector<WallContact>* out_ = nullptr;
+  std::vector<std::vector<WallContact>> thread_contacts_;
+  std::vector<std::vector<MeshContact>> thread_found_;
 };
 
 }  // namespace meltsim::solver::dem

@@ -1,0 +1,12 @@
+#pragma once
+// Private to postprocess: write VTK XML PolyData compressed (zlib, appended) and atomically.
+#include <vtkPolyData.h>
+
+#include <filesystem>
+
+namespace meltsim::postprocess::detail {
+
+// Writes beside the target, then renames; throws std::runtime_error naming the file.
+void write_polydata_atomically(const std::filesystem::path& file, vtkPolyData* poly);
+
+}  // namespace meltsim::postprocess::detail
