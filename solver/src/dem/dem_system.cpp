@@ -60,16 +60,8 @@ void DemSystem::remove_lost() {
 }
 
 void DemSystem::forces() {
-  const std::size_t n = p_.size();
-  const double gx = settings_.gravity.x(), gy = settings_.gravity.y(), gz = settings_.gravity.z();
-  double *fx = p_.fx.data(), *fy = p_.fy.data(), *fz = p_.fz.data(), *tx = p_.tx.data(), *ty = p_.ty.data(),
-         *tz = p_.tz.data();
-  const double* m = p_.mass.data();
-  for (std::size_t i = 0; i < n; ++i) {  // forces start from gravity, torques from zero
-    fx[i] = m[i] * gx, fy[i] = m[i] * gy, fz[i] = m[i] * gz;
-    tx[i] = 0, ty[i] = 0, tz[i] = 0;
-  }
-  double power = kernel_->pairs(p_, list_, settings_.particle_particle, settings_.dt);
+  const double g[3] = {settings_.gravity.x(), settings_.gravity.y(), settings_.gravity.z()};
+  double power = kernel_->pairs(p_, list_, settings_.particle_particle, settings_.dt, g);
   walls_.contacts(p_, contacts_);
   std::fill(loads_.begin(), loads_.end(), WallLoad{});
   kernel_->walls(p_, contacts_, settings_.particle_wall, settings_.dt, loads_);

@@ -32,25 +32,34 @@ class Kernel final : public ForceKernel {
     return std::string(Normal::name) + "/" + Tangential::name + "/" + Rolling::name;
   }
 
-  double pairs(Particles& p, NeighborList& list, const MaterialPair& m, double dt) override {
+  double pairs(Particles& p, NeighborList& list, const MaterialPair& m, double dt, const double gravity[3]) override {
     const std::size_t n = p.size();
     const int threads = n > kParallelMin ? omp_get_max_threads() : 1;
-    // Threads > 0 add into private buffers (a pair writes to both of its particles), reduced below.
+    // Threads > 0 add into private buffers (a pair writes to both of its particles), reduced at the end.
     buffers_.resize(std::size_t(threads > 1 ? threads - 1 : 0));
-    for (auto& b : buffers_) b.assign(6 * n, 0.0);
     double dissipated = 0;
-#pragma omp parallel reduction(+ : dissipated) if (n > kParallelMin)
+#pragma omp parallel reduction(+ : dissipated) num_threads(threads)
     {
       const int t = omp_get_thread_num();
       double* fx = p.fx.data();
       double *fy = p.fy.data(), *fz = p.fz.data(), *tx = p.tx.data(), *ty = p.ty.data(), *tz = p.tz.data();
       if (t > 0) {
-        double* b = buffers_[t - 1].data();
-        fx = b, fy = b + n, fz = b + 2 * n, tx = b + 3 * n, ty = b + 4 * n, tz = b + 5 * n;
+        auto& b = buffers_[t - 1];
+        b.assign(6 * n, 0.0);
+        fx = b.data(), fy = fx + n, fz = fx + 2 * n, tx = fx + 3 * n, ty = fx + 4 * n, tz = fx + 5 * n;
+      }
+      // Forces start from gravity, torques from zero (each thread its share, before any pair adds).
+      double *Fx = p.fx.data(), *Fy = p.fy.data(), *Fz = p.fz.data(), *Tx = p.tx.data(), *Ty = p.ty.data(),
+             *Tz = p.tz.data();
+#pragma omp for schedule(static)
+      for (std::size_t i = 0; i < n; ++i) {
+        const double mi = p.mass[i];
+        Fx[i] = mi * gravity[0], Fy[i] = mi * gravity[1], Fz[i] = mi * gravity[2];
+        Tx[i] = 0, Ty[i] = 0, Tz[i] = 0;
       }
       const double* x = p.x.data();
       const double *y = p.y.data(), *z = p.z.data(), *r = p.radius.data(), *ms = p.mass.data();
-#pragma omp for schedule(static, 64)
+#pragma omp for schedule(static)
       for (std::size_t i = 0; i < n; ++i) {
         // i's values stay in registers across its neighbours; its sums are written once
         const double xi = x[i], yi = y[i], zi = z[i], ri = r[i], mi = ms[i];
@@ -82,12 +91,16 @@ class Kernel final : public ForceKernel {
         }
         fx[i] += fxi, fy[i] += fyi, fz[i] += fzi, tx[i] += txi, ty[i] += tyi, tz[i] += tzi;
       }
-    }
-    for (const auto& b : buffers_)
-      for (std::size_t i = 0; i < n; ++i) {
-        p.fx[i] += b[i], p.fy[i] += b[n + i], p.fz[i] += b[2 * n + i];
-        p.tx[i] += b[3 * n + i], p.ty[i] += b[4 * n + i], p.tz[i] += b[5 * n + i];
+      // the implicit barrier above: every buffer is complete; reduce them, each thread its share
+      if (threads > 1) {
+#pragma omp for schedule(static)
+        for (std::size_t i = 0; i < n; ++i)
+          for (const auto& b : buffers_) {
+            Fx[i] += b[i], Fy[i] += b[n + i], Fz[i] += b[2 * n + i];
+            Tx[i] += b[3 * n + i], Ty[i] += b[4 * n + i], Tz[i] += b[5 * n + i];
+          }
       }
+    }
     return dissipated;
   }
 

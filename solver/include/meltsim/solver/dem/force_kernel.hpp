@@ -38,8 +38,9 @@ class ForceKernel {
   virtual ~ForceKernel() = default;
   virtual int history() const = 0;          // doubles of history per contact
   virtual std::string name() const = 0;     // "hertz/history/none"
-  // Adds particle-particle contact forces and torques to p.f*, p.t*; returns the dissipated power (W).
-  virtual double pairs(Particles& p, NeighborList& list, const MaterialPair& m, double dt) = 0;
+  // Sets p.f* to the weight (m g) and p.t* to zero, then adds the particle-particle contact forces
+  // and torques; returns the dissipated power (W). One parallel region for all of it.
+  virtual double pairs(Particles& p, NeighborList& list, const MaterialPair& m, double dt, const double gravity[3]) = 0;
   // Adds particle-wall forces; accumulates the reaction per wall into `loads` (sized by the caller).
   virtual void walls(Particles& p, const std::vector<WallContact>& contacts, const MaterialPair& m, double dt,
                      std::vector<WallLoad>& loads) = 0;
