@@ -151,15 +151,9 @@ GeometryModel build_apparatus(const ApparatusParams& p, const BuildOptions& opti
       const int fluid = make_fluid(p);
       occ::synchronize();
       gmsh::model::mesh::generate(3);
-      FluidDomain f;
-      f.boundary = gmsh_util::boundary_mesh({fluid}, "fluid domain");
-      const auto stats = gmsh_util::volume_mesh_stats({fluid});
-      f.mesh_volume = stats.volume;
-      f.tetrahedra = stats.tetrahedra;
-      f.nodes = stats.nodes;
-      f.analytic_volume = p.ring.grooves.active() ? 0.0 : analytic::apparatus_fluid_volume_smooth(p);
+      model.fluid = gmsh_util::fluid_domain(
+          {fluid}, p.ring.grooves.active() ? 0.0 : analytic::apparatus_fluid_volume_smooth(p));
       if (!options.fluid_msh.empty()) gmsh_util::write_msh(options.fluid_msh);
-      model.fluid = std::move(f);
     } catch (...) {
       gmsh_util::rethrow_gmsh("building the apparatus fluid domain");
     }

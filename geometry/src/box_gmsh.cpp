@@ -19,15 +19,8 @@ GeometryModel build_box(const BoxParams& p, const BuildOptions& options) {
     const double volume = p.size.prod();
     model.parts.push_back({"box", gmsh_util::boundary_mesh({box}, "box"), volume});
     if (options.fluid_domain) {
-      FluidDomain f;
-      f.boundary = model.parts.back().mesh;
-      const auto stats = gmsh_util::volume_mesh_stats({box});
-      f.mesh_volume = stats.volume;
-      f.tetrahedra = stats.tetrahedra;
-      f.nodes = stats.nodes;
-      f.analytic_volume = volume;
+      model.fluid = gmsh_util::fluid_domain({box}, volume);
       if (!options.fluid_msh.empty()) gmsh_util::write_msh(options.fluid_msh);
-      model.fluid = std::move(f);
     }
   } catch (...) {
     gmsh_util::rethrow_gmsh("building the box");

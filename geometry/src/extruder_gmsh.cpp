@@ -243,14 +243,7 @@ GeometryModel build_extruder(const ExtruderParams& p, const BuildOptions& option
     // Tetrahedra for the fluid only; its faces may be the screw's own, so keep the surfaces.
     gmsh::model::removeEntities({{3, barrel}, {3, screw}}, /*recursive=*/false);
     gmsh::model::mesh::generate(3);
-    FluidDomain f;
-    f.boundary = gmsh_util::boundary_mesh({fluid}, "fluid");
-    const auto stats = gmsh_util::volume_mesh_stats({fluid});
-    f.mesh_volume = stats.volume;
-    f.tetrahedra = stats.tetrahedra;
-    f.nodes = stats.nodes;
-    f.analytic_volume = analytic::screw_channel_volume(p);
-    model.fluid = std::move(f);
+    model.fluid = gmsh_util::fluid_domain({fluid}, analytic::screw_channel_volume(p));
     if (!options.fluid_msh.empty()) {
       step = "writing " + options.fluid_msh.string();
       tag_fluid(p, fluid);

@@ -159,6 +159,17 @@ VolumeMeshStats volume_mesh_stats(const std::vector<int>& volume_tags) {
   return s;
 }
 
+FluidDomain fluid_domain(const std::vector<int>& volume_tags, double analytic_volume) {
+  FluidDomain f;
+  f.boundary = boundary_mesh(volume_tags, "fluid domain");
+  const auto stats = volume_mesh_stats(volume_tags);
+  f.mesh_volume = stats.volume;
+  f.tetrahedra = stats.tetrahedra;
+  f.nodes = stats.nodes;
+  f.analytic_volume = analytic_volume;
+  return f;
+}
+
 void write_msh(const std::filesystem::path& file) {
   auto tmp = file;
   tmp += ".tmp.msh";  // gmsh picks the format from the extension

@@ -46,6 +46,9 @@ struct VolumeMeshStats {
 };
 VolumeMeshStats volume_mesh_stats(const std::vector<int>& volume_tags);
 
+// After mesh::generate(3): the fluid region's boundary, tetrahedra count and volume.
+FluidDomain fluid_domain(const std::vector<int>& volume_tags, double analytic_volume);
+
 // Writes the current mesh as MSH 4.1 atomically (temporary file, then rename).
 void write_msh(const std::filesystem::path& file);
 
