@@ -385,7 +385,16 @@ RunSummary Simulation::run(RunObserver& observer) {
   sum.particles_lost = dem_->lost();
   sum.particle_steps_per_s = particle_steps / std::max(sum.wall_time_s, 1e-9);
   for (double m : p.mass) sum.solid_mass_final_kg += m;
-  if (dem_->lost()) observer.warning(std::to_string(dem_->lost()) + " particles left the domain and were removed");
+  if (dem_->lost()) {
+    const auto& f = dem_->fastest_lost();
+    char buf[300];
+    std::snprintf(buf, sizeof buf,
+                  "%zu particles left the domain and were removed (%.3g g); the fastest, particle %u, at t = %.4g s "
+                  "from (%.1f, %.1f, %.1f) mm at %.3g m/s",
+                  dem_->lost(), dem_->lost_mass() * 1e3, f.id, f.time - time0_, f.position.x() * 1e3,
+                  f.position.y() * 1e3, f.position.z() * 1e3, f.speed);
+    observer.warning(buf);
+  }
   return sum;
 }
 

@@ -22,6 +22,8 @@ struct MaterialPair {
   double rolling = 0;        // rolling friction coefficient
   double char_velocity = 1;  // m/s, Hooke only
   bool limit_force = false;  // clamp the normal force at zero (no attraction near separation)
+  // Hertz damping per sqrt(sqrt(R* d) m*): gn = damp_n sqrt(a m*), gt = damp_t sqrt(a m*), a = sqrt(R* d)
+  double damp_n = 0, damp_t = 0;
 
   static MaterialPair between(double E1, double nu1, double E2, double nu2, double restitution, double friction,
                               double rolling, double char_velocity, bool limit_force) {
@@ -34,6 +36,9 @@ struct MaterialPair {
     m.rolling = rolling;
     m.char_velocity = char_velocity;
     m.limit_force = limit_force;
+    constexpr double k = 1.8257418583505538;  // 2 sqrt(5/6)
+    m.damp_n = -k * m.beta * std::sqrt(2 * m.youngs);
+    m.damp_t = -k * m.beta * std::sqrt(8 * m.shear);
     return m;
   }
 };
@@ -65,10 +70,9 @@ struct HertzNormal {
   static constexpr const char* name = "hertz";
   static NormalResult force(const MaterialPair& m, const ContactInput& c, ContactOutput& out) {
     const double a = std::sqrt(c.r_eff * c.overlap);
-    const double sn = 2 * m.youngs * a, st = 8 * m.shear * a;
-    constexpr double k = 1.8257418583505538;  // 2 sqrt(5/6)
-    const double gn = -k * m.beta * std::sqrt(sn * c.m_eff);
-    const double gt = -k * m.beta * std::sqrt(st * c.m_eff);
+    const double st = 8 * m.shear * a;
+    const double am = std::sqrt(a * c.m_eff);  // one root for both dampings
+    const double gn = m.damp_n * am, gt = m.damp_t * am;
     double fn = 4.0 / 3.0 * m.youngs * a * c.overlap - gn * c.vn;
     if (m.limit_force && fn < 0) fn = 0;
     out.fn = fn;
@@ -109,7 +113,7 @@ struct HistoryTangential {
       const double scale = before / after;
       s0 *= scale, s1 *= scale, s2 *= scale;
     }
-    const double spring = nr.kt * std::sqrt(s0 * s0 + s1 * s1 + s2 * s2);
+    const double spring = after > 0 ? nr.kt * before : 0.0;  // |s| after the rescale
     const double limit = m.friction * std::abs(nr.fn);
     if (spring > limit) {  // sliding: the spring is cut back to the Coulomb force, no damping
       const double r = spring > 0 ? limit / spring : 0.0;
