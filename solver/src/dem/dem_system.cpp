@@ -78,7 +78,7 @@ void DemSystem::step() {
   double work = 0;
 #pragma omp parallel for schedule(static) reduction(+ : work) if (n > kParallelMin)
   for (std::size_t i = 0; i < n; ++i) {
-    const double im = 1.0 / p_.mass[i], ii = 1.0 / p_.inertia(i);
+    const double im = p_.inv_mass[i], ii = p_.inv_inertia[i];
     p_.vx[i] += half * p_.fx[i] * im, p_.vy[i] += half * p_.fy[i] * im, p_.vz[i] += half * p_.fz[i] * im;
     p_.wx[i] += half * p_.tx[i] * ii, p_.wy[i] += half * p_.ty[i] * ii, p_.wz[i] += half * p_.tz[i] * ii;
     // the end-of-step velocity if the force stayed as it is (used for contact damping)
@@ -102,7 +102,7 @@ void DemSystem::step() {
   const std::size_t m = p_.size();
 #pragma omp parallel for schedule(static) if (m > kParallelMin)
   for (std::size_t i = 0; i < m; ++i) {
-    const double im = 1.0 / p_.mass[i], ii = 1.0 / p_.inertia(i);
+    const double im = p_.inv_mass[i], ii = p_.inv_inertia[i];
     p_.vx[i] += half * p_.fx[i] * im, p_.vy[i] += half * p_.fy[i] * im, p_.vz[i] += half * p_.fz[i] * im;
     p_.wx[i] += half * p_.tx[i] * ii, p_.wy[i] += half * p_.ty[i] * ii, p_.wz[i] += half * p_.tz[i] * ii;
   }

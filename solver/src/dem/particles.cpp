@@ -29,7 +29,7 @@ std::size_t compact(std::vector<T>& v, const std::vector<std::uint8_t>& remove, 
 
 std::vector<std::vector<double>*> Particles::doubles() {
   return {&x, &y, &z, &vx, &vy, &vz, &wx, &wy, &wz, &fx, &fy, &fz, &tx, &ty, &tz, &pvx, &pvy, &pvz, &pwx, &pwy, &pwz,
-          &radius, &mass};
+          &radius, &mass, &inv_mass, &inv_inertia};
 }
 
 void Particles::reserve(std::size_t n) {
@@ -43,10 +43,17 @@ std::size_t Particles::add(double px, double py, double pz, double r, double ux,
   vx.push_back(ux), vy.push_back(uy), vz.push_back(uz);
   for (auto* v : {&wx, &wy, &wz, &fx, &fy, &fz, &tx, &ty, &tz, &pwx, &pwy, &pwz}) v->push_back(0.0);
   pvx.push_back(ux), pvy.push_back(uy), pvz.push_back(uz);
-  radius.push_back(r);
-  mass.push_back(density * 4.0 / 3.0 * std::numbers::pi * r * r * r);
+  radius.push_back(0), mass.push_back(0), inv_mass.push_back(0), inv_inertia.push_back(0);
+  set_radius(size() - 1, r);
   id.push_back(next_id_++);
   return size() - 1;
+}
+
+void Particles::set_radius(std::size_t i, double r) {
+  radius[i] = r;
+  mass[i] = density * 4.0 / 3.0 * std::numbers::pi * r * r * r;
+  inv_mass[i] = 1.0 / mass[i];
+  inv_inertia[i] = 1.0 / inertia(i);
 }
 
 void Particles::clear_forces() {

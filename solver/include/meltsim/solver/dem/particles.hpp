@@ -19,6 +19,7 @@ struct Particles {
   std::vector<double> pvx, pvy, pvz, pwx, pwy, pwz;
   std::vector<double> radius;      // m
   std::vector<double> mass;        // kg
+  std::vector<double> inv_mass, inv_inertia;  // 1/m, 1/I: the integration multiplies, never divides
   std::vector<std::uint32_t> id;   // stable through re-sorting and removal
   double density = 0;              // kg/m^3, one material per scene
 
@@ -28,6 +29,8 @@ struct Particles {
   std::size_t add(double px, double py, double pz, double r, double ux = 0, double uy = 0, double uz = 0);
   void clear_forces();
   double inertia(std::size_t i) const { return 0.4 * mass[i] * radius[i] * radius[i]; }  // solid sphere
+  // After a radius change (melting): mass and its inverses from the radius.
+  void set_radius(std::size_t i, double r);
 
   // Per-particle arrays of other modules (`stride` values per particle) follow every reorder/removal.
   void attach(std::vector<double>* array, int stride = 1);
