@@ -244,14 +244,19 @@ json SchemaResolver::resolve_scalar(const json& s, const json& value, const std:
   if (has_type(types_of(s), "integer") && !has_type(types_of(s), "number") && v != std::floor(v))
     throw SceneError(path, "expected a whole number, got " + show(value));
   const std::string what = q ? std::string(units::describe(*q)) : has_type(types_of(s), "integer") ? "a whole number" : "a number";
+  // Bare numbers are SI: say so where that surprises (angles in radians, temperatures in kelvin).
+  const std::string hint = !value.is_number() || !q ? ""
+                           : *q == units::Quantity::angle ? " (a bare number is in radians: write \"" + show(value).substr(0, 12) + " deg\")"
+                           : *q == units::Quantity::temperature ? " (a bare number is in kelvin: write \"" + show(value).substr(0, 12) + " degC\")"
+                                                                : "";
   if (s.contains("minimum") && v < s["minimum"].get<double>())
-    throw SceneError(path, "expected " + what + " >= " + bound(s["minimum"], q) + ", got " + show(value));
+    throw SceneError(path, "expected " + what + " >= " + bound(s["minimum"], q) + ", got " + show(value) + hint);
   if (s.contains("exclusiveMinimum") && v <= s["exclusiveMinimum"].get<double>())
-    throw SceneError(path, "expected " + what + " > " + bound(s["exclusiveMinimum"], q) + ", got " + show(value));
+    throw SceneError(path, "expected " + what + " > " + bound(s["exclusiveMinimum"], q) + ", got " + show(value) + hint);
   if (s.contains("maximum") && v > s["maximum"].get<double>())
-    throw SceneError(path, "expected " + what + " <= " + bound(s["maximum"], q) + ", got " + show(value));
+    throw SceneError(path, "expected " + what + " <= " + bound(s["maximum"], q) + ", got " + show(value) + hint);
   if (s.contains("exclusiveMaximum") && v >= s["exclusiveMaximum"].get<double>())
-    throw SceneError(path, "expected " + what + " < " + bound(s["exclusiveMaximum"], q) + ", got " + show(value));
+    throw SceneError(path, "expected " + what + " < " + bound(s["exclusiveMaximum"], q) + ", got " + show(value) + hint);
   if (value.is_number_integer() && has_type(types_of(s), "integer")) return value;
   return v;
 }
