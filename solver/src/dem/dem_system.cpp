@@ -31,6 +31,7 @@ DemSystem::DemSystem(Particles particles, Walls walls, const DemSettings& settin
   p_.pvx = p_.vx, p_.pvy = p_.vy, p_.pvz = p_.vz, p_.pwx = p_.wx, p_.pwy = p_.wy, p_.pwz = p_.wz;
   remove_lost();
   list_.update(p_, true);
+  walls_.refresh(p_);
   forces();
 }
 
@@ -97,6 +98,7 @@ void DemSystem::step() {
   if (list_.stale(p_)) {
     remove_lost();
     list_.update(p_, true);
+    walls_.refresh(p_);
   }
   forces();
   const std::size_t m = p_.size();

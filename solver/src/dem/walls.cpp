@@ -43,6 +43,21 @@ void Walls::attach(Particles& p, int history_per_contact, double skin) {
   candidates_.assign(parts_.size(), std::vector<Candidates>(max_id + 1));
 }
 
+void Walls::refresh(const Particles& p) {
+  has_planes_ = has_meshes_ = false;
+  for (const auto& w : parts_) (w.is_plane() ? has_planes_ : has_meshes_) = true;
+  near_plane_.assign(p.size(), 0);
+  if (!has_planes_) return;
+  // Planes do not move: a particle farther than r + skin stays out of reach until the next rebuild
+  // (it moves at most skin / 2 before one).
+  for (std::size_t i = 0; i < p.size(); ++i)
+    for (const auto& w : parts_) {
+      if (!w.is_plane()) continue;
+      const double c = w.axis == 0 ? p.x[i] : w.axis == 1 ? p.y[i] : p.z[i];
+      if (w.sign * (c - w.position) < p.radius[i] + skin_) near_plane_[i] = 1;
+    }
+}
+
 void Walls::move(double dt, const std::vector<WallLoad>& loads) {
   for (std::size_t w = 0; w < parts_.size(); ++w) {
     const Vec3 load = w < loads.size() ? Vec3(loads[w].fx, loads[w].fy, loads[w].fz) : Vec3::Zero();
@@ -76,6 +91,7 @@ double* Walls::slot_for(std::size_t i, double key) {
 void Walls::contacts(const Particles& p, std::vector<WallContact>& out) {
   step_ += 1;
   const std::size_t n = p.size();
+  if (near_plane_.size() != n) refresh(p);
   const int threads = n > kParallelMin ? omp_get_max_threads() : 1;
   thread_contacts_.resize(threads);
   thread_found_.resize(threads);
@@ -88,10 +104,12 @@ void Walls::contacts(const Particles& p, std::vector<WallContact>& out) {
     mine.clear();
     const std::size_t lo = n * t / threads, hi = n * (t + 1) / threads;
     for (std::size_t i = lo; i < hi; ++i) {
+      if (!has_meshes_ && !near_plane_[i]) continue;
       const std::size_t first = mine.size();
       for (std::size_t w = 0; w < parts_.size(); ++w) {
         const WallPart& part = parts_[w];
         if (part.is_plane()) {
+          if (!near_plane_[i]) continue;
           const double c = part.axis == 0 ? p.x[i] : part.axis == 1 ? p.y[i] : p.z[i];
           const double overlap = p.radius[i] - part.sign * (c - part.position);
           if (overlap <= 0) continue;

@@ -41,6 +41,9 @@ class Walls {
   void attach(Particles& p, int history_per_contact, double skin);
   // Advances every moving part by dt; `loads` are last step's forces on the parts (servo input).
   void move(double dt, const std::vector<WallLoad>& loads);
+  // After every neighbour rebuild (particles renumbered, moved up to skin/2 since): marks the
+  // particles that can touch a plane before the next rebuild, so contacts() skips the others.
+  void refresh(const Particles& p);
   // This step's contacts, with pointers into the per-particle history.
   void contacts(const Particles& p, std::vector<WallContact>& out);
 
@@ -66,6 +69,8 @@ class Walls {
   };
   std::vector<std::vector<Candidates>> candidates_;  // [part][particle id]
   std::vector<double> scratch_hist_;
+  std::vector<std::uint8_t> near_plane_;  // per particle: within r + skin of a plane at the last refresh
+  bool has_planes_ = false, has_meshes_ = false;
   std::vector<std::vector<WallContact>> thread_contacts_;
   std::vector<std::vector<MeshContact>> thread_found_;
 };
