@@ -12,6 +12,9 @@ endif()
 
 option(MELTSIM_BUILD_TESTS "Build the test suite" ON)
 option(MELTSIM_BUILD_BENCH "Build the benchmarks" ON)
+# The solver's hot loops use this CPU's vector units (AVX2/AVX-512, FMA). Turn off to build a binary
+# for other machines (e.g. a cluster's login node compiling for different compute nodes).
+option(MELTSIM_NATIVE "Optimise the solver for the build machine's CPU (-march=native)" ON)
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(MeltsimDependencies)

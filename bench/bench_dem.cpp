@@ -47,6 +47,17 @@ Ours run_ours(const bench::DemBenchCase& c, int threads) {
   Ours o;
   o.rate = double(c.particles) * c.steps / secs;
   const auto& q = dem.particles();
+  if (std::getenv("BENCH_STATS")) {
+    const auto& L = dem.neighbors();
+    std::size_t contacts = 0;
+    for (std::size_t i = 0; i < q.size(); ++i)
+      for (auto k = L.start[i]; k < L.start[i + 1]; ++k) {
+        const auto j = L.j[k];
+        const double dx = q.x[i] - q.x[j], dy = q.y[i] - q.y[j], dz = q.z[i] - q.z[j];
+        if (dx * dx + dy * dy + dz * dz < (q.radius[i] + q.radius[j]) * (q.radius[i] + q.radius[j])) ++contacts;
+      }
+    std::printf("pairs %zu contacts %zu rebuilds %zu\n", L.pairs(), contacts, L.rebuilds());
+  }
   for (std::size_t i = 0; i < q.size(); ++i) {
     o.mean_z += q.z[i] / q.size();
     o.kinetic += 0.5 * q.mass[i] * (q.vx[i] * q.vx[i] + q.vy[i] * q.vy[i] + q.vz[i] * q.vz[i]);

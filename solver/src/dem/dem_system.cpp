@@ -4,6 +4,8 @@
 #include <cmath>
 #include <numbers>
 
+#include <omp.h>
+
 namespace meltsim::solver::dem {
 
 double rayleigh_time(double radius, double density, double E, double nu) {
@@ -27,12 +29,8 @@ DemSystem::DemSystem(Particles particles, Walls walls, const DemSettings& settin
       list_(settings.domain, default_skin(p_, settings.skin), kernel_->history()) {
   walls_.attach(p_, kernel_->history(), list_.skin());
   loads_.resize(walls_.size());
-  contacts_.reserve(p_.size() * 2);
   p_.pvx = p_.vx, p_.pvy = p_.vy, p_.pvz = p_.vz, p_.pwx = p_.wx, p_.pwy = p_.wy, p_.pwz = p_.wz;
-  remove_lost();
-  list_.update(p_, true);
-  walls_.refresh(p_);
-  forces();
+  advance(false);
 }
 
 double DemSystem::kinetic_energy() const {
@@ -60,56 +58,186 @@ void DemSystem::remove_lost() {
   if (n) lost_ += list_.remove(p_, flags_);
 }
 
-void DemSystem::forces() {
-  const double g[3] = {settings_.gravity.x(), settings_.gravity.y(), settings_.gravity.z()};
-  double power = kernel_->pairs(p_, list_, settings_.particle_particle, settings_.dt, g);
-  walls_.contacts(p_, contacts_);
-  std::fill(loads_.begin(), loads_.end(), WallLoad{});
-  kernel_->walls(p_, contacts_, settings_.particle_wall, settings_.dt, loads_);
-  for (const auto& l : loads_) power += l.dissipation;
-  dissipated_ += power * settings_.dt;
+void DemSystem::balance(int threads) {
+  // Cost of particle i: its pairs, more for those in contact now, and a share for the integration
+  // and the wall test; times the cost per unit each thread measured since the last balance (walls,
+  // cache effects and contact states differ between regions of a bed).
+  const std::size_t n = p_.size();
+  if (threads == 1) {
+    ranges_ = {0, n};
+    ghost_end_ = {n};
+    return;
+  }
+  const auto cost = [&](std::size_t i) {
+    double c = 2.0;
+    for (std::uint32_t k = list_.start[i]; k < list_.start[i + 1]; ++k) {
+      const std::size_t j = list_.j[k];
+      const double dx = p_.x[i] - p_.x[j], dy = p_.y[i] - p_.y[j], dz = p_.z[i] - p_.z[j];
+      const double rs = p_.radius[i] + p_.radius[j];
+      c += dx * dx + dy * dy + dz * dz < rs * rs ? 4.0 : 1.0;
+    }
+    return c;
+  };
+  const bool measured = ranges_.size() == std::size_t(threads) + 1 && ranges_.back() == n && threads > 1;
+  std::vector<double>& w = balance_weight_;
+  w.assign(n, 0.0);
+  double total = 0;
+  for (std::size_t i = 0; i < n; ++i) w[i] = cost(i);
+  if (measured) {
+    for (int t = 0; t < threads; ++t) {
+      double units = 0;
+      for (std::size_t i = ranges_[t]; i < ranges_[t + 1]; ++i) units += w[i];
+      const double per_unit = threads_[t].busy > 0 && units > 0 ? threads_[t].busy / units : 1.0;
+      for (std::size_t i = ranges_[t]; i < ranges_[t + 1]; ++i) w[i] *= per_unit;
+    }
+  }
+  for (auto& ts : threads_) ts.busy = 0;
+  for (std::size_t i = 0; i < n; ++i) total += w[i];
+  ranges_.assign(std::size_t(threads) + 1, n);
+  ranges_[0] = 0;
+  double sum = 0;
+  int t = 1;
+  for (std::size_t i = 0; i < n && t < threads; ++i) {
+    sum += w[i];
+    while (t < threads && sum >= total * t / threads) ranges_[t++] = i + 1;
+  }
+  // How far into the later ranges each thread's ghost forces reach (the half list is sorted).
+  ghost_end_.assign(std::size_t(threads), 0);
+  for (int t = 0; t < threads; ++t)
+    for (std::size_t i = ranges_[t]; i < ranges_[t + 1]; ++i)
+      if (list_.start[i + 1] > list_.start[i])
+        ghost_end_[t] = std::max<std::size_t>(ghost_end_[t], list_.j[list_.start[i + 1] - 1] + 1);
 }
 
-void DemSystem::step() {
+void DemSystem::advance(bool integrate) {
   const double dt = settings_.dt, half = 0.5 * dt;
-  const std::size_t n = p_.size();
-  double* x = p_.x.data();
-  double *y = p_.y.data(), *z = p_.z.data();
   const Vec3 g = settings_.gravity;
-  double work = 0;
-#pragma omp parallel for schedule(static) reduction(+ : work) if (n > kParallelMin)
-  for (std::size_t i = 0; i < n; ++i) {
-    const double im = p_.inv_mass[i], ii = p_.inv_inertia[i];
-    p_.vx[i] += half * p_.fx[i] * im, p_.vy[i] += half * p_.fy[i] * im, p_.vz[i] += half * p_.fz[i] * im;
-    p_.wx[i] += half * p_.tx[i] * ii, p_.wy[i] += half * p_.ty[i] * ii, p_.wz[i] += half * p_.tz[i] * ii;
-    // the end-of-step velocity if the force stayed as it is (used for contact damping)
-    p_.pvx[i] = p_.vx[i] + half * p_.fx[i] * im, p_.pvy[i] = p_.vy[i] + half * p_.fy[i] * im;
-    p_.pvz[i] = p_.vz[i] + half * p_.fz[i] * im;
-    p_.pwx[i] = p_.wx[i] + half * p_.tx[i] * ii, p_.pwy[i] = p_.wy[i] + half * p_.ty[i] * ii;
-    p_.pwz[i] = p_.wz[i] + half * p_.tz[i] * ii;
-    const double dx = dt * p_.vx[i], dy = dt * p_.vy[i], dz = dt * p_.vz[i];
-    x[i] += dx, y[i] += dy, z[i] += dz;
-    work += p_.mass[i] * (g.x() * dx + g.y() * dy + g.z() * dz);
+  const int threads = p_.size() > kParallelMin ? omp_get_max_threads() : 1;
+  if (threads_.size() != std::size_t(threads)) {
+    threads_.clear();
+    threads_.resize(threads);
+    ranges_.clear();
   }
-  gravity_work_ += work;
-  if (walls_moving_) walls_.move(dt, loads_);
-  // Lost particles are looked for when the list is rebuilt: between rebuilds none moves more than
-  // half a skin, and the domain has a margin.
-  if (list_.stale(p_)) {
-    remove_lost();
-    list_.update(p_, true);
-    walls_.refresh(p_);
+  for (auto& ts : threads_) ts.loads.resize(walls_.size());
+  bool rebuild = !integrate || !list_.built_for(p_);
+  if (ranges_.size() != std::size_t(threads) + 1 || ranges_.back() != p_.size()) {
+    if (rebuild) {  // no list for these particles yet: an even split until the rebuild below
+      ranges_.resize(std::size_t(threads) + 1);
+      for (int t = 0; t <= threads; ++t) ranges_[t] = p_.size() * t / threads;
+      ghost_end_.assign(std::size_t(threads), p_.size());
+    } else {
+      balance(threads);
+    }
   }
-  forces();
-  const std::size_t m = p_.size();
-#pragma omp parallel for schedule(static) if (m > kParallelMin)
-  for (std::size_t i = 0; i < m; ++i) {
-    const double im = p_.inv_mass[i], ii = p_.inv_inertia[i];
-    p_.vx[i] += half * p_.fx[i] * im, p_.vy[i] += half * p_.fy[i] * im, p_.vz[i] += half * p_.fz[i] * im;
-    p_.wx[i] += half * p_.tx[i] * ii, p_.wy[i] += half * p_.ty[i] * ii, p_.wz[i] += half * p_.tz[i] * ii;
+
+#pragma omp parallel num_threads(threads)
+  {
+    const int t = omp_get_thread_num();
+    ThreadState& ts = threads_[t];
+    if (integrate) {
+      // First half kick, drift, the predicted end-of-step velocity, and the forces reset to the
+      // weight (they have been used): one pass over the particle arrays.
+      const std::size_t lo = ranges_[t], hi = ranges_[t + 1];
+      double* __restrict x = p_.x.data();
+      double *__restrict y = p_.y.data(), *__restrict z = p_.z.data();
+      double *__restrict vx = p_.vx.data(), *__restrict vy = p_.vy.data(), *__restrict vz = p_.vz.data();
+      double *__restrict wx = p_.wx.data(), *__restrict wy = p_.wy.data(), *__restrict wz = p_.wz.data();
+      double *__restrict fx = p_.fx.data(), *__restrict fy = p_.fy.data(), *__restrict fz = p_.fz.data();
+      double *__restrict tx = p_.tx.data(), *__restrict ty = p_.ty.data(), *__restrict tz = p_.tz.data();
+      double *__restrict pvx = p_.pvx.data(), *__restrict pvy = p_.pvy.data(), *__restrict pvz = p_.pvz.data();
+      double *__restrict pwx = p_.pwx.data(), *__restrict pwy = p_.pwy.data(), *__restrict pwz = p_.pwz.data();
+      const double *__restrict im = p_.inv_mass.data(), *__restrict ii = p_.inv_inertia.data(),
+                                *__restrict ms = p_.mass.data();
+      double work = 0;
+#pragma omp simd reduction(+ : work)
+      for (std::size_t i = lo; i < hi; ++i) {
+        const double ax = half * fx[i] * im[i], ay = half * fy[i] * im[i], az = half * fz[i] * im[i];
+        const double bx = half * tx[i] * ii[i], by = half * ty[i] * ii[i], bz = half * tz[i] * ii[i];
+        vx[i] += ax, vy[i] += ay, vz[i] += az, wx[i] += bx, wy[i] += by, wz[i] += bz;
+        pvx[i] = vx[i] + ax, pvy[i] = vy[i] + ay, pvz[i] = vz[i] + az;
+        pwx[i] = wx[i] + bx, pwy[i] = wy[i] + by, pwz[i] = wz[i] + bz;
+        const double dx = dt * vx[i], dy = dt * vy[i], dz = dt * vz[i];
+        x[i] += dx, y[i] += dy, z[i] += dz;
+        work += ms[i] * (g.x() * dx + g.y() * dy + g.z() * dz);
+        fx[i] = ms[i] * g.x(), fy[i] = ms[i] * g.y(), fz[i] = ms[i] * g.z();
+        tx[i] = 0, ty[i] = 0, tz[i] = 0;
+      }
+      ts.work = work;
+      ts.worst = rebuild ? 0.0 : list_.max_displacement2(p_, lo, hi);
+    }
+#pragma omp barrier
+#pragma omp single
+    {
+      if (integrate) {
+        double worst = 0;
+        for (const auto& s : threads_) gravity_work_ += s.work, worst = std::max(worst, s.worst);
+        rebuild = rebuild || worst > list_.rebuild_limit2();
+        if (walls_moving_) walls_.move(dt, loads_);
+      }
+      if (rebuild) {
+        // Lost particles are looked for when the list is rebuilt: between rebuilds none moves more
+        // than half a skin, and the domain has a margin.
+        remove_lost();
+        list_.update(p_, true);
+        walls_.refresh(p_);
+        balance(threads);
+        if (!integrate) {  // the initial state: forces start from the weight
+          for (std::size_t i = 0; i < p_.size(); ++i) {
+            p_.fx[i] = p_.mass[i] * g.x(), p_.fy[i] = p_.mass[i] * g.y(), p_.fz[i] = p_.mass[i] * g.z();
+            p_.tx[i] = p_.ty[i] = p_.tz[i] = 0;
+          }
+        }
+      }
+      walls_.begin_step(p_, threads);
+      for (int k = 0; k + 1 < threads; ++k)
+        if (threads_[k].ghost.size() != 6 * p_.size()) threads_[k].ghost.assign(6 * p_.size(), 0.0);
+    }
+    // Forces: this thread's pairs and wall contacts, then the ghost parts other threads left for it.
+    const std::size_t n = p_.size(), lo = ranges_[t], hi = ranges_[t + 1];
+    const double busy_from = omp_get_wtime();
+    ts.power = kernel_->pairs(p_, list_, settings_.particle_particle, dt, lo, hi,
+                              t + 1 < threads ? ts.ghost.data() : nullptr);
+    walls_.contacts(p_, lo, hi, t, ts.contacts);
+    std::fill(ts.loads.begin(), ts.loads.end(), WallLoad{});
+    ts.power += kernel_->walls(p_, ts.contacts.data(), ts.contacts.size(), settings_.particle_wall, dt, ts.loads.data());
+    ts.busy += omp_get_wtime() - busy_from;
+#pragma omp barrier
+    for (int k = 0; k < t; ++k) {  // only the part of my range thread k's pairs reach
+      double* gh = threads_[k].ghost.data();
+      double* f[6] = {p_.fx.data(), p_.fy.data(), p_.fz.data(), p_.tx.data(), p_.ty.data(), p_.tz.data()};
+      const std::size_t end = std::min(hi, ghost_end_[k]);
+      for (int c = 0; c < 6; ++c)
+        for (std::size_t i = lo; i < end; ++i) f[c][i] += gh[c * n + i], gh[c * n + i] = 0;
+    }
+    if (integrate) {  // second half kick
+      double *__restrict vx = p_.vx.data(), *__restrict vy = p_.vy.data(), *__restrict vz = p_.vz.data();
+      double *__restrict wx = p_.wx.data(), *__restrict wy = p_.wy.data(), *__restrict wz = p_.wz.data();
+      const double *__restrict fx = p_.fx.data(), *__restrict fy = p_.fy.data(), *__restrict fz = p_.fz.data();
+      const double *__restrict tx = p_.tx.data(), *__restrict ty = p_.ty.data(), *__restrict tz = p_.tz.data();
+      const double *__restrict im = p_.inv_mass.data(), *__restrict ii = p_.inv_inertia.data();
+#pragma omp simd
+      for (std::size_t i = lo; i < hi; ++i) {
+        vx[i] += half * fx[i] * im[i], vy[i] += half * fy[i] * im[i], vz[i] += half * fz[i] * im[i];
+        wx[i] += half * tx[i] * ii[i], wy[i] += half * ty[i] * ii[i], wz[i] += half * tz[i] * ii[i];
+      }
+    }
   }
+
+  std::fill(loads_.begin(), loads_.end(), WallLoad{});
+  double power = 0;
+  for (const auto& ts : threads_) {
+    power += ts.power;
+    for (std::size_t w = 0; w < loads_.size(); ++w) {
+      loads_[w].fx += ts.loads[w].fx, loads_[w].fy += ts.loads[w].fy, loads_[w].fz += ts.loads[w].fz;
+      loads_[w].dissipation += ts.loads[w].dissipation;
+    }
+  }
+  if (!integrate) return;
+  dissipated_ += power * dt;
   time_ += dt;
   ++steps_;
 }
+
+void DemSystem::step() { advance(true); }
 
 }  // namespace meltsim::solver::dem

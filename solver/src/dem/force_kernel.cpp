@@ -1,7 +1,5 @@
 #include <meltsim/solver/dem/force_kernel.hpp>
 
-#include <omp.h>
-
 #include <stdexcept>
 
 namespace meltsim::solver::dem {
@@ -32,82 +30,66 @@ class Kernel final : public ForceKernel {
     return std::string(Normal::name) + "/" + Tangential::name + "/" + Rolling::name;
   }
 
-  double pairs(Particles& p, NeighborList& list, const MaterialPair& m, double dt, const double gravity[3]) override {
+  double pairs(Particles& p, NeighborList& list, const MaterialPair& m, double dt, std::size_t lo, std::size_t hi,
+               double* ghost) const override {
     const std::size_t n = p.size();
-    const int threads = n > kParallelMin ? omp_get_max_threads() : 1;
-    // Threads > 0 add into private buffers (a pair writes to both of its particles), reduced at the end.
-    buffers_.resize(std::size_t(threads > 1 ? threads - 1 : 0));
+    double* const fx = p.fx.data();
+    double *const fy = p.fy.data(), *const fz = p.fz.data(), *const tx = p.tx.data(), *const ty = p.ty.data(),
+                  *const tz = p.tz.data();
+    // The j part of a pair goes to p.f* if j is in this thread's range, else to the ghost arrays.
+    double* const gfx = ghost ? ghost : fx;
+    double *const gfy = ghost ? ghost + n : fy, *const gfz = ghost ? ghost + 2 * n : fz;
+    double *const gtx = ghost ? ghost + 3 * n : tx, *const gty = ghost ? ghost + 4 * n : ty;
+    double* const gtz = ghost ? ghost + 5 * n : tz;
+    const double* x = p.x.data();
+    const double *y = p.y.data(), *z = p.z.data(), *r = p.radius.data(), *ms = p.mass.data();
+    const double *pvx = p.pvx.data(), *pvy = p.pvy.data(), *pvz = p.pvz.data();
+    const double *pwx = p.pwx.data(), *pwy = p.pwy.data(), *pwz = p.pwz.data();
+    const std::uint32_t* start = list.start.data();
+    const std::uint32_t* js = list.j.data();
+    double* hist = list.history.data();
     double dissipated = 0;
-#pragma omp parallel reduction(+ : dissipated) num_threads(threads)
-    {
-      const int t = omp_get_thread_num();
-      double* fx = p.fx.data();
-      double *fy = p.fy.data(), *fz = p.fz.data(), *tx = p.tx.data(), *ty = p.ty.data(), *tz = p.tz.data();
-      if (t > 0) {
-        auto& b = buffers_[t - 1];
-        b.assign(6 * n, 0.0);
-        fx = b.data(), fy = fx + n, fz = fx + 2 * n, tx = fx + 3 * n, ty = fx + 4 * n, tz = fx + 5 * n;
-      }
-      // Forces start from gravity, torques from zero (each thread its share, before any pair adds).
-      double *Fx = p.fx.data(), *Fy = p.fy.data(), *Fz = p.fz.data(), *Tx = p.tx.data(), *Ty = p.ty.data(),
-             *Tz = p.tz.data();
-#pragma omp for schedule(static)
-      for (std::size_t i = 0; i < n; ++i) {
-        const double mi = p.mass[i];
-        Fx[i] = mi * gravity[0], Fy[i] = mi * gravity[1], Fz[i] = mi * gravity[2];
-        Tx[i] = 0, Ty[i] = 0, Tz[i] = 0;
-      }
-      const double* x = p.x.data();
-      const double *y = p.y.data(), *z = p.z.data(), *r = p.radius.data(), *ms = p.mass.data();
-#pragma omp for schedule(static)
-      for (std::size_t i = 0; i < n; ++i) {
-        // i's values stay in registers across its neighbours; its sums are written once
-        const double xi = x[i], yi = y[i], zi = z[i], ri = r[i], mi = ms[i];
-        const double vxi = p.pvx[i], vyi = p.pvy[i], vzi = p.pvz[i], wxi = p.pwx[i], wyi = p.pwy[i], wzi = p.pwz[i];
-        double fxi = 0, fyi = 0, fzi = 0, txi = 0, tyi = 0, tzi = 0;
-        for (std::uint32_t k = list.start[i]; k < list.start[i + 1]; ++k) {
-          const std::size_t jj = list.j[k];
-          double* h = I::history ? &list.history[std::size_t(k) * I::history] : nullptr;
-          const double dx = xi - x[jj], dy = yi - y[jj], dz = zi - z[jj];
-          const double rs = ri + r[jj];
-          const double d2 = dx * dx + dy * dy + dz * dz;
-          if (d2 >= rs * rs) {
-            for (int s = 0; s < I::history; ++s) h[s] = 0;  // contact ended: forget its history
-            continue;
-          }
-          const double d = std::sqrt(d2), inv = 1.0 / d;
-          const double nx = dx * inv, ny = dy * inv, nz = dz * inv;
-          ContactOutput out;
-          contact<I>(m, nx, ny, nz, rs - d, ri * r[jj] / rs, mi * ms[jj] / (mi + ms[jj]), ri, r[jj], vxi - p.pvx[jj],
-                     vyi - p.pvy[jj], vzi - p.pvz[jj], wxi, wyi, wzi, p.pwx[jj], p.pwy[jj], p.pwz[jj], dt, h, out);
-          const double Fx = out.fn * nx + out.ftx, Fy = out.fn * ny + out.fty, Fz = out.fn * nz + out.ftz;
-          fxi += Fx, fyi += Fy, fzi += Fz;
-          fx[jj] -= Fx, fy[jj] -= Fy, fz[jj] -= Fz;
-          // torque = lever x F_t, the lever -r_i n on i and +r_j n on j (F_t reversed): both -r (n x F_t)
-          const double cx = ny * out.ftz - nz * out.fty, cy = nz * out.ftx - nx * out.ftz, cz = nx * out.fty - ny * out.ftx;
-          txi += -ri * cx + out.trx, tyi += -ri * cy + out.try_, tzi += -ri * cz + out.trz;
-          tx[jj] += -r[jj] * cx - out.trx, ty[jj] += -r[jj] * cy - out.try_, tz[jj] += -r[jj] * cz - out.trz;
-          dissipated += out.dissipation;
+    for (std::size_t i = lo; i < hi; ++i) {
+      // i's values stay in registers across its neighbours; its sums are written once
+      const double xi = x[i], yi = y[i], zi = z[i], ri = r[i], mi = ms[i];
+      const double vxi = pvx[i], vyi = pvy[i], vzi = pvz[i], wxi = pwx[i], wyi = pwy[i], wzi = pwz[i];
+      double fxi = 0, fyi = 0, fzi = 0, txi = 0, tyi = 0, tzi = 0;
+      for (std::uint32_t k = start[i]; k < start[i + 1]; ++k) {
+        const std::size_t jj = js[k];
+        double* h = I::history ? hist + std::size_t(k) * I::history : nullptr;
+        const double dx = xi - x[jj], dy = yi - y[jj], dz = zi - z[jj];
+        const double rj = r[jj], rs = ri + rj;
+        const double d2 = dx * dx + dy * dy + dz * dz;
+        if (d2 >= rs * rs) {
+          for (int s = 0; s < I::history; ++s) h[s] = 0;  // contact ended: forget its history
+          continue;
         }
-        fx[i] += fxi, fy[i] += fyi, fz[i] += fzi, tx[i] += txi, ty[i] += tyi, tz[i] += tzi;
+        const double d = std::sqrt(d2), inv = 1.0 / d, mj = ms[jj];
+        const double nx = dx * inv, ny = dy * inv, nz = dz * inv;
+        ContactOutput out;
+        contact<I>(m, nx, ny, nz, rs - d, ri * rj / rs, mi * mj / (mi + mj), ri, rj, vxi - pvx[jj], vyi - pvy[jj],
+                   vzi - pvz[jj], wxi, wyi, wzi, pwx[jj], pwy[jj], pwz[jj], dt, h, out);
+        const double Fx = out.fn * nx + out.ftx, Fy = out.fn * ny + out.fty, Fz = out.fn * nz + out.ftz;
+        fxi += Fx, fyi += Fy, fzi += Fz;
+        // torque = lever x F_t, the lever -r_i n on i and +r_j n on j (F_t reversed): both -r (n x F_t)
+        const double cx = ny * out.ftz - nz * out.fty, cy = nz * out.ftx - nx * out.ftz, cz = nx * out.fty - ny * out.ftx;
+        txi += -ri * cx + out.trx, tyi += -ri * cy + out.try_, tzi += -ri * cz + out.trz;
+        const bool mine = jj < hi;
+        (mine ? fx : gfx)[jj] -= Fx, (mine ? fy : gfy)[jj] -= Fy, (mine ? fz : gfz)[jj] -= Fz;
+        (mine ? tx : gtx)[jj] += -rj * cx - out.trx, (mine ? ty : gty)[jj] += -rj * cy - out.try_;
+        (mine ? tz : gtz)[jj] += -rj * cz - out.trz;
+        dissipated += out.dissipation;
       }
-      // the implicit barrier above: every buffer is complete; reduce them, each thread its share
-      if (threads > 1) {
-#pragma omp for schedule(static)
-        for (std::size_t i = 0; i < n; ++i)
-          for (const auto& b : buffers_) {
-            Fx[i] += b[i], Fy[i] += b[n + i], Fz[i] += b[2 * n + i];
-            Tx[i] += b[3 * n + i], Ty[i] += b[4 * n + i], Tz[i] += b[5 * n + i];
-          }
-      }
+      fx[i] += fxi, fy[i] += fyi, fz[i] += fzi, tx[i] += txi, ty[i] += tyi, tz[i] += tzi;
     }
     return dissipated;
   }
 
-  void walls(Particles& p, const std::vector<WallContact>& contacts, const MaterialPair& m, double dt,
-             std::vector<WallLoad>& loads) override {
-    // Few particles touch walls; one thread keeps the per-particle sums free of races.
-    for (const auto& w : contacts) {
+  double walls(Particles& p, const WallContact* contacts, std::size_t count, const MaterialPair& m, double dt,
+               WallLoad* loads) const override {
+    double dissipated = 0;
+    for (std::size_t k = 0; k < count; ++k) {
+      const WallContact& w = contacts[k];
       const std::size_t i = w.particle;
       ContactOutput out;
       contact<I>(m, w.nx, w.ny, w.nz, w.overlap, p.radius[i], p.mass[i], p.radius[i], 0.0, p.pvx[i] - w.vx,
@@ -121,11 +103,11 @@ class Kernel final : public ForceKernel {
       WallLoad& load = loads[w.wall];
       load.fx -= Fx, load.fy -= Fy, load.fz -= Fz;
       load.dissipation += out.dissipation;
+      dissipated += out.dissipation;
     }
+    return dissipated;
   }
 
- private:
-  std::vector<std::vector<double>> buffers_;
 };
 
 template <class N, class T>

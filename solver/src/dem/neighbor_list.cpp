@@ -17,19 +17,21 @@ int NeighborList::cell_of(double x, double y, double z) const {
   return (idx(z, domain_.lo.z(), nz_) * ny_ + idx(y, domain_.lo.y(), ny_)) * nx_ + idx(x, domain_.lo.x(), nx_);
 }
 
-bool NeighborList::needs_rebuild(const Particles& p) const {
-  if (x0_.size() != p.size()) return true;
-  const double limit = 0.25 * skin_ * skin_;  // (skin / 2)^2
-  const std::size_t n = p.size();
+double NeighborList::max_displacement2(const Particles& p, std::size_t lo, std::size_t hi) const {
   const double *x = p.x.data(), *y = p.y.data(), *z = p.z.data();
   const double *x0 = x0_.data(), *y0 = y0_.data(), *z0 = z0_.data();
   double worst = 0;  // a max over all particles vectorises; an early exit would not
 #pragma omp simd reduction(max : worst)
-  for (std::size_t i = 0; i < n; ++i) {
+  for (std::size_t i = lo; i < hi; ++i) {
     const double dx = x[i] - x0[i], dy = y[i] - y0[i], dz = z[i] - z0[i];
     worst = std::max(worst, dx * dx + dy * dy + dz * dz);
   }
-  return worst > limit;
+  return worst;
+}
+
+bool NeighborList::needs_rebuild(const Particles& p) const {
+  if (!built_for(p)) return true;
+  return max_displacement2(p, 0, p.size()) > rebuild_limit2();
 }
 
 bool NeighborList::update(Particles& p, bool force) {

@@ -3,8 +3,6 @@
 #include <algorithm>
 #include <cmath>
 
-#include <omp.h>
-
 namespace meltsim::solver::dem {
 
 std::size_t Walls::add_plane(const std::string& name, int axis, double position, int sign, double temperature) {
@@ -88,53 +86,44 @@ double* Walls::slot_for(std::size_t i, double key) {
   return hist + free * stride;
 }
 
-void Walls::contacts(const Particles& p, std::vector<WallContact>& out) {
+void Walls::begin_step(const Particles& p, int threads) {
   step_ += 1;
-  const std::size_t n = p.size();
-  if (near_plane_.size() != n) refresh(p);
-  const int threads = n > kParallelMin ? omp_get_max_threads() : 1;
-  thread_contacts_.resize(threads);
+  if (near_plane_.size() != p.size()) refresh(p);
   thread_found_.resize(threads);
-  // Each thread finds the contacts of a contiguous range of particles (so the merged list stays in
-  // particle order, the same for any thread count) and assigns their history slots.
-#pragma omp parallel num_threads(threads)
-  {
-    const int t = omp_get_thread_num();
-    auto& mine = thread_contacts_[t];
-    mine.clear();
-    const std::size_t lo = n * t / threads, hi = n * (t + 1) / threads;
-    for (std::size_t i = lo; i < hi; ++i) {
-      if (!has_meshes_ && !near_plane_[i]) continue;
-      const std::size_t first = mine.size();
-      for (std::size_t w = 0; w < parts_.size(); ++w) {
-        const WallPart& part = parts_[w];
-        if (part.is_plane()) {
-          if (!near_plane_[i]) continue;
-          const double c = part.axis == 0 ? p.x[i] : part.axis == 1 ? p.y[i] : p.z[i];
-          const double overlap = p.radius[i] - part.sign * (c - part.position);
-          if (overlap <= 0) continue;
-          double nrm[3] = {0, 0, 0};
-          nrm[part.axis] = part.sign;
-          mine.push_back({std::uint32_t(i), std::uint32_t(w), 0, nrm[0], nrm[1], nrm[2], overlap, 0, 0, 0, 0, 0, 0, nullptr});
-        } else {
-          mesh_contacts(w, p, i, mine, thread_found_[t]);
-        }
+  thread_scratch_.resize(threads);
+  for (auto& s : thread_scratch_) s.assign(std::max(history_, 1), 0.0);
+}
+
+void Walls::contacts(const Particles& p, std::size_t lo, std::size_t hi, int thread, std::vector<WallContact>& out) {
+  out.clear();
+  for (std::size_t i = lo; i < hi; ++i) {
+    if (!has_meshes_ && !near_plane_[i]) continue;
+    const std::size_t first = out.size();
+    for (std::size_t w = 0; w < parts_.size(); ++w) {
+      const WallPart& part = parts_[w];
+      if (part.is_plane()) {
+        if (!near_plane_[i]) continue;
+        const double c = part.axis == 0 ? p.x[i] : part.axis == 1 ? p.y[i] : p.z[i];
+        const double overlap = p.radius[i] - part.sign * (c - part.position);
+        if (overlap <= 0) continue;
+        double nrm[3] = {0, 0, 0};
+        nrm[part.axis] = part.sign;
+        out.push_back({std::uint32_t(i), std::uint32_t(w), 0, nrm[0], nrm[1], nrm[2], overlap, 0, 0, 0, 0, 0, 0, nullptr});
+      } else {
+        mesh_contacts(w, p, i, out, thread_found_[thread]);
       }
-      for (std::size_t k = first; k < mine.size(); ++k) {
-        WallContact& c = mine[k];
-        // keyed by wall and feature (the triangle of a mesh); exact in a double below 2^53
-        c.history = slot_for(i, double(c.wall) * 4294967296.0 + double(c.feature));
+    }
+    for (std::size_t k = first; k < out.size(); ++k) {
+      WallContact& c = out[k];
+      // keyed by wall and feature (the triangle of a mesh); exact in a double below 2^53
+      c.history = slot_for(i, double(c.wall) * 4294967296.0 + double(c.feature));
+      if (!c.history) {  // more simultaneous wall contacts than slots: this one keeps no history
+        auto& scratch = thread_scratch_[thread];
+        std::fill(scratch.begin(), scratch.end(), 0.0);
+        c.history = scratch.data();
       }
     }
   }
-  out.clear();
-  for (const auto& v : thread_contacts_) out.insert(out.end(), v.begin(), v.end());
-  const int stride = std::max(history_, 1);
-  for (auto& c : out)
-    if (!c.history) {
-      scratch_hist_.assign(stride, 0.0);
-      c.history = scratch_hist_.data();
-    }
 }
 
 void Walls::mesh_contacts(std::size_t w, const Particles& p, std::size_t i, std::vector<WallContact>& out,

@@ -53,16 +53,30 @@ class DemSystem {
   double gravity_work() const { return gravity_work_; } // J, by gravity so far (energy book)
 
  private:
-  void forces();
+  // One step (or, with integrate = false, only the forces of the current state) in one parallel
+  // region: each thread owns a contiguous range of particles, balanced by neighbour count.
+  void advance(bool integrate);
   void remove_lost();
+  void balance(int threads);
+
+  struct ThreadState {  // what one thread accumulates in a step; padded against false sharing
+    alignas(64) double worst = 0, work = 0, power = 0;
+    double busy = 0;  // s in the force loops since the last balance
+    std::vector<WallContact> contacts;
+    std::vector<WallLoad> loads;
+    std::vector<double> ghost;  // 6 n: forces on particles of later threads' ranges
+  };
 
   Particles p_;
   Walls walls_;
   DemSettings settings_;
   std::unique_ptr<ForceKernel> kernel_;
   NeighborList list_;
-  std::vector<WallContact> contacts_;
   std::vector<WallLoad> loads_;
+  std::vector<ThreadState> threads_;
+  std::vector<std::size_t> ranges_;     // thread t owns particles [ranges_[t], ranges_[t + 1])
+  std::vector<std::size_t> ghost_end_;  // thread t's pairs reach particles below ghost_end_[t]
+  std::vector<double> balance_weight_;
   std::vector<std::uint8_t> flags_;
   bool walls_moving_ = true;
   double time_ = 0;

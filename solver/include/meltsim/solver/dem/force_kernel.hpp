@@ -38,12 +38,15 @@ class ForceKernel {
   virtual ~ForceKernel() = default;
   virtual int history() const = 0;          // doubles of history per contact
   virtual std::string name() const = 0;     // "hertz/history/none"
-  // Sets p.f* to the weight (m g) and p.t* to zero, then adds the particle-particle contact forces
-  // and torques; returns the dissipated power (W). One parallel region for all of it.
-  virtual double pairs(Particles& p, NeighborList& list, const MaterialPair& m, double dt, const double gravity[3]) = 0;
-  // Adds particle-wall forces; accumulates the reaction per wall into `loads` (sized by the caller).
-  virtual void walls(Particles& p, const std::vector<WallContact>& contacts, const MaterialPair& m, double dt,
-                     std::vector<WallLoad>& loads) = 0;
+  // Called by each thread of a parallel region for its range [lo, hi) of particles: adds the forces
+  // and torques of the pairs (i in [lo, hi), j > i) of the half list. Pairs with j >= hi (another
+  // thread's range) add their j part into `ghost` (6 arrays of p.size(): fx fy fz tx ty tz) instead;
+  // null when no j can be out of range (the last thread). Returns the dissipated power (W).
+  virtual double pairs(Particles& p, NeighborList& list, const MaterialPair& m, double dt, std::size_t lo, std::size_t hi, double* ghost) const = 0;
+  // Adds the forces of `count` particle-wall contacts (all of particles this thread owns) and the
+  // reactions into `loads` (one per wall part). Returns the dissipated power (W).
+  virtual double walls(Particles& p, const WallContact* contacts, std::size_t count, const MaterialPair& m,
+                       double dt, WallLoad* loads) const = 0;
 };
 
 // Throws std::invalid_argument naming the valid choices for an unknown model name.

@@ -21,6 +21,11 @@ class NeighborList {
   bool update(Particles& p, bool force = false);
   // True when a particle has moved more than skin / 2 since the last build (or the count changed).
   bool stale(const Particles& p) const { return needs_rebuild(p); }
+  // The same test split over threads: the largest squared displacement of particles [lo, hi) since
+  // the last build, against (skin / 2)^2; and whether the list was built for this particle count.
+  double max_displacement2(const Particles& p, std::size_t lo, std::size_t hi) const;
+  double rebuild_limit2() const { return 0.25 * skin_ * skin_; }
+  bool built_for(const Particles& p) const { return x0_.size() == p.size(); }
   // Removes the flagged particles, keeping the contact history of the others for the next update.
   std::size_t remove(Particles& p, const std::vector<std::uint8_t>& flags);
 

@@ -44,8 +44,11 @@ class Walls {
   // After every neighbour rebuild (particles renumbered, moved up to skin/2 since): marks the
   // particles that can touch a plane before the next rebuild, so contacts() skips the others.
   void refresh(const Particles& p);
-  // This step's contacts, with pointers into the per-particle history.
-  void contacts(const Particles& p, std::vector<WallContact>& out);
+  // Once per step, before the contacts() calls: a new step for the history slots, `threads` callers.
+  void begin_step(const Particles& p, int threads);
+  // This step's contacts of particles [lo, hi), in particle order, with pointers into the
+  // per-particle history. Called by thread `thread` of a parallel region for its own range.
+  void contacts(const Particles& p, std::size_t lo, std::size_t hi, int thread, std::vector<WallContact>& out);
 
  private:
   double* slot_for(std::size_t particle, double key);
@@ -68,11 +71,10 @@ class Walls {
     std::vector<std::uint32_t> triangles;
   };
   std::vector<std::vector<Candidates>> candidates_;  // [part][particle id]
-  std::vector<double> scratch_hist_;
   std::vector<std::uint8_t> near_plane_;  // per particle: within r + skin of a plane at the last refresh
   bool has_planes_ = false, has_meshes_ = false;
-  std::vector<std::vector<WallContact>> thread_contacts_;
   std::vector<std::vector<MeshContact>> thread_found_;
+  std::vector<std::vector<double>> thread_scratch_;  // history of a contact that found no free slot
 };
 
 }  // namespace meltsim::solver::dem
