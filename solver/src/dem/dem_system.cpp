@@ -25,10 +25,11 @@ DemSystem::DemSystem(Particles particles, Walls walls, const DemSettings& settin
     : p_(std::move(particles)),
       walls_(std::move(walls)),
       settings_(settings),
-      kernel_(make_force_kernel(settings.normal, settings.tangential, settings.rolling)),
+      kernel_(make_force_kernel(settings.normal, settings.tangential, settings.rolling, settings.heat.on())),
       list_(settings.domain, default_skin(p_, settings.skin), kernel_->history()) {
   walls_.attach(p_, kernel_->history(), list_.skin());
   loads_.resize(walls_.size());
+  for (std::size_t w = 0; w < walls_.size(); ++w) wall_temperature_.push_back(walls_.part(w).temperature);
   p_.pvx = p_.vx, p_.pvy = p_.vy, p_.pvz = p_.vz, p_.pwx = p_.wx, p_.pwy = p_.wy, p_.pwz = p_.wz;
   advance(false);
 }
@@ -190,23 +191,25 @@ void DemSystem::advance(bool integrate) {
       }
       walls_.begin_step(p_, threads);
       for (int k = 0; k + 1 < threads; ++k)
-        if (threads_[k].ghost.size() != 6 * p_.size()) threads_[k].ghost.assign(6 * p_.size(), 0.0);
+        if (threads_[k].ghost.size() != 7 * p_.size()) threads_[k].ghost.assign(7 * p_.size(), 0.0);
     }
     // Forces: this thread's pairs and wall contacts, then the ghost parts other threads left for it.
     const std::size_t n = p_.size(), lo = ranges_[t], hi = ranges_[t + 1];
     const double busy_from = omp_get_wtime();
-    ts.power = kernel_->pairs(p_, list_, settings_.particle_particle, dt, lo, hi,
+    ts.power = kernel_->pairs(p_, list_, settings_.particle_particle, settings_.heat, dt, lo, hi,
                               t + 1 < threads ? ts.ghost.data() : nullptr);
     walls_.contacts(p_, lo, hi, t, ts.contacts);
     std::fill(ts.loads.begin(), ts.loads.end(), WallLoad{});
-    ts.power += kernel_->walls(p_, ts.contacts.data(), ts.contacts.size(), settings_.particle_wall, dt, ts.loads.data());
+    ts.power += kernel_->walls(p_, ts.contacts.data(), ts.contacts.size(), settings_.particle_wall, settings_.heat,
+                               wall_temperature_.data(), dt, ts.loads.data());
     ts.busy += omp_get_wtime() - busy_from;
 #pragma omp barrier
     for (int k = 0; k < t; ++k) {  // only the part of my range thread k's pairs reach
       double* gh = threads_[k].ghost.data();
-      double* f[6] = {p_.fx.data(), p_.fy.data(), p_.fz.data(), p_.tx.data(), p_.ty.data(), p_.tz.data()};
+      double* f[7] = {p_.fx.data(), p_.fy.data(), p_.fz.data(), p_.tx.data(),
+                      p_.ty.data(), p_.tz.data(), p_.heat.data()};
       const std::size_t end = std::min(hi, ghost_end_[k]);
-      for (int c = 0; c < 6; ++c)
+      for (int c = 0; c < (kernel_->heat() ? 7 : 6); ++c)
         for (std::size_t i = lo; i < end; ++i) f[c][i] += gh[c * n + i], gh[c * n + i] = 0;
     }
     if (integrate) {  // second half kick
@@ -224,16 +227,19 @@ void DemSystem::advance(bool integrate) {
   }
 
   std::fill(loads_.begin(), loads_.end(), WallLoad{});
-  double power = 0;
+  ContactPower power;
   for (const auto& ts : threads_) {
     power += ts.power;
     for (std::size_t w = 0; w < loads_.size(); ++w) {
       loads_[w].fx += ts.loads[w].fx, loads_[w].fy += ts.loads[w].fy, loads_[w].fz += ts.loads[w].fz;
-      loads_[w].dissipation += ts.loads[w].dissipation;
+      loads_[w].dissipation += ts.loads[w].dissipation, loads_[w].heat += ts.loads[w].heat;
     }
   }
   if (!integrate) return;
-  dissipated_ += power * dt;
+  dissipated_ += power.dissipated * dt;
+  heat_walls_ += power.wall_conduction * dt;
+  friction_particles_ += power.friction_particles * dt;
+  friction_walls_ += power.friction_walls * dt;
   time_ += dt;
   ++steps_;
 }

@@ -20,18 +20,19 @@ inline void contact(const MaterialPair& m, double nx, double ny, double nz, doub
   I::compute(m, c, h, out);
 }
 
-template <class Normal, class Tangential, class Rolling>
+template <class Normal, class Tangential, class Rolling, bool Heat>
 class Kernel final : public ForceKernel {
   using I = Interaction<Normal, Tangential, Rolling>;
 
  public:
   int history() const override { return I::history; }
+  bool heat() const override { return Heat; }
   std::string name() const override {
-    return std::string(Normal::name) + "/" + Tangential::name + "/" + Rolling::name;
+    return std::string(Normal::name) + "/" + Tangential::name + "/" + Rolling::name + (Heat ? "/heat" : "");
   }
 
-  double pairs(Particles& p, NeighborList& list, const MaterialPair& m, double dt, std::size_t lo, std::size_t hi,
-               double* ghost) const override {
+  ContactPower pairs(Particles& p, NeighborList& list, const MaterialPair& m, const ContactHeat& heat, double dt,
+                     std::size_t lo, std::size_t hi, double* ghost) const override {
     const std::size_t n = p.size();
     double* const fx = p.fx.data();
     double *const fy = p.fy.data(), *const fz = p.fz.data(), *const tx = p.tx.data(), *const ty = p.ty.data(),
@@ -41,6 +42,9 @@ class Kernel final : public ForceKernel {
     double *const gfy = ghost ? ghost + n : fy, *const gfz = ghost ? ghost + 2 * n : fz;
     double *const gtx = ghost ? ghost + 3 * n : tx, *const gty = ghost ? ghost + 4 * n : ty;
     double* const gtz = ghost ? ghost + 5 * n : tz;
+    double* const q = p.heat.data();
+    double* const gq = ghost ? ghost + 6 * n : q;
+    const double* temp = p.temperature.data();
     const double* x = p.x.data();
     const double *y = p.y.data(), *z = p.z.data(), *r = p.radius.data(), *ms = p.mass.data();
     const double *pvx = p.pvx.data(), *pvy = p.pvy.data(), *pvz = p.pvz.data();
@@ -53,7 +57,8 @@ class Kernel final : public ForceKernel {
       // i's values stay in registers across its neighbours; its sums are written once
       const double xi = x[i], yi = y[i], zi = z[i], ri = r[i], mi = ms[i];
       const double vxi = pvx[i], vyi = pvy[i], vzi = pvz[i], wxi = pwx[i], wyi = pwy[i], wzi = pwz[i];
-      double fxi = 0, fyi = 0, fzi = 0, txi = 0, tyi = 0, tzi = 0;
+      double fxi = 0, fyi = 0, fzi = 0, txi = 0, tyi = 0, tzi = 0, qi = 0;
+      const double Ti = Heat ? temp[i] : 0.0;
       for (std::uint32_t k = start[i]; k < start[i + 1]; ++k) {
         const std::size_t jj = js[k];
         double* h = I::history ? hist + std::size_t(k) * I::history : nullptr;
@@ -79,15 +84,27 @@ class Kernel final : public ForceKernel {
         (mine ? tx : gtx)[jj] += -rj * cx - out.trx, (mine ? ty : gty)[jj] += -rj * cy - out.try_;
         (mine ? tz : gtz)[jj] += -rj * cz - out.trz;
         dissipated += out.dissipation;
+        if constexpr (Heat) {
+          // J this step: conduction from j to i, and half the dissipated power each (one material)
+          const double cond = heat.conduction ? heat.pp_conductance * out.a * (temp[jj] - Ti) * dt : 0.0;
+          const double fric = heat.friction ? 0.5 * out.dissipation * dt : 0.0;
+          qi += cond + fric;
+          (mine ? q : gq)[jj] += fric - cond;
+        }
       }
       fx[i] += fxi, fy[i] += fyi, fz[i] += fzi, tx[i] += txi, ty[i] += tyi, tz[i] += tzi;
+      if constexpr (Heat) q[i] += qi;
     }
-    return dissipated;
+    ContactPower power;
+    power.dissipated = dissipated;
+    if (Heat && heat.friction) power.friction_particles = dissipated;
+    return power;
   }
 
-  double walls(Particles& p, const WallContact* contacts, std::size_t count, const MaterialPair& m, double dt,
-               WallLoad* loads) const override {
-    double dissipated = 0;
+  ContactPower walls(Particles& p, const WallContact* contacts, std::size_t count, const MaterialPair& m,
+                     const ContactHeat& heat, const double* wall_temperature, double dt,
+                     WallLoad* loads) const override {
+    ContactPower power;
     for (std::size_t k = 0; k < count; ++k) {
       const WallContact& w = contacts[k];
       const std::size_t i = w.particle;
@@ -103,33 +120,47 @@ class Kernel final : public ForceKernel {
       WallLoad& load = loads[w.wall];
       load.fx -= Fx, load.fy -= Fy, load.fz -= Fz;
       load.dissipation += out.dissipation;
-      dissipated += out.dissipation;
+      power.dissipated += out.dissipation;
+      if constexpr (Heat) {
+        const double cond = heat.conduction ? heat.pw_conductance * out.a * (wall_temperature[w.wall] - p.temperature[i]) : 0.0;
+        const double fric = heat.friction ? heat.pw_particle_share * out.dissipation : 0.0;
+        p.heat[i] += (cond + fric) * dt;
+        load.heat += cond;
+        power.wall_conduction += cond;
+        if (heat.friction) power.friction_particles += fric, power.friction_walls += out.dissipation - fric;
+      }
     }
-    return dissipated;
+    return power;
   }
 
 };
 
+template <class N, class T, class R>
+std::unique_ptr<ForceKernel> with_heat(bool heat) {
+  if (heat) return std::make_unique<Kernel<N, T, R, true>>();
+  return std::make_unique<Kernel<N, T, R, false>>();
+}
+
 template <class N, class T>
-std::unique_ptr<ForceKernel> with_rolling(const std::string& rolling) {
-  if (rolling == "none") return std::make_unique<Kernel<N, T, NoRolling>>();
-  if (rolling == "epsd") return std::make_unique<Kernel<N, T, EpsdRolling>>();
+std::unique_ptr<ForceKernel> with_rolling(const std::string& rolling, bool heat) {
+  if (rolling == "none") return with_heat<N, T, NoRolling>(heat);
+  if (rolling == "epsd") return with_heat<N, T, EpsdRolling>(heat);
   throw std::invalid_argument("Unknown rolling model '" + rolling + "'. Valid: epsd, none");
 }
 
 template <class N>
-std::unique_ptr<ForceKernel> with_tangential(const std::string& tangential, const std::string& rolling) {
-  if (tangential == "history") return with_rolling<N, HistoryTangential>(rolling);
-  if (tangential == "none") return with_rolling<N, NoTangential>(rolling);
+std::unique_ptr<ForceKernel> with_tangential(const std::string& tangential, const std::string& rolling, bool heat) {
+  if (tangential == "history") return with_rolling<N, HistoryTangential>(rolling, heat);
+  if (tangential == "none") return with_rolling<N, NoTangential>(rolling, heat);
   throw std::invalid_argument("Unknown tangential model '" + tangential + "'. Valid: history, none");
 }
 
 }  // namespace
 
 std::unique_ptr<ForceKernel> make_force_kernel(const std::string& normal, const std::string& tangential,
-                                               const std::string& rolling) {
-  if (normal == "hertz") return with_tangential<HertzNormal>(tangential, rolling);
-  if (normal == "hooke") return with_tangential<HookeNormal>(tangential, rolling);
+                                               const std::string& rolling, bool heat) {
+  if (normal == "hertz") return with_tangential<HertzNormal>(tangential, rolling, heat);
+  if (normal == "hooke") return with_tangential<HookeNormal>(tangential, rolling, heat);
   throw std::invalid_argument("Unknown normal contact model '" + normal + "'. Valid: hertz, hooke");
 }
 

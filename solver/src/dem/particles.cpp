@@ -29,7 +29,7 @@ std::size_t compact(std::vector<T>& v, const std::vector<std::uint8_t>& remove, 
 
 std::vector<std::vector<double>*> Particles::doubles() {
   return {&x, &y, &z, &vx, &vy, &vz, &wx, &wy, &wz, &fx, &fy, &fz, &tx, &ty, &tz, &pvx, &pvy, &pvz, &pwx, &pwy, &pwz,
-          &radius, &mass, &inv_mass, &inv_inertia};
+          &radius, &mass, &inv_mass, &inv_inertia, &temperature, &heat};
 }
 
 void Particles::reserve(std::size_t n) {
@@ -44,6 +44,7 @@ std::size_t Particles::add(double px, double py, double pz, double r, double ux,
   for (auto* v : {&wx, &wy, &wz, &fx, &fy, &fz, &tx, &ty, &tz, &pwx, &pwy, &pwz}) v->push_back(0.0);
   pvx.push_back(ux), pvy.push_back(uy), pvz.push_back(uz);
   radius.push_back(0), mass.push_back(0), inv_mass.push_back(0), inv_inertia.push_back(0);
+  temperature.push_back(293.15), heat.push_back(0);
   set_radius(size() - 1, r);
   id.push_back(next_id_++);
   return size() - 1;

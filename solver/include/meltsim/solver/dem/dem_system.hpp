@@ -17,6 +17,7 @@ struct DemSettings {
   Vec3 gravity{0, 0, -9.81};
   double dt = 1e-5;
   double skin = 0;                 // 0: a quarter of the largest diameter
+  ContactHeat heat;                // off by default
   geometry::Aabb domain;           // particles outside are removed and counted
 };
 
@@ -51,6 +52,11 @@ class DemSystem {
   double dissipated() const { return dissipated_; }     // J, contacts so far
   double kinetic_energy() const;                        // J, translation + rotation
   double gravity_work() const { return gravity_work_; } // J, by gravity so far (energy book)
+  // Heat books (J so far): conducted from walls into particles, frictional heat into particles and
+  // into walls. Particle-particle conduction moves heat between particles and sums to zero.
+  double heat_from_walls() const { return heat_walls_; }
+  double friction_heat_particles() const { return friction_particles_; }
+  double friction_heat_walls() const { return friction_walls_; }
 
  private:
   // One step (or, with integrate = false, only the forces of the current state) in one parallel
@@ -60,11 +66,12 @@ class DemSystem {
   void balance(int threads);
 
   struct ThreadState {  // what one thread accumulates in a step; padded against false sharing
-    alignas(64) double worst = 0, work = 0, power = 0;
+    alignas(64) double worst = 0, work = 0;
+    ContactPower power;
     double busy = 0;  // s in the force loops since the last balance
     std::vector<WallContact> contacts;
     std::vector<WallLoad> loads;
-    std::vector<double> ghost;  // 6 n: forces on particles of later threads' ranges
+    std::vector<double> ghost;  // 7 n: forces and heat on particles of later threads' ranges
   };
 
   Particles p_;
@@ -82,6 +89,8 @@ class DemSystem {
   double time_ = 0;
   std::size_t steps_ = 0, lost_ = 0;
   double lost_mass_ = 0, dissipated_ = 0, gravity_work_ = 0;
+  double heat_walls_ = 0, friction_particles_ = 0, friction_walls_ = 0;
+  std::vector<double> wall_temperature_;
   LostParticle fastest_lost_;
 };
 

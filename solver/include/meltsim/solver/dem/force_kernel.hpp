@@ -31,6 +31,33 @@ struct WallContact {
 struct WallLoad {
   double fx = 0, fy = 0, fz = 0;  // force the particles exert on the wall, N
   double dissipation = 0;         // W
+  double heat = 0;                // W conducted from the wall into the particles
+};
+
+// Heat at contacts (shared/DESIGN.md, the paper's Eqs. 5-6 and 25-27). The conductance of a contact
+// is H = 4 k1 k2 / (k1 + k2) sqrt(A), A = pi R* overlap c (c: the area correction for a softened
+// Young's modulus); its dissipated power heats the two bodies in the ratio of their conductivities:
+// all of it (the paper's Eqs. 26-27 give the bodies half of it in total; we keep the books closed
+// by giving them all of it, shared k1 : k2).
+struct ContactHeat {
+  bool conduction = false, friction = false;
+  double pp_conductance = 0;        // H / sqrt(R* overlap), particle-particle
+  double pw_conductance = 0;        // the same, particle-wall
+  double pw_particle_share = 1;     // k_p / (k_p + k_wall): the particle's part of a wall contact's heat
+  bool on() const { return conduction || friction; }
+};
+
+// What the contacts of one thread did in a step, as power (W).
+struct ContactPower {
+  double dissipated = 0;            // mechanical power lost (all contacts)
+  double wall_conduction = 0;       // conducted from walls into particles
+  double friction_particles = 0;    // frictional heat into particles
+  double friction_walls = 0;        // frictional heat into walls (their share of wall contacts)
+  ContactPower& operator+=(const ContactPower& o) {
+    dissipated += o.dissipated, wall_conduction += o.wall_conduction;
+    friction_particles += o.friction_particles, friction_walls += o.friction_walls;
+    return *this;
+  }
 };
 
 class ForceKernel {
@@ -38,19 +65,24 @@ class ForceKernel {
   virtual ~ForceKernel() = default;
   virtual int history() const = 0;          // doubles of history per contact
   virtual std::string name() const = 0;     // "hertz/history/none"
+  virtual bool heat() const = 0;            // compiled with the heat part
   // Called by each thread of a parallel region for its range [lo, hi) of particles: adds the forces
-  // and torques of the pairs (i in [lo, hi), j > i) of the half list. Pairs with j >= hi (another
-  // thread's range) add their j part into `ghost` (6 arrays of p.size(): fx fy fz tx ty tz) instead;
-  // null when no j can be out of range (the last thread). Returns the dissipated power (W).
-  virtual double pairs(Particles& p, NeighborList& list, const MaterialPair& m, double dt, std::size_t lo, std::size_t hi, double* ghost) const = 0;
-  // Adds the forces of `count` particle-wall contacts (all of particles this thread owns) and the
-  // reactions into `loads` (one per wall part). Returns the dissipated power (W).
-  virtual double walls(Particles& p, const WallContact* contacts, std::size_t count, const MaterialPair& m,
-                       double dt, WallLoad* loads) const = 0;
+  // and torques of the pairs (i in [lo, hi), j > i) of the half list, and with heat on their heat
+  // (J, into p.heat). Pairs with j >= hi (another thread's range) add their j part into `ghost`
+  // (7 arrays of p.size(): fx fy fz tx ty tz heat) instead; null when no j can be out of range (the
+  // last thread).
+  virtual ContactPower pairs(Particles& p, NeighborList& list, const MaterialPair& m, const ContactHeat& heat,
+                             double dt, std::size_t lo, std::size_t hi, double* ghost) const = 0;
+  // Adds the forces (and heat) of `count` particle-wall contacts, all of particles this thread owns,
+  // and the reactions into `loads` (one per wall part). `wall_temperature`: K, per wall part.
+  virtual ContactPower walls(Particles& p, const WallContact* contacts, std::size_t count, const MaterialPair& m,
+                             const ContactHeat& heat, const double* wall_temperature, double dt,
+                             WallLoad* loads) const = 0;
 };
 
 // Throws std::invalid_argument naming the valid choices for an unknown model name.
+// `heat`: compile the heat part in (conduction and frictional heating at contacts).
 std::unique_ptr<ForceKernel> make_force_kernel(const std::string& normal, const std::string& tangential,
-                                               const std::string& rolling);
+                                               const std::string& rolling, bool heat = false);
 
 }  // namespace meltsim::solver::dem

@@ -20,6 +20,9 @@ struct Particles {
   std::vector<double> radius;      // m
   std::vector<double> mass;        // kg
   std::vector<double> inv_mass, inv_inertia;  // 1/m, 1/I: the integration multiplies, never divides
+  // Heat: the surface temperature contacts see (K, set by the thermal model at each thermal update)
+  // and the heat the contacts put in since then (J, the thermal model consumes it).
+  std::vector<double> temperature, heat;
   std::vector<std::uint32_t> id;   // stable through re-sorting and removal
   double density = 0;              // kg/m^3, one material per scene
 
