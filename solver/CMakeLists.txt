@@ -1,5 +1,5 @@
 # Solver: scene -> simulation: the scene layer (schema, units, materials, scene -> geometry) and the
-# DEM (particles, contacts, walls, time loop).
+# DEM (particles, contacts, walls, time loop), the particle shell (heat/melting) model.
 add_library(meltsim_solver
   src/units.cpp
   src/scene/schema_resolver.cpp
@@ -13,6 +13,7 @@ add_library(meltsim_solver
   src/dem/mesh_wall.cpp
   src/dem/walls.cpp
   src/dem/dem_system.cpp
+  src/heat/shell_model.cpp
   src/particle_fill.cpp
   src/simulation.cpp
 )
