@@ -19,3 +19,6 @@ meltsim_add_test(NAME verification_extruder_geometry LABEL verification
 meltsim_add_test(NAME verification_run_command LABEL verification
   SOURCES test_run_command.cpp
   LIBS nlohmann_json::nlohmann_json)
+meltsim_add_test(NAME verification_shell_model LABEL verification
+  SOURCES test_shell_model.cpp
+  LIBS meltsim::solver)
