@@ -14,6 +14,8 @@ add_library(meltsim_solver
   src/dem/walls.cpp
   src/dem/dem_system.cpp
   src/heat/shell_model.cpp
+  src/heat/convection.cpp
+  src/heat/thermal_system.cpp
   src/particle_fill.cpp
   src/simulation.cpp
 )

@@ -35,7 +35,7 @@ void write_particles_vtp(const std::filesystem::path& file, const solver::Snapsh
     points->SetPoint(i, p.x[i], p.y[i], p.z[i]);
     velocity->SetTuple3(i, p.vx[i], p.vy[i], p.vz[i]);
     diameter->SetValue(i, 2 * p.radius[i]);
-    temperature->SetValue(i, s.temperature_K);
+    temperature->SetValue(i, p.temperature[i]);
     id->SetValue(i, p.id[i]);
     verts->InsertNextCell(1, &i);
   }

@@ -49,10 +49,12 @@ void RunWriter::finish(const solver::RunSummary& summary, const solver::Snapshot
   const auto& p = *s.particles;
   for (std::size_t i = 0; i < p.size(); ++i) {
     csv += std::to_string(p.id[i]);
-    for (double v : {p.x[i], p.y[i], p.z[i], p.vx[i], p.vy[i], p.vz[i], 2 * p.radius[i], p.mass[i], s.temperature_K,
-                     s.temperature_K, s.temperature_K})
+    const bool known = i < s.shells.size();
+    for (double v : {p.x[i], p.y[i], p.z[i], p.vx[i], p.vy[i], p.vz[i], 2 * p.radius[i], p.mass[i],
+                     known ? s.temperature_mean_K[i] : p.temperature[i], p.temperature[i],
+                     known ? s.temperature_center_K[i] : p.temperature[i]})
       csv += "," + number(v);
-    csv += ",1\n";
+    csv += "," + std::to_string(known ? s.shells[i] : 1) + "\n";
   }
   write_text_atomically(dir_ / "particles_final.csv", csv);
   nlohmann::json j = summary.to_json();

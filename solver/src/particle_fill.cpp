@@ -99,6 +99,7 @@ dem::Particles make_particles(const json& spec, double density, const FillRegion
         throw SceneError(key + ".position", "outside the domain");
       if (region.clearance && region.clearance(x) < 0) throw SceneError(key + ".position", "inside a wall");
       p.add(x.x(), x.y(), x.z(), r, e["velocity"][0], e["velocity"][1], e["velocity"][2]);
+      p.temperature.back() = e.value("temperature", spec.value("temperature", 293.15));
     }
     return p;
   }
@@ -165,6 +166,7 @@ dem::Particles make_particles(const json& spec, double density, const FillRegion
     throw SceneError("particles.fill", std::to_string(diameters.size()) + " particles of up to " + mm(dist.largest()) +
                                            " do not fit in the fill region (room for " + std::to_string(placed) +
                                            "); give a larger region or fewer particles");
+  std::fill(p.temperature.begin(), p.temperature.end(), spec.value("temperature", 293.15));
   return p;
 }
 

@@ -10,6 +10,7 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <numbers>
 
 namespace meltsim::solver {
 
@@ -36,7 +37,9 @@ json RunSummary::to_json() const {
           {"particles_lost", particles_lost}, {"particle_steps_per_s", particle_steps_per_s},
           {"solid_mass_initial_kg", solid_mass_initial_kg}, {"solid_mass_final_kg", solid_mass_final_kg},
           {"molten_mass_percent", molten_mass_percent}, {"melting_rate_g_per_min", melting_rate_g_per_min},
-          {"melting_rate_window_s", nullptr}, {"energy_balance_relative_error", energy_balance_relative_error},
+          {"melting_rate_window_s", melting_rate_window_s[1] > melting_rate_window_s[0]
+                                        ? json::array({melting_rate_window_s[0], melting_rate_window_s[1]}) : json()},
+          {"energy_balance_relative_error", energy_balance_relative_error},
           {"modules", modules}, {"not_run", not_run}, {"threads", threads}, {"contact_model", contact_model}};
 }
 
@@ -155,6 +158,20 @@ SceneWalls stl_walls(const Scene& scene, double bin) {
   return s;
 }
 
+// physics.heat as an object with every option (the scene may say just true or false).
+json heat_options(const json& heat) {
+  json h = {{"enabled", true}, {"conduction", true}, {"area_correction", true}, {"friction_heating", true},
+            {"convection", {{"model", "li_mason"}, {"h", 10.0}, {"fluid_temperature", 293.15}}}};
+  if (heat.is_boolean()) {
+    h["enabled"] = heat.get<bool>();
+    return h;
+  }
+  for (auto it = heat.begin(); it != heat.end(); ++it)
+    if (it.key() == "convection") h["convection"].update(it.value());
+    else h[it.key()] = it.value();
+  return h;
+}
+
 std::string fmt(const char* f, double a, double b = 0) {
   char buf[256];
   std::snprintf(buf, sizeof buf, f, a, b);
@@ -231,6 +248,38 @@ Simulation::Simulation(const Scene& scene, int threads) : scene_(scene), threads
                                                           mat["rolling_friction"], v_char, limit);
   settings.particle_wall = dem::MaterialPair::between(E, nu, E_wall, nu_wall, mat["restitution"], mat["wall_friction"],
                                                       mat["rolling_friction"], v_char, limit);
+  // Heat at contacts (the paper's Eqs. 5-6, 25-27): conductances from the conductivities and the
+  // contact area, corrected back to the real Young's modulus if the contact is softened.
+  const json& phys = r["physics"];
+  const json heat = heat_options(phys["heat"]);
+  const bool heat_on = heat["enabled"];
+  const bool melting_on = phys["melting"]["enabled"].get<bool>();
+  if (heat_on) {
+    conduction_ = heat["conduction"], friction_heating_ = heat["friction_heating"];
+    const double k = mat["thermal_conductivity"], kw = mat["wall_conductivity"];
+    const double E_real = mat["youngs_modulus"];
+    double corr_pp = 1, corr_pw = 1;
+    if (heat["area_correction"].get<bool>()) {
+      // Hertz: the overlap at a given force scales as Y*^(-2/3), so does the contact area
+      corr_pp = std::pow(dem::MaterialPair::between(E, nu, E, nu, 0.5, 0, 0, 1, false).youngs /
+                             dem::MaterialPair::between(E_real, nu, E_real, nu, 0.5, 0, 0, 1, false).youngs, 2.0 / 3.0);
+      corr_pw = std::pow(dem::MaterialPair::between(E, nu, E_wall, nu_wall, 0.5, 0, 0, 1, false).youngs /
+                             dem::MaterialPair::between(E_real, nu, E_wall, nu_wall, 0.5, 0, 0, 1, false).youngs, 2.0 / 3.0);
+    }
+    settings.heat.conduction = conduction_, settings.heat.friction = friction_heating_;
+    settings.heat.pp_conductance = 4 * k * k / (k + k) * std::sqrt(std::numbers::pi * corr_pp);
+    settings.heat.pw_conductance = 4 * k * kw / (k + kw) * std::sqrt(std::numbers::pi * corr_pw);
+    settings.heat.pw_particle_share = k / (k + kw);
+    if (!settings.heat.on()) settings.heat.conduction = true;  // convection only: keep the heat kernel's books
+    thermal_interval_ = num["thermal_interval"];
+    if (melting_on) {
+      const double tm = mat["melting_temperature"];
+      for (double t : particles.temperature)
+        if (t > tm)
+          throw SceneError("material.melting_temperature",
+                           fmt("%.2f K is below the particles' initial temperature (%.2f K): they would start molten", tm, t));
+    }
+  }
   settings.gravity = vec(r["physics"]["gravity"]);
   settings.dt = dt_;
   settings.skin = skin;
@@ -239,23 +288,42 @@ Simulation::Simulation(const Scene& scene, int threads) : scene_(scene), threads
   dem_ = std::make_unique<dem::DemSystem>(std::move(particles), std::move(s.walls), settings);
   if (dem_->lost()) throw SceneError("particles", std::to_string(dem_->lost()) + " particles start outside the domain");
 
+  if (heat_on) {
+    heat::ThermalSettings ts;
+    ts.material = {mat["density"], mat["thermal_conductivity"], mat["heat_capacity"], mat["melting_temperature"],
+                   mat["latent_heat"], phys["melting"]["r_min"]};
+    ts.shells = phys["melting"]["shells"];
+    ts.melting = melting_on;
+    const json& conv = heat["convection"];
+    ts.convection = heat::make_convection_model(conv["model"], conv["h"]);
+    const json& air = mat["air"];
+    ts.gas.density = air["density"], ts.gas.viscosity = air["viscosity"];
+    ts.gas.conductivity = air["thermal_conductivity"], ts.gas.heat_capacity = air["heat_capacity"];
+    ts.gas_temperature = conv["fluid_temperature"];
+    thermal_ = std::make_unique<heat::ThermalSystem>(dem_->particles(), std::move(ts));
+  }
+
   settle_ = r["particles"].contains("fill") ? num["settle_time"].get<double>() : 0.0;
   end_ = num["end_time"];
   interval_ = r["output"]["interval"];
   modules_ = {"dem"};
   if (dem_->walls().size()) modules_.push_back("walls");
-  // Heat, melting and the fluid are later stages of this program: say so, never skip them silently.
-  const json& phys = r["physics"];
-  const json& heat = phys["heat"];
-  const bool heat_on = heat.is_boolean() ? heat.get<bool>() : heat.value("enabled", true);
-  for (auto [on, key] : {std::pair{heat_on, "physics.heat"}, std::pair{phys["melting"]["enabled"].get<bool>(), "physics.melting"},
-                         std::pair{phys["fluid"]["enabled"].get<bool>(), "physics.fluid"}})
-    if (on) {
-      not_run_.push_back(key);
-      warnings_.push_back(std::string(key) + " is enabled in the scene but not implemented in this version of meltsim: "
-                          "this run is DEM only (summary.json lists what ran under \"modules\" and what did not under \"not_run\")");
-    }
+  if (heat_on) modules_.push_back("heat");
+  if (heat_on && melting_on) modules_.push_back("melting");
+  // Never skip physics silently: what the scene asks for and this run does not do is listed.
+  if (melting_on && !heat_on) {
+    not_run_.push_back("physics.melting");
+    warnings_.push_back("physics.melting is enabled but physics.heat is off: nothing can melt in this run");
+  }
+  if (phys["fluid"]["enabled"].get<bool>()) {
+    not_run_.push_back("physics.fluid");
+    warnings_.push_back("physics.fluid is enabled in the scene but not implemented in this version of meltsim: melt is "
+                        "counted in melt_out_kg and convection sees gas at rest (summary.json lists what ran under "
+                        "\"modules\" and what did not under \"not_run\")");
+  }
 }
+
+double Simulation::molten_mass() const { return thermal_ ? thermal_->books().melted_mass : 0.0; }
 
 TimeseriesRow Simulation::make_row() const {
   TimeseriesRow row;
@@ -263,7 +331,26 @@ TimeseriesRow Simulation::make_row() const {
   row.time_s = std::max(0.0, dem_->time() - time0_);
   row.particles = p.size();
   for (double m : p.mass) row.solid_mass_kg += m;
-  row.mean_temperature_K = row.max_temperature_K = temperature_;
+  // Of the solid that stayed in the domain (lost particles neither melted nor stayed)
+  const double total = initial_mass_ - dem_->lost_mass();
+  row.molten_mass_percent = total > 0 ? 100 * (1 - row.solid_mass_kg / total) : 0.0;
+  row.zeta_eq28_percent = row.solid_mass_kg > 0 ? 100 * (total / row.solid_mass_kg - 1) : 0.0;
+  if (!molten_history_.empty()) {
+    const auto [t0, m0] = molten_history_.back();
+    if (row.time_s > t0) row.melting_rate_g_per_min = (molten_mass() - m0) * 1e3 * 60 / (row.time_s - t0);
+  }
+  if (thermal_) {
+    row.mean_temperature_K = thermal_->mean_temperature();
+    row.max_temperature_K = thermal_->max_temperature();
+    const auto& b = thermal_->books();
+    row.heat_walls_J = dem_->heat_from_walls();
+    row.heat_friction_J = dem_->friction_heat_particles();
+    row.heat_convection_J = b.convection;
+    row.latent_heat_J = b.latent;
+    row.melt_out_kg = b.melted_mass;  // no fluid module yet: all melt leaves
+  } else {
+    row.mean_temperature_K = row.max_temperature_K = temperature_;
+  }
   row.kinetic_energy_J = dem_->kinetic_energy();
   if (stamp_ >= 0) {
     const auto& motion = dem_->walls().part(stamp_).motion;
@@ -279,7 +366,13 @@ Snapshot Simulation::make_snapshot(int index) const {
   s.time_s = std::max(0.0, dem_->time() - time0_);
   s.index = index;
   s.particles = &dem_->particles();
-  s.temperature_K = temperature_;
+  const std::size_t n = dem_->particles().size();
+  s.temperature_mean_K.resize(n), s.temperature_center_K.resize(n), s.shells.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    s.temperature_mean_K[i] = thermal_ ? thermal_->shells().mean_temperature(i) : dem_->particles().temperature[i];
+    s.temperature_center_K[i] = thermal_ ? thermal_->shells().centre_temperature(i) : dem_->particles().temperature[i];
+    s.shells[i] = thermal_ ? thermal_->shells().shells_left(i) : 1;
+  }
   for (std::size_t w = 0; w < dem_->walls().size(); ++w) {
     const auto& part = dem_->walls().part(w);
     if (part.is_plane()) continue;
@@ -341,8 +434,9 @@ RunSummary Simulation::run(RunObserver& observer) {
   const std::size_t report_every = std::max<std::size_t>(1, std::size_t(0.01 / dt_));  // progress every 10 ms simulated
   try {
     omp_set_num_threads(threads_);
-    // Settling: walls at rest, time does not count yet.
+    // Settling: walls at rest, no heat, time does not count yet.
     dem_->set_walls_moving(false);
+    dem_->set_heat(false, false);
     while (dem_->time() < settle_ - 0.5 * dt_) {
       dem_->step();
       particle_steps += dem_->particles().size();
@@ -352,15 +446,21 @@ RunSummary Simulation::run(RunObserver& observer) {
       }
     }
     dem_->set_walls_moving(true);
+    dem_->set_heat(conduction_, friction_heating_);
     time0_ = dem_->time();
     int snapshot = 0;
     observer.row(make_row());
+    molten_history_.emplace_back(0.0, molten_mass());
     observer.snapshot(make_snapshot(snapshot++));
     double next_output = interval_;
     const std::size_t steps_total = std::size_t(std::llround(end_ / dt_));
     for (std::size_t k = 1; k <= steps_total; ++k) {
       dem_->step();
       particle_steps += dem_->particles().size();
+      if (thermal_ && (k % thermal_interval_ == 0 || k == steps_total)) {
+        const double since = (k % thermal_interval_ == 0 ? thermal_interval_ : k % thermal_interval_) * dt_;
+        if (thermal_->update(dem_->particles(), since, molten_)) dem_->remove(molten_);
+      }
       const double t = dem_->time() - time0_;
       if (k % report_every == 0) {
         check_health();
@@ -369,6 +469,7 @@ RunSummary Simulation::run(RunObserver& observer) {
       if (t >= next_output - 0.5 * dt_ || k == steps_total) {
         check_health();
         observer.row(make_row());
+        molten_history_.emplace_back(t, molten_mass());
         observer.snapshot(make_snapshot(snapshot++));
         next_output += interval_;
       }
@@ -385,6 +486,21 @@ RunSummary Simulation::run(RunObserver& observer) {
   sum.particles_lost = dem_->lost();
   sum.particle_steps_per_s = particle_steps / std::max(sum.wall_time_s, 1e-9);
   for (double m : p.mass) sum.solid_mass_final_kg += m;
+  const double total = initial_mass_ - dem_->lost_mass();
+  sum.molten_mass_percent = total > 0 ? 100 * (1 - sum.solid_mass_final_kg / total) : 0.0;
+  if (thermal_) {
+    sum.energy_balance_relative_error =
+        thermal_->balance_error(p, dem_->heat_from_walls() + dem_->friction_heat_particles());
+    // The melting rate: the least-squares slope of the molten mass over the last half of the run.
+    const double t_end = molten_history_.empty() ? 0.0 : molten_history_.back().first;
+    double n = 0, st = 0, sm = 0, stt = 0, stm = 0;
+    for (const auto& [t, m] : molten_history_)
+      if (t >= 0.5 * t_end) n += 1, st += t, sm += m, stt += t * t, stm += t * m;
+    if (n >= 2 && n * stt - st * st > 0) {
+      sum.melting_rate_g_per_min = (n * stm - st * sm) / (n * stt - st * st) * 1e3 * 60;
+      sum.melting_rate_window_s[0] = 0.5 * t_end, sum.melting_rate_window_s[1] = t_end;
+    }
+  }
   if (dem_->lost()) {
     const auto& f = dem_->fastest_lost();
     char buf[300];

@@ -246,4 +246,9 @@ void DemSystem::advance(bool integrate) {
 
 void DemSystem::step() { advance(true); }
 
+std::size_t DemSystem::remove(const std::vector<std::uint8_t>& flags) {
+  if (std::none_of(flags.begin(), flags.end(), [](std::uint8_t f) { return f != 0; })) return 0;
+  return list_.remove(p_, flags);  // the next step rebuilds the list
+}
+
 }  // namespace meltsim::solver::dem

@@ -38,7 +38,8 @@ void Particles::reserve(std::size_t n) {
 }
 
 std::size_t Particles::add(double px, double py, double pz, double r, double ux, double uy, double uz) {
-  if (!attached_.empty()) throw std::logic_error("Particles::add after modules attached their arrays");
+  if (!attached_.empty() || !followers_.empty())
+    throw std::logic_error("Particles::add after modules attached their arrays");
   x.push_back(px), y.push_back(py), z.push_back(pz);
   vx.push_back(ux), vy.push_back(uy), vz.push_back(uz);
   for (auto* v : {&wx, &wy, &wz, &fx, &fy, &fz, &tx, &ty, &tz, &pwx, &pwy, &pwz}) v->push_back(0.0);
@@ -69,6 +70,7 @@ void Particles::detach(std::vector<double>* array) {
 }
 
 void Particles::permute(const std::vector<std::uint32_t>& order) {
+  for (auto* f : followers_) f->permute(order);
   for (auto* v : doubles()) apply_order(*v, order, scratch_);
   std::vector<std::uint32_t> ids(id.size());
   for (std::size_t k = 0; k < order.size(); ++k) ids[k] = id[order[k]];
@@ -83,6 +85,7 @@ void Particles::permute(const std::vector<std::uint32_t>& order) {
 
 std::size_t Particles::remove(const std::vector<std::uint8_t>& flags) {
   const std::size_t before = size();
+  for (auto* f : followers_) f->remove(flags);
   for (auto* v : doubles()) compact(*v, flags, 1);
   compact(id, flags, 1);
   for (const auto& a : attached_) compact(*a.array, flags, a.stride);

@@ -3,6 +3,7 @@
 // time step, the time loop, and what it reports. Writers are not known here: the run hands rows,
 // snapshots and the summary to a RunObserver (postprocess plugs its writers in).
 #include <meltsim/solver/dem/dem_system.hpp>
+#include <meltsim/solver/heat/thermal_system.hpp>
 #include <meltsim/solver/scene.hpp>
 
 #include <nlohmann/json.hpp>
@@ -30,8 +31,10 @@ struct TimeseriesRow {
 struct Snapshot {
   double time_s = 0;
   int index = 0;
-  const dem::Particles* particles = nullptr;
-  double temperature_K = 0;  // uniform until heat transfer is on
+  const dem::Particles* particles = nullptr;  // particles->temperature: the surface temperatures
+  // Per particle, in the particles' order: mean and centre temperature (K), shells left.
+  std::vector<double> temperature_mean_K, temperature_center_K;
+  std::vector<int> shells;
   struct PartPose {
     std::string name;
     Eigen::Matrix4d transform;  // body -> world
@@ -47,6 +50,7 @@ struct RunSummary {
   double particle_steps_per_s = 0;
   double solid_mass_initial_kg = 0, solid_mass_final_kg = 0, molten_mass_percent = 0;
   double melting_rate_g_per_min = 0, energy_balance_relative_error = 0;
+  double melting_rate_window_s[2] = {0, 0};  // the window the rate is the slope over
   std::vector<std::string> modules;
   std::vector<std::string> not_run;  // physics the scene asks for that this version does not have
   int threads = 1;
@@ -85,11 +89,17 @@ class Simulation {
 
  private:
   TimeseriesRow make_row() const;
+  double molten_mass() const;  // kg melted so far
   Snapshot make_snapshot(int index) const;
   void check_health() const;
 
   const Scene& scene_;
   std::unique_ptr<dem::DemSystem> dem_;
+  std::unique_ptr<heat::ThermalSystem> thermal_;  // null when heat is off
+  bool conduction_ = false, friction_heating_ = false;
+  int thermal_interval_ = 1;
+  std::vector<std::uint8_t> molten_;
+  std::vector<std::pair<double, double>> molten_history_;  // (time, molten mass kg) per row
   int threads_ = 1;
   double dt_ = 0, rayleigh_ = 0, settle_ = 0, end_ = 0, interval_ = 0;
   double temperature_ = 293.15;

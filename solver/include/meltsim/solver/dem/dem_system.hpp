@@ -30,6 +30,13 @@ class DemSystem {
 
   void step();                        // one time step
   void set_walls_moving(bool moving) { walls_moving_ = moving; }  // off while a fill settles
+  // Contact heat on or off (off while a fill settles; needs the kernel compiled with heat).
+  void set_heat(bool conduction, bool friction) {
+    settings_.heat.conduction = conduction && kernel_->heat();
+    settings_.heat.friction = friction && kernel_->heat();
+  }
+  // Removes the flagged particles (melted away: not lost); returns how many.
+  std::size_t remove(const std::vector<std::uint8_t>& flags);
 
   double time() const { return time_; }
   std::size_t steps() const { return steps_; }

@@ -7,6 +7,14 @@
 
 namespace meltsim::solver::dem {
 
+// A module with per-particle state of its own layout (the shells of the thermal model): told about
+// every reorder and removal, before the particle arrays change (so it can still read them).
+struct ParticleFollower {
+  virtual ~ParticleFollower() = default;
+  virtual void permute(const std::vector<std::uint32_t>& order) = 0;
+  virtual void remove(const std::vector<std::uint8_t>& flags) = 0;
+};
+
 struct Particles {
   std::vector<double> x, y, z;     // position, m
   std::vector<double> vx, vy, vz;  // velocity, m/s
@@ -38,6 +46,8 @@ struct Particles {
   // Per-particle arrays of other modules (`stride` values per particle) follow every reorder/removal.
   void attach(std::vector<double>* array, int stride = 1);
   void detach(std::vector<double>* array);
+  void follow(ParticleFollower* f) { followers_.push_back(f); }
+  void unfollow(ParticleFollower* f) { std::erase(followers_, f); }
   // New order: the particle now at `order[k]` moves to k. `order` must be a permutation.
   void permute(const std::vector<std::uint32_t>& order);
   // Removes the particles with remove[i] != 0, keeping the order of the rest; returns how many.
@@ -50,6 +60,7 @@ struct Particles {
     int stride;
   };
   std::vector<Attached> attached_;
+  std::vector<ParticleFollower*> followers_;
   std::vector<double> scratch_;
   std::uint32_t next_id_ = 0;
 };

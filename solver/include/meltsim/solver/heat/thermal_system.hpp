@@ -1,0 +1,70 @@
+#pragma once
+// The particles' thermal side: every particle's shells (ShellModel), fed every thermal update with
+// the heat its contacts collected (dem::Particles::heat: conduction and friction, J) and with
+// convection from the gas; writes back the surface temperature contacts see and shrinks melting
+// particles. Keeps the energy books (docs/heat.md): what came in, what is stored, what left.
+#include <meltsim/solver/dem/particles.hpp>
+#include <meltsim/solver/heat/convection.hpp>
+#include <meltsim/solver/heat/shell_model.hpp>
+
+#include <memory>
+#include <vector>
+
+namespace meltsim::solver::heat {
+
+struct ThermalSettings {
+  ShellMaterial material;
+  int shells = 3;
+  bool melting = true;                       // false: no phase change (Tm out of reach)
+  std::unique_ptr<ConvectionModel> convection;  // null: none
+  ConvectionInput gas;                       // the gas properties (diameter, speed filled per particle)
+  double gas_temperature = 293.15;           // K, where no fluid is solved
+};
+
+// Energy books, J (kg for masses), since the start.
+struct ThermalBooks {
+  double contact_heat = 0;    // taken from the contacts (conduction from walls and friction; J)
+  double convection = 0;      // from the gas (negative: the particles lost heat to it)
+  double sensible = 0;        // raised the particles' temperatures (melt counted up to Tm)
+  double latent = 0;          // melted solid
+  double removal = 0;         // booked when a particle fell below r_min (ShellModel convention)
+  double melted_mass = 0;     // kg
+  double lost_enthalpy = 0;   // enthalpy (and pending contact heat) of particles that left the domain
+  std::size_t melted_particles = 0;
+};
+
+class ThermalSystem final : public dem::ParticleFollower {
+ public:
+  // Shells for every particle of `p` at its radius and temperature; follows p's reorders/removals.
+  // Throws std::invalid_argument if a particle starts above the melting temperature.
+  ThermalSystem(dem::Particles& p, ThermalSettings settings);
+  ~ThermalSystem() override;
+  ThermalSystem(const ThermalSystem&) = delete;
+  ThermalSystem& operator=(const ThermalSystem&) = delete;
+
+  // Advances every particle by dt (the time since the last update), consuming p.heat; sets
+  // p.temperature to the surface temperatures and the radii of melting particles. Particles that
+  // melted away are flagged in `molten` (sized p.size()); returns how many.
+  std::size_t update(dem::Particles& p, double dt, std::vector<std::uint8_t>& molten);
+
+  const ShellModel& shells() const { return model_; }
+  const ThermalBooks& books() const { return books_; }
+  // Energy balance: stored now (sensible + latent + what left) minus stored at the start, against
+  // the heat that came in; relative to the largest book. `pending`: contact heat not yet consumed.
+  double balance_error(const dem::Particles& p, double heat_from_contacts) const;
+  double reference_temperature() const { return t_ref_; }
+  double mean_temperature() const;  // K, mass-weighted over the solid particles
+  double max_temperature() const;   // K, the hottest surface
+
+  void permute(const std::vector<std::uint32_t>& order) override;
+  void remove(const std::vector<std::uint8_t>& flags) override;
+
+ private:
+  dem::Particles& p_;
+  ThermalSettings s_;
+  ShellModel model_;
+  ThermalBooks books_;
+  double t_ref_ = 0, enthalpy0_ = 0;
+};
+
+}  // namespace meltsim::solver::heat

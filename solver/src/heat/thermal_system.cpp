@@ -1,0 +1,100 @@
+#include <meltsim/solver/heat/thermal_system.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+namespace meltsim::solver::heat {
+
+namespace {
+// Without melting the melting temperature is moved out of reach: the shells only conduct.
+ShellMaterial material_of(const ThermalSettings& s) {
+  ShellMaterial m = s.material;
+  if (!s.melting) m.melting_temperature = 1e6;
+  return m;
+}
+}  // namespace
+
+ThermalSystem::ThermalSystem(dem::Particles& p, ThermalSettings settings)
+    : p_(p), s_(std::move(settings)), model_(material_of(s_), s_.shells) {
+  model_.reserve(p.size());
+  t_ref_ = p.size() ? *std::min_element(p.temperature.begin(), p.temperature.end()) : 293.15;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    if (p.temperature[i] > model_.material().melting_temperature)
+      throw std::invalid_argument("particle " + std::to_string(p.id[i]) + " starts above the melting temperature");
+    model_.add(p.radius[i], p.temperature[i]);
+    enthalpy0_ += model_.enthalpy(i, t_ref_);
+  }
+  p_.follow(this);
+}
+
+ThermalSystem::~ThermalSystem() { p_.unfollow(this); }
+
+std::size_t ThermalSystem::update(dem::Particles& p, double dt, std::vector<std::uint8_t>& molten) {
+  const std::size_t n = p.size();
+  molten.assign(n, 0);
+  double contact = 0, convection = 0, sensible = 0, latent = 0, removal = 0, melted = 0;
+  std::size_t count = 0;
+#pragma omp parallel for schedule(static) reduction(+ : contact, convection, sensible, latent, removal, melted, count) if (n > 256)
+  for (std::size_t i = 0; i < n; ++i) {
+    const double q = p.heat[i];
+    p.heat[i] = 0;
+    double h = 0;
+    if (s_.convection) {
+      ConvectionInput in = s_.gas;
+      in.diameter = 2 * p.radius[i];
+      in.speed = std::sqrt(p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i]);  // gas at rest
+      h = s_.convection->h(in);
+    }
+    const ShellStep st = model_.advance(i, dt, q / dt, h, s_.gas_temperature);
+    contact += q, convection += st.convective, sensible += st.sensible, latent += st.latent;
+    removal += st.removal_heat, melted += st.melted_mass;
+    p.temperature[i] = model_.surface_temperature(i);
+    if (st.removed) {
+      molten[i] = 1, ++count;
+    } else if (st.radius != p.radius[i]) {
+      p.set_radius(i, st.radius);  // mass and inertia follow; contacts see the smaller sphere
+    }
+  }
+  books_.contact_heat += contact, books_.convection += convection, books_.sensible += sensible;
+  books_.latent += latent, books_.removal += removal, books_.melted_mass += melted;
+  books_.melted_particles += count;
+  return count;
+}
+
+double ThermalSystem::balance_error(const dem::Particles& p, double heat_from_contacts) const {
+  const ShellMaterial& m = model_.material();
+  double stored = books_.lost_enthalpy - enthalpy0_ + books_.melted_mass * (m.heat_capacity * (m.melting_temperature - t_ref_) + m.latent_heat);
+  for (std::size_t i = 0; i < p.size(); ++i) stored += model_.enthalpy(i, t_ref_) + p.heat[i];
+  const double in = heat_from_contacts + books_.convection + books_.removal;
+  const double scale = std::abs(heat_from_contacts) + std::abs(books_.convection) + std::abs(books_.removal);
+  return scale > 0 ? std::abs(stored - in) / scale : 0.0;
+}
+
+double ThermalSystem::mean_temperature() const {
+  double mt = 0, mass = 0;
+  for (std::size_t i = 0; i < model_.size(); ++i) {
+    const double mi = model_.mass(i);
+    mt += mi * model_.mean_temperature(i), mass += mi;
+  }
+  return mass > 0 ? mt / mass : 0.0;
+}
+
+double ThermalSystem::max_temperature() const {
+  double t = 0;
+  for (std::size_t i = 0; i < model_.size(); ++i) t = std::max(t, model_.surface_temperature(i));
+  return t;
+}
+
+void ThermalSystem::permute(const std::vector<std::uint32_t>& order) { model_.permute(order); }
+
+void ThermalSystem::remove(const std::vector<std::uint8_t>& flags) {
+  // Particles leaving the domain take their enthalpy and their pending contact heat with them;
+  // those that melted away have none left (ShellModel) and no pending heat (just consumed).
+  for (std::size_t i = 0; i < flags.size(); ++i)
+    if (flags[i]) books_.lost_enthalpy += model_.enthalpy(i, t_ref_) + p_.heat[i];
+  model_.remove(flags);
+}
+
+}  // namespace meltsim::solver::heat
