@@ -12,15 +12,22 @@ endif()
 
 option(MELTSIM_BUILD_TESTS "Build the test suite" ON)
 option(MELTSIM_BUILD_BENCH "Build the benchmarks" ON)
-# The solver's hot loops use this CPU's vector units (AVX2/AVX-512, FMA). Turn off to build a binary
-# for other machines (e.g. a cluster's login node compiling for different compute nodes).
-option(MELTSIM_NATIVE "Optimise the solver for the build machine's CPU (-march=native)" ON)
+# Use this CPU's vector units (AVX2/AVX-512, FMA). Turn off to build a binary for other machines
+# (e.g. a cluster's login node compiling for different compute nodes).
+option(MELTSIM_NATIVE "Optimise for the build machine's CPU (-march=native)" ON)
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(MeltsimDependencies)
 include(MeltsimEmbed)
 
 add_compile_options(-Wall -Wextra)
+# For every target alike: Eigen's fixed-size types change their alignment (and so the layout of
+# structs holding them) with the vector instructions enabled, so all code must agree.
+if(MELTSIM_NATIVE)
+  add_compile_options(-march=native)
+endif()
+# No errno from sqrt: the compiler uses the instruction without a library fallback.
+add_compile_options(-fno-math-errno)
 
 add_subdirectory(geometry)
 add_subdirectory(solver)

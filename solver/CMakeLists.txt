@@ -21,11 +21,6 @@ add_library(meltsim_solver
 )
 add_library(meltsim::solver ALIAS meltsim_solver)
 target_include_directories(meltsim_solver PUBLIC include PRIVATE src)
-if(MELTSIM_NATIVE)
-  target_compile_options(meltsim_solver PRIVATE -march=native)
-endif()
-# no errno from sqrt: lets the compiler use the instruction without a library fallback
-target_compile_options(meltsim_solver PRIVATE -fno-math-errno)
 target_link_libraries(meltsim_solver PUBLIC meltsim::geometry nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX)
 
 meltsim_embed_text(TARGET meltsim_solver NAMESPACE meltsim::solver SYMBOL embedded_schema

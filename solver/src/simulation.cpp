@@ -194,8 +194,14 @@ Simulation::Simulation(const Scene& scene, int threads) : scene_(scene), threads
   const double E_wall = mat.value("wall_youngs_modulus", 2e11), nu_wall = mat.value("wall_poisson_ratio", 0.3);
   const double skin = 0.5 * 0.5 * d_max;
 
-  // Time step: a fraction of the Rayleigh time of the smallest particle.
-  rayleigh_ = dem::rayleigh_time(d_min / 2, mat["density"], E, nu);
+  // Time step: a fraction of the Rayleigh time of the smallest particle, which, when particles
+  // melt, is one shrunk to r_min (the Rayleigh time scales with the radius: a time step that is
+  // stable for the granules as fed makes melting ones blow up).
+  const json& heat_scene = r["physics"]["heat"];
+  const bool shrinking = r["physics"]["melting"]["enabled"].get<bool>() &&
+                         (heat_scene.is_boolean() ? heat_scene.get<bool>() : heat_scene.value("enabled", true));
+  const double r_smallest = 0.5 * d_min * (shrinking ? r["physics"]["melting"]["r_min"].get<double>() : 1.0);
+  rayleigh_ = dem::rayleigh_time(r_smallest, mat["density"], E, nu);
   if (num["dt"] == "auto") {
     dt_ = num["rayleigh_fraction"].get<double>() * rayleigh_;
   } else {
@@ -203,7 +209,10 @@ Simulation::Simulation(const Scene& scene, int threads) : scene_(scene), threads
     const double f = dt_ / rayleigh_;
     if (f > 0.5 && !num["force_dt"].get<bool>())
       throw SceneError("numerics.dt", fmt("%.3g s is %.0f %% of the Rayleigh time", dt_, 100 * f) +
-                                          fmt(" (%.3g s); above 50 %% contacts are unstable. Use a smaller dt, \"auto\", or numerics.force_dt", rayleigh_));
+                                          fmt(" (%.3g s", rayleigh_) +
+                                          (shrinking ? fmt(" of a particle melted down to r_min, %.3g mm", r_smallest * 1e3) : "") +
+                                          "); above 50 % contacts are unstable. Use a smaller dt, \"auto\"" +
+                                          (shrinking ? ", a larger physics.melting.r_min" : "") + " or numerics.force_dt");
     if (f > 0.2) warnings_.push_back(fmt("numerics.dt = %.3g s is %.0f %% of the Rayleigh time (above the usual 20 %%)", dt_, 100 * f));
   }
 

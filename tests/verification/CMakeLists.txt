@@ -22,3 +22,6 @@ meltsim_add_test(NAME verification_run_command LABEL verification
 meltsim_add_test(NAME verification_shell_model LABEL verification
   SOURCES test_shell_model.cpp
   LIBS meltsim::solver)
+meltsim_add_test(NAME verification_heat_contacts LABEL verification
+  SOURCES test_heat_contacts.cpp
+  LIBS meltsim::solver)

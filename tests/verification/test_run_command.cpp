@@ -118,3 +118,50 @@ TEST(RunCommand, BlowUpStopsWithADiagnosticAndStatusFailed) {
   EXPECT_NE(summary["reason"].get<std::string>().find("blow-up"), std::string::npos);
   EXPECT_EQ(slurp(out / "timeseries.csv").find("nan"), std::string::npos);
 }
+
+// Heat and melting input (issue 4): one line naming the key, exit 2.
+TEST(RunCommand, BadHeatAndMeltingInput) {
+  std::string text = kBox;
+  text.insert(1, R"("material": {"base": "pp-moplen-rp210g"},)");
+  const auto scene = scene_file("box-material.json", text).string();
+  const std::string run_box = "run " + scene + " --out /tmp/meltsim_x ";
+  expect_bad_input(run_box + "--set 'material.melting_temperature=10 degC'", "material.melting_temperature");
+  expect_bad_input(run_box + "--set material.thermal_conductivity=0", "material.thermal_conductivity");
+  expect_bad_input(run_box + "--set 'material.thermal_conductivity=-0.2 W/(m K)'", "material.thermal_conductivity");
+  expect_bad_input(run_box + "--set material.heat_capacity=0", "material.heat_capacity");
+  expect_bad_input(run_box + "--set 'material.heat_capacity=-2000 J/(kg K)'", "material.heat_capacity");
+  expect_bad_input(run_box + "--set material.latent_heat=0", "material.latent_heat");
+  expect_bad_input(run_box + "--set 'material.latent_heat=-80 kJ/kg'", "material.latent_heat");
+  expect_bad_input(run_box + "--set physics.melting.shells=0", "physics.melting.shells");
+  expect_bad_input(run_box + "--set physics.melting.shells=201", "physics.melting.shells");
+  expect_bad_input(run_box + "--set physics.melting.r_min=0", "physics.melting.r_min");
+  expect_bad_input(run_box + "--set physics.melting.r_min=1", "physics.melting.r_min");
+  expect_bad_input(run_box + "--set physics.melting.r_min=1.5", "physics.melting.r_min");
+  expect_bad_input(run_box + "--set physics.heat.convection.model=newton", "physics.heat.convection.model");
+}
+
+// A whole melting run through the program: one granule in hot gas (fixed h) on a floor melts
+// away completely; every joule is accounted for (energy_balance_relative_error, summary.json).
+TEST(RunCommand, MeltingRunClosesTheEnergyBooks) {
+  const auto scene = scene_file("melt.json", R"({
+    "geometry": {"kind": "box", "size": ["10 mm", "10 mm", "10 mm"], "walls": {"temperature": "150 degC"}},
+    "particles": {"list": [{"position": ["5 mm", "5 mm", "1.7 mm"]}], "diameter": "3.5 mm", "temperature": "130 degC"},
+    "physics": {"contact": {"youngs_modulus": "1e7 Pa"},
+                "heat": {"convection": {"model": "fixed", "h": 400, "fluid_temperature": "250 degC"}},
+                "melting": {"shells": 10, "r_min": 0.3}, "fluid": {"enabled": false}},
+    "numerics": {"end_time": "10 s", "thermal_interval": 10},
+    "output": {"interval": "0.5 s", "vtk": false}
+  })");
+  const fs::path out = fs::temp_directory_path() / "meltsim_melt_run";
+  const auto r = run("run " + scene.string() + " --out " + out.string() + " --quiet --threads 1");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto summary = nlohmann::json::parse(slurp(out / "summary.json"));
+  std::printf("melting run: molten %.6f %%, energy balance error %.3e, particles left %d\n",
+              summary["molten_mass_percent"].get<double>(), summary["energy_balance_relative_error"].get<double>(),
+              summary["particles_final"].get<int>());
+  EXPECT_EQ(summary["particles_final"], 0);
+  EXPECT_NEAR(summary["molten_mass_percent"].get<double>(), 100.0, 1e-9);
+  EXPECT_LT(summary["energy_balance_relative_error"].get<double>(), 1e-9);
+  const std::string csv = slurp(out / "timeseries.csv");
+  EXPECT_EQ(csv.find("nan"), std::string::npos);
+}

@@ -113,6 +113,8 @@ void DemSystem::balance(int threads) {
 void DemSystem::advance(bool integrate) {
   const double dt = settings_.dt, half = 0.5 * dt;
   const Vec3 g = settings_.gravity;
+  // The initial forces put no heat in: heat counts from the first step on.
+  const ContactHeat heat = integrate ? settings_.heat : ContactHeat{};
   const int threads = p_.size() > kParallelMin ? omp_get_max_threads() : 1;
   if (threads_.size() != std::size_t(threads)) {
     threads_.clear();
@@ -196,11 +198,11 @@ void DemSystem::advance(bool integrate) {
     // Forces: this thread's pairs and wall contacts, then the ghost parts other threads left for it.
     const std::size_t n = p_.size(), lo = ranges_[t], hi = ranges_[t + 1];
     const double busy_from = omp_get_wtime();
-    ts.power = kernel_->pairs(p_, list_, settings_.particle_particle, settings_.heat, dt, lo, hi,
+    ts.power = kernel_->pairs(p_, list_, settings_.particle_particle, heat, dt, lo, hi,
                               t + 1 < threads ? ts.ghost.data() : nullptr);
     walls_.contacts(p_, lo, hi, t, ts.contacts);
     std::fill(ts.loads.begin(), ts.loads.end(), WallLoad{});
-    ts.power += kernel_->walls(p_, ts.contacts.data(), ts.contacts.size(), settings_.particle_wall, settings_.heat,
+    ts.power += kernel_->walls(p_, ts.contacts.data(), ts.contacts.size(), settings_.particle_wall, heat,
                                wall_temperature_.data(), dt, ts.loads.data());
     ts.busy += omp_get_wtime() - busy_from;
 #pragma omp barrier
