@@ -6,6 +6,7 @@
 #include "liggghts_reference.hpp"
 
 #include <meltsim/solver/dem/dem_system.hpp>
+#include <meltsim/solver/heat/thermal_system.hpp>
 
 #include <omp.h>
 
@@ -14,6 +15,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <limits>
 
 using namespace meltsim;
 using solver::dem::DemSettings;
@@ -21,7 +23,8 @@ using solver::dem::DemSystem;
 
 namespace {
 struct Ours {
-  double rate = 0, mean_z = 0, kinetic = 0;
+  double rate = 0, mean_z = 0, kinetic = 0, mean_temperature = 0;
+  bench::BedState bed;  // the final state
 };
 
 Ours run_ours(const bench::DemBenchCase& c, int threads) {
@@ -47,6 +50,11 @@ Ours run_ours(const bench::DemBenchCase& c, int threads) {
   Ours o;
   o.rate = double(c.particles) * c.steps / secs;
   const auto& q = dem.particles();
+  for (std::size_t i = 0; i < q.size(); ++i) {
+    o.bed.x.push_back({q.x[i], q.y[i], q.z[i]});
+    o.bed.v.push_back({q.vx[i], q.vy[i], q.vz[i]});
+    o.bed.w.push_back({q.wx[i], q.wy[i], q.wz[i]});
+  }
   if (std::getenv("BENCH_STATS")) {
     const auto& L = dem.neighbors();
     std::size_t contacts = 0;
@@ -62,6 +70,50 @@ Ours run_ours(const bench::DemBenchCase& c, int threads) {
     o.mean_z += q.z[i] / q.size();
     o.kinetic += 0.5 * q.mass[i] * (q.vx[i] * q.vx[i] + q.vy[i] * q.vy[i] + q.vz[i] * q.vz[i]);
   }
+  return o;
+}
+
+// The heat case: the bed `from` heated from the floor (the other walls adiabatic), contact
+// conduction as LIGGGHTS' heat/gran/conduction (walls of the particles' conductivity), lumped particles.
+Ours run_ours_heat(const bench::DemBenchCase& c, const bench::BedState& from, int threads) {
+  omp_set_num_threads(threads);
+  solver::dem::Particles p;
+  p.density = c.density;
+  for (std::size_t i = 0; i < from.x.size(); ++i) {
+    p.add(from.x[i][0], from.x[i][1], from.x[i][2], c.diameter / 2, from.v[i][0], from.v[i][1], from.v[i][2]);
+    p.wx.back() = from.w[i][0], p.wy.back() = from.w[i][1], p.wz.back() = from.w[i][2];
+    p.temperature.back() = c.initial_temperature;
+  }
+  solver::dem::Walls walls;
+  const char* names[6] = {"xmin", "xmax", "ymin", "ymax", "zmin", "zmax"};
+  const double adiabatic = std::numeric_limits<double>::quiet_NaN();
+  for (int f = 0; f < 6; ++f)
+    walls.add_plane(names[f], f / 2, (f % 2) * c.box[f / 2], f % 2 ? -1 : 1, f == 4 ? c.floor_temperature : adiabatic);
+  DemSettings s;
+  s.particle_particle = s.particle_wall = solver::dem::MaterialPair::between(
+      c.youngs_modulus, c.poisson, c.youngs_modulus, c.poisson, c.restitution, c.friction, 0.0, 1.0, false);
+  s.dt = c.dt;
+  s.skin = 0.5 * c.diameter / 2;
+  s.domain.expand(geometry::Vec3(-0.01, -0.01, -0.01));
+  s.domain.expand(geometry::Vec3(c.box[0] + 0.01, c.box[1] + 0.01, c.box[2] + 0.01));
+  s.heat.conduction = true;
+  s.heat.pp_conductivity = s.heat.pw_conductivity = 2 * c.conductivity;  // 4 k k / (k + k)
+  DemSystem dem(std::move(p), std::move(walls), s);
+  solver::heat::ThermalSettings ts;
+  ts.material = {c.density, c.conductivity, c.heat_capacity, 1e4, 1e5, 0.1};
+  ts.shells = 1;
+  ts.melting = false;
+  solver::heat::ThermalSystem thermal(dem.particles(), std::move(ts));
+  std::vector<std::uint8_t> molten;
+  const auto t0 = std::chrono::steady_clock::now();
+  for (int k = 0; k < c.heat_steps; ++k) {
+    dem.step();
+    thermal.update(dem.particles(), c.dt, molten);
+  }
+  const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  Ours o;
+  o.rate = double(from.x.size()) * c.heat_steps / secs;
+  o.mean_temperature = thermal.mean_temperature();
   return o;
 }
 
@@ -103,5 +155,24 @@ int main(int argc, char** argv) {
   std::printf("%-28s %14.4g %12.3f %14.4g\n", "LIGGGHTS 3.8.0, 1 process", l1.particle_steps_per_second,
               l1.mean_z_final * 1e3, l1.kinetic_energy_final);
   std::printf("meltsim / LIGGGHTS, 1 thread: %.2f (target >= 3)\n", one.rate / l1.particle_steps_per_second);
+
+  // Heat: meltsim's settled bed (the last 1-thread run) heated from a 200 degC floor in both codes.
+  std::printf("\nheat: the settled bed heated from the floor at %.2f K for %d steps (%.3g s), 1 thread\n",
+              c.floor_temperature, c.heat_steps, c.heat_steps * c.dt);
+  std::vector<Ours> heat;
+  for (int k = 0; k < runs; ++k) heat.push_back(run_ours_heat(c, one.bed, 1));
+  std::sort(heat.begin(), heat.end(), [](const Ours& a, const Ours& b) { return a.rate < b.rate; });
+  const Ours h = heat[heat.size() / 2];
+  const auto lh = bench::run_liggghts_heat(c, one.bed, work / "heat");
+  if (!lh.ok) {
+    std::printf("LIGGGHTS heat run failed: %s\n", lh.error.c_str());
+    return 1;
+  }
+  const double rise = h.mean_temperature - c.initial_temperature, lrise = lh.mean_temperature_final - c.initial_temperature;
+  std::printf("%-28s %14s %18s\n", "", "particle-steps/s", "mean T rise [K]");
+  std::printf("%-28s %14.4g %18.6g\n", "meltsim, heat, 1 thread", h.rate, rise);
+  std::printf("%-28s %14.4g %18.6g\n", "LIGGGHTS 3.8.0, heat", lh.particle_steps_per_second, lrise);
+  std::printf("mean temperature rise, meltsim / LIGGGHTS - 1: %+.2f %% (target within 5 %%)\n", 100 * (rise / lrise - 1));
+  std::printf("meltsim / LIGGGHTS with heat, 1 thread: %.2f (target >= 3)\n", h.rate / lh.particle_steps_per_second);
   return 0;
 }

@@ -84,7 +84,8 @@ std::string first_error_line(const std::string& text) {
   return {};
 }
 
-void write_data(const DemBenchCase& c, const std::vector<std::array<double, 3>>& pos, const fs::path& file) {
+void write_data(const DemBenchCase& c, const std::vector<std::array<double, 3>>& pos, const fs::path& file,
+                const BedState* bed = nullptr) {
   std::ofstream f(file);
   f << "LIGGGHTS data file: meltsim DEM throughput benchmark, seed " << c.seed << "\n\n"
     << pos.size() << " atoms\n1 atom types\n\n";
@@ -97,9 +98,14 @@ void write_data(const DemBenchCase& c, const std::vector<std::array<double, 3>>&
   for (std::size_t i = 0; i < pos.size(); ++i)
     f << i + 1 << " 1 " << num(c.diameter) << ' ' << num(c.density) << ' ' << num(pos[i][0]) << ' '
       << num(pos[i][1]) << ' ' << num(pos[i][2]) << '\n';
+  if (!bed) return;
+  f << "\nVelocities\n\n";  // granular: id vx vy vz wx wy wz
+  for (std::size_t i = 0; i < pos.size(); ++i)
+    f << i + 1 << ' ' << num(bed->v[i][0]) << ' ' << num(bed->v[i][1]) << ' ' << num(bed->v[i][2]) << ' '
+      << num(bed->w[i][0]) << ' ' << num(bed->w[i][1]) << ' ' << num(bed->w[i][2]) << '\n';
 }
 
-std::string input_script(const DemBenchCase& c) {
+std::string input_script(const DemBenchCase& c, bool heat = false) {
   std::ostringstream s;
   const std::string model = "model hertz tangential history";
   s << "# meltsim DEM throughput benchmark: " << c.particles << " spheres settling in a closed box\n"
@@ -117,7 +123,12 @@ std::string input_script(const DemBenchCase& c) {
     << "fix m1 all property/global youngsModulus peratomtype " << num(c.youngs_modulus) << '\n'
     << "fix m2 all property/global poissonsRatio peratomtype " << num(c.poisson) << '\n'
     << "fix m3 all property/global coefficientRestitution peratomtypepair 1 " << num(c.restitution) << '\n'
-    << "fix m4 all property/global coefficientFriction peratomtypepair 1 " << num(c.friction) << "\n\n"
+    << "fix m4 all property/global coefficientFriction peratomtypepair 1 " << num(c.friction) << "\n";
+  if (heat)
+    s << "fix m5 all property/global thermalConductivity peratomtype " << num(c.conductivity) << '\n'
+      << "fix m6 all property/global thermalCapacity peratomtype " << num(c.heat_capacity) << '\n'
+      << "fix heat all heat/gran/conduction initial_temperature " << num(c.initial_temperature) << '\n';
+  s << "\n"
     << "pair_style gran " << model << "\npair_coeff * *\n\n"
     << "timestep " << num(c.dt) << '\n'
     << "fix gravity all gravity 9.81 vector 0 0 -1\n";
@@ -125,13 +136,14 @@ std::string input_script(const DemBenchCase& c) {
   for (int k = 0; k < 3; ++k)
     for (const double at : {0.0, c.box[k]})
       s << "fix wall_" << plane[k][0] << (at == 0 ? "lo" : "hi") << " all wall/gran " << model << " primitive type 1 "
-        << plane[k] << ' ' << num(at) << '\n';
+        << plane[k] << ' ' << num(at)
+        << (heat && k == 2 && at == 0 ? " temperature " + num(c.floor_temperature) : std::string()) << '\n';
   s << "fix integrate all nve/sphere\n\n"
     << "thermo " << std::max(1, c.steps / 4) << "\n"
     << "thermo_style custom step atoms ke\n"
        "thermo_modify norm no lost error\n"
-    << "run " << c.steps << '\n'
-    << "write_dump all custom final.dump id x y z vx vy vz modify sort id\n";
+    << "run " << (heat ? c.heat_steps : c.steps) << '\n'
+    << "write_dump all custom final.dump id x y z vx vy vz" << (heat ? " f_Temp" : "") << " modify sort id\n";
   return s.str();
 }
 
@@ -168,17 +180,19 @@ bool parse_final_dump(const fs::path& file, double particle_mass, LiggghtsResult
           if (cols[k] == name) return int(k);
         return -1;
       };
-      const int iz = index("z"), ivx = index("vx"), ivy = index("vy"), ivz = index("vz");
+      const int iz = index("z"), ivx = index("vx"), ivy = index("vy"), ivz = index("vz"), it = index("f_Temp");
       if (n < 0 || iz < 0 || ivx < 0 || ivy < 0 || ivz < 0) return fail("unexpected dump header: " + line);
       std::vector<double> row(cols.size());
-      double sum_z = 0, sum_v2 = 0;
+      double sum_z = 0, sum_v2 = 0, sum_t = 0;
       for (long i = 0; i < n; ++i) {
         for (double& v : row) f >> v;
         if (!f) return fail("final dump ends after " + std::to_string(i) + " of " + std::to_string(n) + " atoms");
         sum_z += row[iz];
+        if (it >= 0) sum_t += row[it];
         sum_v2 += row[ivx] * row[ivx] + row[ivy] * row[ivy] + row[ivz] * row[ivz];
       }
       r.mean_z_final = n ? sum_z / n : 0;
+      r.mean_temperature_final = n && it >= 0 ? sum_t / n : 0;
       r.kinetic_energy_final = 0.5 * particle_mass * sum_v2;
       return true;
     }
@@ -216,7 +230,8 @@ std::vector<std::array<double, 3>> initial_positions(const DemBenchCase& c) {
 
 bool liggghts_available() { return liggghts_binary().has_value(); }
 
-LiggghtsResult run_liggghts(const DemBenchCase& c, const fs::path& work_dir, int threads) {
+namespace {
+LiggghtsResult run(const DemBenchCase& c, const fs::path& work_dir, int threads, const BedState* bed) {
   LiggghtsResult r;
   auto fail = [&r](std::string why) {
     r.error = std::move(why);
@@ -237,15 +252,15 @@ LiggghtsResult run_liggghts(const DemBenchCase& c, const fs::path& work_dir, int
 
   std::vector<std::array<double, 3>> pos;
   try {
-    pos = initial_positions(c);
+    pos = bed ? bed->x : initial_positions(c);
     fs::create_directories(work_dir);
     fs::remove(work_dir / "log.bench");
     fs::remove(work_dir / "final.dump");
   } catch (const std::exception& e) {
     return fail(e.what());
   }
-  write_data(c, pos, work_dir / "data.bench");
-  std::ofstream(work_dir / "in.bench") << input_script(c);
+  write_data(c, pos, work_dir / "data.bench", bed);
+  std::ofstream(work_dir / "in.bench") << input_script(c, bed != nullptr);
 
   const int code = run_process(argv, work_dir, work_dir / "screen.txt");
   const std::string log = read_text(work_dir / "log.bench");
@@ -256,13 +271,22 @@ LiggghtsResult run_liggghts(const DemBenchCase& c, const fs::path& work_dir, int
                 (work_dir / "screen.txt").string() + ")");
   }
   if (!parse_loop_time(log, r)) return fail("no \"Loop time\" line in " + (work_dir / "log.bench").string());
-  if (r.atoms != c.particles)
-    return fail("lost atoms: " + std::to_string(r.atoms) + " of " + std::to_string(c.particles) + " left");
+  if (r.atoms != long(pos.size()))
+    return fail("lost atoms: " + std::to_string(r.atoms) + " of " + std::to_string(pos.size()) + " left");
   if (r.loop_seconds > 0) r.particle_steps_per_second = double(r.atoms) * double(r.steps) / r.loop_seconds;
   const double mass = c.density * std::numbers::pi / 6 * c.diameter * c.diameter * c.diameter;
   if (!parse_final_dump(work_dir / "final.dump", mass, r)) return r;
   r.ok = true;
   return r;
+}
+}  // namespace
+
+LiggghtsResult run_liggghts(const DemBenchCase& c, const fs::path& work_dir, int threads) {
+  return run(c, work_dir, threads, nullptr);
+}
+
+LiggghtsResult run_liggghts_heat(const DemBenchCase& c, const BedState& bed, const fs::path& work_dir) {
+  return run(c, work_dir, 1, &bed);
 }
 
 }  // namespace meltsim::bench

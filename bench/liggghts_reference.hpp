@@ -18,6 +18,15 @@ struct DemBenchCase {
   double box[3] = {0.04, 0.04, 0.12};  // m, walls at 0 and box[i] on each axis
   int steps = 20000;
   unsigned seed = 1;
+  // The heat case: the settled bed heated from its floor, the other walls adiabatic.
+  int heat_steps = 20000;
+  double initial_temperature = 293.15, floor_temperature = 473.15;  // K
+  double conductivity = 0.2, heat_capacity = 2000;                 // W/(m K), J/(kg K); walls alike
+};
+
+// A particle state handed from one code to the other.
+struct BedState {
+  std::vector<std::array<double, 3>> x, v, w;  // m, m/s, rad/s
 };
 
 // Jittered cubic lattice (cell 1.1 d, jitter below 0.045 d per axis), filled bottom layer first,
@@ -34,6 +43,7 @@ struct LiggghtsResult {
   double particle_steps_per_second = 0;
   double mean_z_final = 0;          // m
   double kinetic_energy_final = 0;  // J, translational, sum over particles
+  double mean_temperature_final = 0;  // K (heat case)
 };
 
 // True when `liggghts` (Debian's name), `lmp_serial` or `lmp` is an executable on PATH.
@@ -44,5 +54,9 @@ bool liggghts_available();
 // reads work_dir/log.bench and the final dump work_dir/final.dump. Never throws for a failed run:
 // ok is false and error says why.
 LiggghtsResult run_liggghts(const DemBenchCase&, const std::filesystem::path& work_dir, int threads = 1);
+
+// The heat case from `bed` (e.g. our settled bed): heat/gran/conduction, the floor (z = 0) at
+// floor_temperature, c.heat_steps steps, on one process.
+LiggghtsResult run_liggghts_heat(const DemBenchCase&, const BedState& bed, const std::filesystem::path& work_dir);
 
 }  // namespace meltsim::bench

@@ -267,17 +267,18 @@ Simulation::Simulation(const Scene& scene, int threads) : scene_(scene), threads
     conduction_ = heat["conduction"], friction_heating_ = heat["friction_heating"];
     const double k = mat["thermal_conductivity"], kw = mat["wall_conductivity"];
     const double E_real = mat["youngs_modulus"];
-    double corr_pp = 1, corr_pw = 1;
+    double scale_pp = 1, scale_pw = 1;
     if (heat["area_correction"].get<bool>()) {
-      // Hertz: the overlap at a given force scales as Y*^(-2/3), so does the contact area
-      corr_pp = std::pow(dem::MaterialPair::between(E, nu, E, nu, 0.5, 0, 0, 1, false).youngs /
-                             dem::MaterialPair::between(E_real, nu, E_real, nu, 0.5, 0, 0, 1, false).youngs, 2.0 / 3.0);
-      corr_pw = std::pow(dem::MaterialPair::between(E, nu, E_wall, nu_wall, 0.5, 0, 0, 1, false).youngs /
-                             dem::MaterialPair::between(E_real, nu, E_wall, nu_wall, 0.5, 0, 0, 1, false).youngs, 2.0 / 3.0);
+      // At a given force the overlap scales as Y*^(-1/exponent): 2/3 for Hertz, 1 for Hooke.
+      const double expo = settings.normal == "hertz" ? 2.0 / 3.0 : 1.0;
+      scale_pp = std::pow(dem::MaterialPair::between(E, nu, E, nu, 0.5, 0, 0, 1, false).youngs /
+                              dem::MaterialPair::between(E_real, nu, E_real, nu, 0.5, 0, 0, 1, false).youngs, expo);
+      scale_pw = std::pow(dem::MaterialPair::between(E, nu, E_wall, nu_wall, 0.5, 0, 0, 1, false).youngs /
+                              dem::MaterialPair::between(E_real, nu, E_wall, nu_wall, 0.5, 0, 0, 1, false).youngs, expo);
     }
     settings.heat.conduction = conduction_, settings.heat.friction = friction_heating_;
-    settings.heat.pp_conductance = 4 * k * k / (k + k) * std::sqrt(std::numbers::pi * corr_pp);
-    settings.heat.pw_conductance = 4 * k * kw / (k + kw) * std::sqrt(std::numbers::pi * corr_pw);
+    settings.heat.pp_conductivity = 4 * k * k / (k + k), settings.heat.pw_conductivity = 4 * k * kw / (k + kw);
+    settings.heat.pp_overlap_scale = scale_pp, settings.heat.pw_overlap_scale = scale_pw;
     settings.heat.pw_particle_share = k / (k + kw);
     if (!settings.heat.on()) settings.heat.conduction = true;  // convection only: keep the heat kernel's books
     thermal_interval_ = num["thermal_interval"];

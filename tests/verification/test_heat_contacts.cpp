@@ -34,8 +34,9 @@ heat::ThermalSettings lumped() {
 }
 }  // namespace
 
-// Eqs. 5-6: q = h (T2 - T1), h = 4 k1 k2 / (k1 + k2) sqrt(A), A = pi R* overlap. For a fixed
-// contact the difference decays as exp(-h (1/(m1 c1) + 1/(m2 c2)) t) towards the weighted mean.
+// Eqs. 5-6: q = h (T2 - T1), h = 4 k1 k2 / (k1 + k2) sqrt(A), A the circle where the two spheres
+// intersect (as LIGGGHTS). For a fixed contact the difference decays as
+// exp(-h (1/(m1 c1) + 1/(m2 c2)) t) towards the weighted mean.
 TEST(HeatContacts, TwoTouchingSpheresRelaxExponentially) {
   const double r1 = 1.75e-3, r2 = 1.2e-3, overlap = 2e-5;
   Particles p;
@@ -44,8 +45,9 @@ TEST(HeatContacts, TwoTouchingSpheresRelaxExponentially) {
   p.add(r1 + r2 - overlap, 0, 0, r2);
   p.temperature = {300.0, 400.0};
   const double m1 = p.mass[0], m2 = p.mass[1];
-  const double r_eff = r1 * r2 / (r1 + r2);
-  const double h = 4 * kK * kK / (kK + kK) * std::sqrt(std::numbers::pi * r_eff * overlap);
+  // the intersection circle of spheres r1, r2 at centre distance d: a^2 = r1^2 - x^2, x = (d^2 + r1^2 - r2^2) / 2d
+  const double d = r1 + r2 - overlap, x = (d * d + r1 * r1 - r2 * r2) / (2 * d);
+  const double h = 4 * kK * kK / (kK + kK) * std::sqrt(std::numbers::pi * (r1 * r1 - x * x));
   const double rate = h * (1 / (m1 * kC) + 1 / (m2 * kC));
   const double mean = (m1 * 300 + m2 * 400) / (m1 + m2);
 
@@ -54,7 +56,7 @@ TEST(HeatContacts, TwoTouchingSpheresRelaxExponentially) {
   list.update(p, true);
   ContactHeat ch;
   ch.conduction = true;
-  ch.pp_conductance = 4 * kK * kK / (kK + kK) * std::sqrt(std::numbers::pi);
+  ch.pp_conductivity = 4 * kK * kK / (kK + kK);
   const auto m = MaterialPair::between(kE, kNu, kE, kNu, 0.5, 0.3, 0, 1, false);
   heat::ThermalSystem thermal(p, lumped());
   std::vector<std::uint8_t> molten;

@@ -45,6 +45,9 @@ class Kernel final : public ForceKernel {
     double* const q = p.heat.data();
     double* const gq = ghost ? ghost + 6 * n : q;
     const double* temp = p.temperature.data();
+    // the heat settings in registers (stores through double* could alias the struct's doubles)
+    const bool conduction = heat.conduction, friction = heat.friction;
+    const double kpp = heat.pp_conductivity, scale_pp = heat.pp_overlap_scale;
     const double* x = p.x.data();
     const double *y = p.y.data(), *z = p.z.data(), *r = p.radius.data(), *ms = p.mass.data();
     const double *pvx = p.pvx.data(), *pvy = p.pvy.data(), *pvz = p.pvz.data();
@@ -86,8 +89,9 @@ class Kernel final : public ForceKernel {
         dissipated += out.dissipation;
         if constexpr (Heat) {
           // J this step: conduction from j to i, and half the dissipated power each (one material)
-          const double cond = heat.conduction ? heat.pp_conductance * out.a * (temp[jj] - Ti) * dt : 0.0;
-          const double fric = heat.friction ? 0.5 * out.dissipation * dt : 0.0;
+          const double cond =
+              conduction ? kpp * sqrt_lens_area(ri, rj, scale_pp * (rs - d)) * (temp[jj] - Ti) * dt : 0.0;
+          const double fric = friction ? 0.5 * out.dissipation * dt : 0.0;
           qi += cond + fric;
           (mine ? q : gq)[jj] += fric - cond;
         }
@@ -122,7 +126,12 @@ class Kernel final : public ForceKernel {
       load.dissipation += out.dissipation;
       power.dissipated += out.dissipation;
       if constexpr (Heat) {
-        const double cond = heat.conduction ? heat.pw_conductance * out.a * (wall_temperature[w.wall] - p.temperature[i]) : 0.0;
+        // a wall without a temperature (NaN) is adiabatic
+        const double tw = wall_temperature[w.wall];
+        const double cond = heat.conduction && tw == tw ? heat.pw_conductivity *
+                                                  sqrt_cap_area(p.radius[i], heat.pw_overlap_scale * w.overlap) *
+                                                  (tw - p.temperature[i])
+                                            : 0.0;
         const double fric = heat.friction ? heat.pw_particle_share * out.dissipation : 0.0;
         p.heat[i] += (cond + fric) * dt;
         load.heat += cond;

@@ -59,7 +59,6 @@ struct ContactOutput {
   double ftx = 0, fty = 0, ftz = 0;  // tangential force on i
   double trx = 0, try_ = 0, trz = 0; // rolling resistance torque on i (on j: minus this)
   double dissipation = 0;          // mechanical power lost in the contact (W), for frictional heating
-  double a = 0;                    // sqrt(R* overlap): the contact radius, for conduction
 };
 
 // Normal part: the force and the stiffness/damping the tangential part needs.
@@ -71,7 +70,6 @@ struct HertzNormal {
   static constexpr const char* name = "hertz";
   static NormalResult force(const MaterialPair& m, const ContactInput& c, ContactOutput& out) {
     const double a = std::sqrt(c.r_eff * c.overlap);
-    out.a = a;
     const double st = 8 * m.shear * a;
     const double am = std::sqrt(a * c.m_eff);  // one root for both dampings
     const double gn = m.damp_n * am, gt = m.damp_t * am;
@@ -87,7 +85,6 @@ struct HookeNormal {
   static constexpr const char* name = "hooke";
   static NormalResult force(const MaterialPair& m, const ContactInput& c, ContactOutput& out) {
     const double sr = std::sqrt(c.r_eff);
-    out.a = std::sqrt(c.r_eff * c.overlap);  // unused (and not computed) unless heat is on
     const double kn = 16.0 / 15.0 * sr * m.youngs *
                       std::pow(15.0 * c.m_eff * m.char_velocity * m.char_velocity / (16.0 * sr * m.youngs), 0.2);
     // beta = ln e / sqrt(ln^2 e + pi^2)  =>  1 / (1 + (pi / ln e)^2) = beta^2

@@ -6,6 +6,7 @@
 #include <meltsim/solver/dem/neighbor_list.hpp>
 #include <meltsim/solver/dem/particles.hpp>
 
+#include <cmath>
 #include <memory>
 #include <string>
 #include <vector>
@@ -35,17 +36,30 @@ struct WallLoad {
 };
 
 // Heat at contacts (shared/DESIGN.md, the paper's Eqs. 5-6 and 25-27). The conductance of a contact
-// is H = 4 k1 k2 / (k1 + k2) sqrt(A), A = pi R* overlap c (c: the area correction for a softened
-// Young's modulus); its dissipated power heats the two bodies in the ratio of their conductivities:
-// all of it (the paper's Eqs. 26-27 give the bodies half of it in total; we keep the books closed
-// by giving them all of it, shared k1 : k2).
+// is H = 4 k1 k2 / (k1 + k2) sqrt(A), A the area of the circle where the undeformed spheres (or the
+// sphere and the wall) intersect, as LIGGGHTS' heat/gran/conduction ("contact_area overlap"): about
+// 2 pi R* overlap. A softened Young's modulus makes overlaps too large: the overlap is scaled back
+// by (Y*/Y*_real)^(1/exponent) first (the area correction; exponent 3/2 Hertz, 1 Hooke). The
+// dissipated power of a contact heats the two bodies in the ratio of their conductivities, all of
+// it (the paper's Eqs. 26-27 give the bodies half of it in total; we keep the books closed by
+// giving them all of it, shared k1 : k2).
 struct ContactHeat {
   bool conduction = false, friction = false;
-  double pp_conductance = 0;        // H / sqrt(R* overlap), particle-particle
-  double pw_conductance = 0;        // the same, particle-wall
+  double pp_conductivity = 0;       // 4 k1 k2 / (k1 + k2), particle-particle, W/(m K)
+  double pw_conductivity = 0;       // the same with the wall's conductivity
+  double pp_overlap_scale = 1;      // the area correction on the overlap, particle-particle
+  double pw_overlap_scale = 1;      // and particle-wall
   double pw_particle_share = 1;     // k_p / (k_p + k_wall): the particle's part of a wall contact's heat
   bool on() const { return conduction || friction; }
 };
+
+// sqrt of the contact areas of the two cases above (r_i, r_j radii, d the overlap after scaling).
+inline double sqrt_lens_area(double ri, double rj, double d) {
+  // circle where spheres at distance rs - d intersect: pi/4 d (2ri - d)(2rj - d)(2rs - d) / (rs - d)^2
+  const double rs = ri + rj, c = rs - d;
+  return std::sqrt(0.7853981633974483 * d * (2 * ri - d) * (2 * rj - d) * (2 * rs - d)) / c;
+}
+inline double sqrt_cap_area(double r, double d) { return std::sqrt(3.141592653589793 * d * (2 * r - d)); }
 
 // What the contacts of one thread did in a step, as power (W).
 struct ContactPower {

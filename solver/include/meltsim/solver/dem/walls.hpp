@@ -16,7 +16,7 @@ namespace meltsim::solver::dem {
 
 struct WallPart {
   std::string name;
-  double temperature = 293.15;  // K
+  double temperature = 293.15;  // K; NaN: adiabatic (no conduction)
   RigidMotion motion;
   // a plane: the half space axis-coordinate >= position (sign +1) or <= position (sign -1) is free
   int axis = -1;
