@@ -6,6 +6,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -164,4 +166,77 @@ TEST(RunCommand, MeltingRunClosesTheEnergyBooks) {
   EXPECT_LT(summary["energy_balance_relative_error"].get<double>(), 1e-9);
   const std::string csv = slurp(out / "timeseries.csv");
   EXPECT_EQ(csv.find("nan"), std::string::npos);
+}
+
+// physics.heat.area_correction: with a softened Young's modulus the conduction through a contact
+// is that of the real modulus' contact. A granule at rest on a hot floor (lumped, no convection):
+// T rises as dT (1 - exp(-H t / (m c))), H = 4 k kw / (k + kw) sqrt(pi d (2 r - d)) with d the
+// overlap the real modulus gives under the granule's weight.
+TEST(RunCommand, AreaCorrectionRestoresTheRealContactConductance) {
+  const double r = 1.75e-3, rho = 900, g = 9.81, k = 0.2, kw = 50, c = 2000, nu = 0.4, E_wall = 2e11, nu_wall = 0.3;
+  const double mass = rho * 4.0 / 3.0 * M_PI * r * r * r;
+  auto y_eff = [&](double E) { return 1 / ((1 - nu * nu) / E + (1 - nu_wall * nu_wall) / E_wall); };
+  auto rest_overlap = [&](double E) { return std::pow(3 * mass * g / (4 * y_eff(E) * std::sqrt(r)), 2.0 / 3.0); };
+  const double E_soft = 1e7, E_real = 1e9;
+  char text[2000];
+  std::snprintf(text, sizeof text, R"({
+    "geometry": {"kind": "box", "size": ["10 mm", "10 mm", "10 mm"],
+                 "walls": {"temperature": {"zmin": "200 degC", "xmin": "20 degC", "xmax": "20 degC", "ymin": "20 degC",
+                                           "ymax": "20 degC", "zmax": "20 degC"}}},
+    "material": {"base": "pp-moplen-rp210g", "youngs_modulus": %.17g},
+    "particles": {"list": [{"position": [0.005, 0.005, %.17g]}], "diameter": "3.5 mm", "temperature": "20 degC"},
+    "physics": {"contact": {"youngs_modulus": %.17g}, "heat": {"convection": {"model": "none"}},
+                "melting": {"enabled": false, "shells": 1}, "fluid": {"enabled": false}},
+    "numerics": {"end_time": "2 s"},
+    "output": {"interval": "1 s"}
+  })", E_real, r - rest_overlap(E_soft), E_soft);
+  const auto scene = scene_file("area.json", text);
+  const fs::path out = fs::temp_directory_path() / "meltsim_area_run";
+  for (const bool corrected : {true, false}) {
+    const auto res = run("run " + scene.string() + " --out " + out.string() + " --quiet --threads 1 --set physics.heat.area_correction=" +
+                         (corrected ? "true" : "false"));
+    ASSERT_EQ(res.exit_code, 0) << res.output;
+    const std::string csv = slurp(out / "timeseries.csv");
+    const auto last = csv.substr(csv.rfind('\n', csv.size() - 2) + 1);
+    std::vector<double> v;
+    std::stringstream ss(last);
+    for (std::string cell; std::getline(ss, cell, ',');) v.push_back(std::stod(cell));
+    const double t = v[0], T = v[6];  // time_s, mean_temperature_K
+    const double d = rest_overlap(corrected ? E_real : E_soft);
+    const double H = 4 * k * kw / (k + kw) * std::sqrt(M_PI * d * (2 * r - d));
+    const double expected = 293.15 + 180 * (1 - std::exp(-H * t / (mass * c)));
+    std::printf("area correction %s: T rise %.6f K after %.3f s, expected %.6f K (%.2e)\n", corrected ? "on " : "off",
+                T - 293.15, t, expected - 293.15, (T - 293.15) / (expected - 293.15) - 1);
+    EXPECT_NEAR(T - 293.15, expected - 293.15, 0.01 * (expected - 293.15));
+  }
+}
+
+// numerics.thermal_interval: thermal updates every k DEM steps stay exactly conservative; their
+// error against updates every step is measured here (one granule on a 150 degC floor in 250 degC
+// gas, 10 shells: the molten mass after 2 s).
+TEST(RunCommand, ThermalIntervalErrorIsMeasured) {
+  const auto scene = scene_file("interval.json", R"({
+    "geometry": {"kind": "box", "size": ["10 mm", "10 mm", "10 mm"], "walls": {"temperature": "150 degC"}},
+    "particles": {"list": [{"position": ["5 mm", "5 mm", "1.7 mm"]}], "diameter": "3.5 mm", "temperature": "130 degC"},
+    "physics": {"contact": {"youngs_modulus": "1e7 Pa"},
+                "heat": {"convection": {"model": "fixed", "h": 400, "fluid_temperature": "250 degC"}},
+                "melting": {"shells": 10, "r_min": 0.3}, "fluid": {"enabled": false}},
+    "numerics": {"end_time": "2 s"},
+    "output": {"interval": "1 s"}
+  })");
+  const fs::path out = fs::temp_directory_path() / "meltsim_interval_run";
+  double reference = 0;
+  for (const int k : {1, 10, 100, 1000}) {
+    const auto r = run("run " + scene.string() + " --out " + out.string() + " --quiet --threads 1 --set numerics.thermal_interval=" +
+                       std::to_string(k));
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+    const auto summary = nlohmann::json::parse(slurp(out / "summary.json"));
+    const double molten = summary["molten_mass_percent"], dt = summary["dt_s"];
+    if (k == 1) reference = molten;
+    std::printf("thermal_interval %4d (%.3g s): molten %.5f %% after 2 s (%+.2e relative to every step), energy balance %.1e\n",
+                k, k * dt, molten, molten / reference - 1, summary["energy_balance_relative_error"].get<double>());
+    EXPECT_LT(summary["energy_balance_relative_error"].get<double>(), 1e-9);
+    EXPECT_GT(molten, 10.0);
+    if (k <= 100) EXPECT_NEAR(molten, reference, 0.01 * reference) << "interval " << k;
+  }
 }

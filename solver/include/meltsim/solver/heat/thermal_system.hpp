@@ -49,8 +49,9 @@ class ThermalSystem final : public dem::ParticleFollower {
 
   const ShellModel& shells() const { return model_; }
   const ThermalBooks& books() const { return books_; }
-  // Energy balance: stored now (sensible + latent + what left) minus stored at the start, against
-  // the heat that came in; relative to the largest book. `pending`: contact heat not yet consumed.
+  // Energy balance: stored now (enthalpy + contact heat not yet consumed + what left) minus stored
+  // at the start, against the heat that came in (`heat_from_contacts`: the DEM's books of wall
+  // conduction and frictional heat into particles), relative to the sum of the books' magnitudes.
   double balance_error(const dem::Particles& p, double heat_from_contacts) const;
   double reference_temperature() const { return t_ref_; }
   double mean_temperature() const;  // K, mass-weighted over the solid particles
