@@ -53,11 +53,12 @@ TEST(Scene, UnitsBecomeSIAndDefaultsAreFilled) {
   EXPECT_DOUBLE_EQ(s["geometry"]["ring"]["grooves"]["width"].get<double>(), 0.0055);
   EXPECT_NEAR(s["geometry"]["ring"]["grooves"]["helix_angle"].get<double>(), 30 * std::numbers::pi / 180, 1e-15);
   EXPECT_DOUBLE_EQ(s["particles"]["fill"]["mass"].get<double>(), 0.012);
-  EXPECT_DOUBLE_EQ(s["numerics"]["dt"].get<double>(), 5e-6);
+  EXPECT_EQ(s["numerics"]["dt"], "auto");
+  EXPECT_DOUBLE_EQ(s["physics"]["heat"]["convection"]["fluid_temperature"].get<double>(), 403.15);
   EXPECT_DOUBLE_EQ(s["geometry"]["stamp"]["force"].get<double>(), 1000);
   // defaults the file does not give
   EXPECT_DOUBLE_EQ(s["geometry"]["prechamber"]["wall_thickness"].get<double>(), 0.005);
-  EXPECT_EQ(s["numerics"]["thermal_interval"].get<int>(), 1);
+  EXPECT_EQ(s["numerics"]["rayleigh_fraction"].get<double>(), 0.2);
   EXPECT_DOUBLE_EQ(s["geometry"]["stamp"]["position"].get<double>(), 0.12);  // = prechamber height
   // the material is expanded to SI values
   EXPECT_DOUBLE_EQ(s["material"]["latent_heat"].get<double>(), 80e3);

@@ -67,6 +67,7 @@ MeshWall::MeshWall(const geometry::TriangleMesh& mesh, double bin_size) {
   const std::size_t n = mesh.triangles.size();
   tri_.resize(n);
   box_.resize(n);
+  plane_.resize(n);
   std::vector<bool> degenerate(n, false);
   for (std::size_t i = 0; i < n; ++i) {
     const auto& f = mesh.triangles[i];
@@ -86,6 +87,7 @@ MeshWall::MeshWall(const geometry::TriangleMesh& mesh, double bin_size) {
     degenerate[i] = !(cr.norm() > 1e-14 * (t.abab + t.acac));
     t.n = degenerate[i] ? Vec3::Constant(std::numeric_limits<double>::quiet_NaN()) : Vec3(cr.normalized());
     box_[i] = {a.cwiseMin(b).cwiseMin(c), a.cwiseMax(b).cwiseMax(c)};
+    plane_[i] = {t.n.x(), t.n.y(), t.n.z(), t.n.dot(a)};
     bounds_.expand(box_[i].lo);
     bounds_.expand(box_[i].hi);
   }
@@ -140,6 +142,10 @@ MeshWall::MeshWall(const geometry::TriangleMesh& mesh, double bin_size) {
       for_cells(i, [&](std::size_t c) { cell_item_[count[c]++] = static_cast<std::uint32_t>(i); });
 }
 
+double MeshWall::box_distance2(const Box& b, const Vec3& p) {
+  return (b.lo - p).cwiseMax(p - b.hi).cwiseMax(0.0).squaredNorm();
+}
+
 void MeshWall::candidates(const Vec3& p, double reach, std::vector<std::uint32_t>& out) const {
   std::array<int, 3> lo, hi;
   for (int k = 0; k < 3; ++k) {
@@ -161,8 +167,7 @@ void MeshWall::candidates(const Vec3& p, double reach, std::vector<std::uint32_t
         if (out.size() - start <= kScan && std::find(out.begin() + start, out.end(), t) != out.end())
           continue;
         const Box& b = box_[t];
-        const double d2 = (b.lo - p).cwiseMax(p - b.hi).cwiseMax(0.0).squaredNorm();  // p to box
-        if (d2 <= reach2) out.push_back(t);
+        if (box_distance2(b, p) <= reach2) out.push_back(t);
       }
     }
   if (out.size() - start > kScan) {
@@ -196,12 +201,23 @@ std::size_t MeshWall::contacts(const Vec3& p, double r, const std::vector<std::u
   Vec3 qn, pn;
   double dn2 = 0;
   std::uint32_t tn = 0;
+  // The triangles that touch (few) are kept for pass 2, which then needs no second scan.
+  constexpr std::size_t kKeep = 24;
+  std::array<std::uint32_t, kKeep> touching;
+  std::array<Closest, kKeep> touching_at;
+  std::size_t kept = 0;
+  bool overflow = false;
   for (const std::uint32_t t : candidates) {
+    const auto& P = plane_[t];
+    // cheap plane reject (and degenerate ones: NaN), then the box: candidates reach r + skin
+    if (!(std::abs(P[0] * p.x() + P[1] * p.y() + P[2] * p.z() - P[3]) < r)) continue;
+    if (box_distance2(box_[t], p) >= r2) continue;
     const Tri& T = tri_[t];
-    if (!(std::abs(T.n.dot(p - T.a)) < r)) continue;  // cheap plane reject (and degenerate ones)
     const Closest c = closest(T, p);
     const double d2 = (p - c.q).squaredNorm();
     if (d2 >= r2) continue;
+    if (kept < kKeep) touching[kept] = t, touching_at[kept++] = c;
+    else overflow = true;
     if (found && (c.q - qn).squaredNorm() <= tol2) {
       pn += weight(T, c.region) * T.n;
       tn = std::min(tn, t);
@@ -223,11 +239,14 @@ std::size_t MeshWall::contacts(const Vec3& p, double r, const std::vector<std::u
 
   // Pass 2 (outside): front-side contacts, edge/corner ones filtered and merged as documented.
   const std::size_t start = out.size();
-  for (const std::uint32_t t : candidates) {
+  const std::size_t scan = overflow ? candidates.size() : kept;
+  for (std::size_t e = 0; e < scan; ++e) {
+    const std::uint32_t t = overflow ? candidates[e] : touching[e];
     const Tri& T = tri_[t];
     const double s = T.n.dot(p - T.a);
     if (!(s >= 0 && s < r)) continue;
-    const Closest c = closest(T, p);
+    if (overflow && box_distance2(box_[t], p) >= r2) continue;
+    const Closest c = overflow ? closest(T, p) : touching_at[e];
     const Vec3 dp = p - c.q;
     const double d2 = dp.squaredNorm();
     if (d2 >= r2) continue;

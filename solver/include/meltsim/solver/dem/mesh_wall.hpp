@@ -64,11 +64,14 @@ class MeshWall {
   struct Box {
     geometry::Vec3 lo, hi;
   };
+  static double box_distance2(const Box& b, const geometry::Vec3& p);  // 0 inside
   bool covered(std::uint32_t t, const geometry::Vec3& q, const geometry::Vec3& p,
                const std::vector<std::uint32_t>& candidates, double tol2) const;
 
   std::vector<Tri> tri_;
   std::vector<Box> box_;
+  // Per triangle its plane (n, n.a) in 32 bytes: the first reject reads this, not the 128-byte Tri.
+  std::vector<std::array<double, 4>> plane_;
   geometry::Aabb bounds_;
   double eps_ = 0;                         // absolute round-off scale of the part
   geometry::Vec3 origin_;                  // grid corner
