@@ -343,7 +343,9 @@ TimeseriesRow Simulation::make_row() const {
   for (double m : p.mass) row.solid_mass_kg += m;
   // Of the solid that stayed in the domain (lost particles neither melted nor stayed)
   const double total = initial_mass_ - dem_->lost_mass();
-  row.molten_mass_percent = total > 0 ? 100 * (1 - row.solid_mass_kg / total) : 0.0;
+  // (1 - m / m_total) 100, m_total the solid that stayed in the domain; from the melt books when
+  // heat runs (the same number without the round-off of a difference of sums)
+  row.molten_mass_percent = total > 0 ? (thermal_ ? 100 * molten_mass() / total : 100 * (1 - row.solid_mass_kg / total)) : 0.0;
   row.zeta_eq28_percent = row.solid_mass_kg > 0 ? 100 * (total / row.solid_mass_kg - 1) : 0.0;
   if (!molten_history_.empty()) {
     const auto [t0, m0] = molten_history_.back();
@@ -497,7 +499,8 @@ RunSummary Simulation::run(RunObserver& observer) {
   sum.particle_steps_per_s = particle_steps / std::max(sum.wall_time_s, 1e-9);
   for (double m : p.mass) sum.solid_mass_final_kg += m;
   const double total = initial_mass_ - dem_->lost_mass();
-  sum.molten_mass_percent = total > 0 ? 100 * (1 - sum.solid_mass_final_kg / total) : 0.0;
+  sum.molten_mass_percent =
+      total > 0 ? (thermal_ ? 100 * molten_mass() / total : 100 * (1 - sum.solid_mass_final_kg / total)) : 0.0;
   if (thermal_) {
     sum.energy_balance_relative_error =
         thermal_->balance_error(p, dem_->heat_from_walls() + dem_->friction_heat_particles());
