@@ -21,13 +21,15 @@ std::vector<std::string> TimeseriesRow::columns() {
   return {"time_s", "particles", "solid_mass_kg", "molten_mass_percent", "melting_rate_g_per_min",
           "zeta_eq28_percent", "mean_temperature_K", "max_temperature_K", "kinetic_energy_J", "stamp_force_N",
           "stamp_position_m", "heat_walls_J", "heat_friction_J", "heat_convection_J", "latent_heat_J",
-          "melt_volume_m3", "melt_out_kg", "dissipated_J"};
+          "melt_volume_m3", "melt_out_kg", "dissipated_J", "sensible_heat_J", "heat_friction_walls_J",
+          "energy_balance_relative_error"};
 }
 
 std::vector<double> TimeseriesRow::values() const {
   return {time_s, double(particles), solid_mass_kg, molten_mass_percent, melting_rate_g_per_min, zeta_eq28_percent,
           mean_temperature_K, max_temperature_K, kinetic_energy_J, stamp_force_N, stamp_position_m, heat_walls_J,
-          heat_friction_J, heat_convection_J, latent_heat_J, melt_volume_m3, melt_out_kg, dissipated_J};
+          heat_friction_J, heat_convection_J, latent_heat_J, melt_volume_m3, melt_out_kg, dissipated_J,
+          sensible_heat_J, heat_friction_walls_J, energy_balance_relative_error};
 }
 
 json RunSummary::to_json() const {
@@ -359,6 +361,9 @@ TimeseriesRow Simulation::make_row() const {
     row.heat_friction_J = dem_->friction_heat_particles();
     row.heat_convection_J = b.convection;
     row.latent_heat_J = b.latent;
+    row.sensible_heat_J = b.sensible;
+    row.heat_friction_walls_J = dem_->friction_heat_walls();
+    row.energy_balance_relative_error = thermal_->balance_error(p, row.heat_walls_J + row.heat_friction_J);
     row.melt_out_kg = b.melted_mass;  // no fluid module yet: all melt leaves
   } else {
     row.mean_temperature_K = row.max_temperature_K = temperature_;

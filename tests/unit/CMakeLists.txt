@@ -8,5 +8,5 @@ meltsim_add_test(NAME unit_cli LABEL unit
   SOURCES test_cli.cpp
   LIBS meltsim::solver)
 meltsim_add_test(NAME unit_dem LABEL unit
-  SOURCES test_dem_core.cpp test_mesh_wall.cpp
+  SOURCES test_dem_core.cpp test_mesh_wall.cpp test_convection.cpp
   LIBS meltsim::solver)

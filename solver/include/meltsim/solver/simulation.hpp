@@ -24,6 +24,9 @@ struct TimeseriesRow {
   double heat_walls_J = 0, heat_friction_J = 0, heat_convection_J = 0, latent_heat_J = 0;
   double melt_volume_m3 = 0, melt_out_kg = 0;
   double dissipated_J = 0;  // contact dissipation so far (mechanical energy book)
+  double sensible_heat_J = 0;        // raised the particles' temperatures (melt counted up to Tm)
+  double heat_friction_walls_J = 0;  // frictional heat into the walls (their share of wall contacts)
+  double energy_balance_relative_error = 0;  // as in summary.json, at this row
   static std::vector<std::string> columns();
   std::vector<double> values() const;
 };
