@@ -27,14 +27,16 @@ struct Ours {
   bench::BedState bed;  // the final state
 };
 
-Ours run_ours(const bench::DemBenchCase& c, int threads) {
-  omp_set_num_threads(threads);
-  solver::dem::Particles p;
-  p.density = c.density;
-  for (const auto& x : bench::initial_positions(c)) p.add(x[0], x[1], x[2], c.diameter / 2);
+// The closed box of plane walls: the floor at `floor`, the other five at `others` (K; NaN: adiabatic).
+solver::dem::Walls box_walls(const bench::DemBenchCase& c, double floor, double others) {
   solver::dem::Walls walls;
   const char* names[6] = {"xmin", "xmax", "ymin", "ymax", "zmin", "zmax"};
-  for (int f = 0; f < 6; ++f) walls.add_plane(names[f], f / 2, (f % 2) * c.box[f / 2], f % 2 ? -1 : 1, 293.15);
+  for (int f = 0; f < 6; ++f)
+    walls.add_plane(names[f], f / 2, (f % 2) * c.box[f / 2], f % 2 ? -1 : 1, f == 4 ? floor : others);
+  return walls;
+}
+
+DemSettings settings(const bench::DemBenchCase& c) {
   DemSettings s;
   // Walls of the same material as the particles, as in the LIGGGHTS input (one atom type).
   s.particle_particle = s.particle_wall = solver::dem::MaterialPair::between(
@@ -43,7 +45,15 @@ Ours run_ours(const bench::DemBenchCase& c, int threads) {
   s.skin = 0.5 * c.diameter / 2;
   s.domain.expand(geometry::Vec3(-0.01, -0.01, -0.01));
   s.domain.expand(geometry::Vec3(c.box[0] + 0.01, c.box[1] + 0.01, c.box[2] + 0.01));
-  DemSystem dem(std::move(p), std::move(walls), s);
+  return s;
+}
+
+Ours run_ours(const bench::DemBenchCase& c, int threads) {
+  omp_set_num_threads(threads);
+  solver::dem::Particles p;
+  p.density = c.density;
+  for (const auto& x : bench::initial_positions(c)) p.add(x[0], x[1], x[2], c.diameter / 2);
+  DemSystem dem(std::move(p), box_walls(c, 293.15, 293.15), settings(c));
   const auto t0 = std::chrono::steady_clock::now();
   for (int k = 0; k < c.steps; ++k) dem.step();
   const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -84,21 +94,11 @@ Ours run_ours_heat(const bench::DemBenchCase& c, const bench::BedState& from, in
     p.wx.back() = from.w[i][0], p.wy.back() = from.w[i][1], p.wz.back() = from.w[i][2];
     p.temperature.back() = c.initial_temperature;
   }
-  solver::dem::Walls walls;
-  const char* names[6] = {"xmin", "xmax", "ymin", "ymax", "zmin", "zmax"};
-  const double adiabatic = std::numeric_limits<double>::quiet_NaN();
-  for (int f = 0; f < 6; ++f)
-    walls.add_plane(names[f], f / 2, (f % 2) * c.box[f / 2], f % 2 ? -1 : 1, f == 4 ? c.floor_temperature : adiabatic);
-  DemSettings s;
-  s.particle_particle = s.particle_wall = solver::dem::MaterialPair::between(
-      c.youngs_modulus, c.poisson, c.youngs_modulus, c.poisson, c.restitution, c.friction, 0.0, 1.0, false);
-  s.dt = c.dt;
-  s.skin = 0.5 * c.diameter / 2;
-  s.domain.expand(geometry::Vec3(-0.01, -0.01, -0.01));
-  s.domain.expand(geometry::Vec3(c.box[0] + 0.01, c.box[1] + 0.01, c.box[2] + 0.01));
+  DemSettings s = settings(c);
   s.heat.conduction = true;
   s.heat.pp_conductivity = s.heat.pw_conductivity = 2 * c.conductivity;  // 4 k k / (k + k)
-  DemSystem dem(std::move(p), std::move(walls), s);
+  const double adiabatic = std::numeric_limits<double>::quiet_NaN();
+  DemSystem dem(std::move(p), box_walls(c, c.floor_temperature, adiabatic), s);
   solver::heat::ThermalSettings ts;
   ts.material = {c.density, c.conductivity, c.heat_capacity, 1e4, 1e5, 0.1};
   ts.shells = 1;
