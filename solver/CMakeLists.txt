@@ -16,6 +16,7 @@ add_library(meltsim_solver
   src/heat/shell_model.cpp
   src/heat/convection.cpp
   src/heat/thermal_system.cpp
+  src/fluid/grid.cpp
   src/particle_fill.cpp
   src/simulation.cpp
 )
