@@ -20,6 +20,10 @@ struct Grid {
   std::size_t cells() const { return std::size_t(nx) * ny * nz; }
   double cell_volume() const { return h * h * h; }
   std::size_t index(int i, int j, int k) const { return (std::size_t(k) * ny + j) * nx + i; }
+  // (i, j, k) of flat cell index c (the inverse of index).
+  std::array<int, 3> ijk(std::size_t c) const {
+    return {int(c % std::size_t(nx)), int((c / std::size_t(nx)) % std::size_t(ny)), int(c / (std::size_t(nx) * ny))};
+  }
   geometry::Vec3 center(int i, int j, int k) const {
     return origin + h * geometry::Vec3(i + 0.5, j + 0.5, k + 0.5);
   }

@@ -1,0 +1,78 @@
+#pragma once
+// Which cells and faces of the Grid take part in the flow, and how they neighbour each other:
+// the six domain sides (no-slip wall, slip wall or periodic), the solid cells (masked parts), and
+// the look-ups with periodic wrap that every flow kernel shares. On a periodic axis d the last
+// face (index n_d) is the same face as the first one: it is never "open", its value is a copy.
+#include <array>
+#include <cstdint>
+#include <meltsim/solver/fluid/grid.hpp>
+#include <vector>
+
+namespace meltsim::solver::fluid {
+
+enum class SideKind {
+  wall,      // no-slip, moving tangentially with Side::velocity
+  slip,      // no flow through, no shear (symmetry plane; the "empty" sides of a quasi-2D case)
+  periodic,  // the flow leaves here and enters at the opposite side (both sides must say so)
+};
+
+struct Side {
+  SideKind kind = SideKind::wall;
+  geometry::Vec3 velocity = geometry::Vec3::Zero();  // m/s, a wall's own velocity (normal part ignored)
+};
+
+// Sides in the order x-low, x-high, y-low, y-high, z-low, z-high: sides[2 d + (high ? 1 : 0)].
+struct DomainBoundary {
+  std::array<Side, 6> sides{};
+  bool periodic(int d) const { return sides[2 * d].kind == SideKind::periodic; }
+  // Throws std::invalid_argument when only one side of an axis is periodic.
+  void validate() const;
+};
+
+class FlowTopology {
+ public:
+  // Throws std::invalid_argument for an empty grid or an inconsistent boundary.
+  FlowTopology(const Grid& grid, const DomainBoundary& boundary);
+
+  const Grid& grid() const { return grid_; }
+  const DomainBoundary& boundary() const { return boundary_; }
+  bool periodic(int d) const { return periodic_[d]; }
+  std::size_t faces(int d) const { return face_count_[d]; }
+
+  // Marks solid cells (1 = inside a solid part) and so the open faces. Lists are kept at full
+  // capacity, so calling this again (a moving part) does not allocate.
+  void set_solid(const std::vector<std::uint8_t>& solid);
+  bool solid(std::size_t cell) const { return solid_[cell] != 0; }
+  const std::vector<std::uint8_t>& solid_flags() const { return solid_; }
+  // A face is open when the cells on both sides exist and are fluid; only open faces carry flow.
+  bool open(int d, std::size_t face) const { return open_[d][face] != 0; }
+  const std::vector<int>& open_faces(int d) const { return open_list_[d]; }
+  const std::vector<int>& fluid_cells() const { return fluid_list_; }
+
+  // Position i on axis d moved by s cells: wrapped on a periodic axis, -1 outside the domain.
+  int step_cell(int d, int i, int s) const;
+  // Flat index of the cell next to (i,j,k) along d (s = -1 or +1), -1 outside.
+  long cell_neighbor(int i, int j, int k, int d, int s) const;
+  // The cells below (lo) and above (hi) face (d; i,j,k) along d, -1 outside the domain.
+  void face_cells(int d, int i, int j, int k, long& lo, long& hi) const;
+  // The d-face one step along e from the d-face at ijk (wrapped; -1 outside the domain).
+  long face_neighbor(int d, std::array<int, 3> ijk, int e, int s) const;
+  // Face of cell (i,j,k) on its low (s = -1) or high (s = +1) side along d, periodic alias mapped.
+  std::size_t cell_face(int d, int i, int j, int k, int s) const;
+  // (i,j,k) of face f of direction d.
+  std::array<int, 3> face_ijk(int d, std::size_t f) const;
+  // Copies the first face onto the alias last face of periodic axes (after a face field changed).
+  void copy_periodic(std::array<std::vector<double>, 3>& face_field) const;
+
+ private:
+  Grid grid_;
+  DomainBoundary boundary_;
+  std::array<bool, 3> periodic_{};
+  std::array<std::size_t, 3> face_count_{};
+  std::vector<std::uint8_t> solid_;
+  std::array<std::vector<std::uint8_t>, 3> open_;
+  std::array<std::vector<int>, 3> open_list_;
+  std::vector<int> fluid_list_;
+};
+
+}  // namespace meltsim::solver::fluid

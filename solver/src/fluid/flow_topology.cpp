@@ -1,0 +1,130 @@
+#include <meltsim/solver/fluid/flow_topology.hpp>
+#include <stdexcept>
+#include <string>
+
+namespace meltsim::solver::fluid {
+
+void DomainBoundary::validate() const {
+  static const char* axis = "xyz";
+  for (int d = 0; d < 3; ++d) {
+    const bool lo = sides[2 * d].kind == SideKind::periodic, hi = sides[2 * d + 1].kind == SideKind::periodic;
+    if (lo != hi)
+      throw std::invalid_argument(std::string("fluid boundary: the ") + axis[d] +
+                                  " axis is periodic on one side only; set both sides periodic");
+  }
+}
+
+FlowTopology::FlowTopology(const Grid& grid, const DomainBoundary& boundary)
+    : grid_(grid), boundary_(boundary) {
+  if (grid.nx < 1 || grid.ny < 1 || grid.nz < 1 || !(grid.h > 0))
+    throw std::invalid_argument("fluid grid: needs at least one cell and a cell size > 0");
+  boundary.validate();
+  for (int d = 0; d < 3; ++d) {
+    periodic_[d] = boundary.periodic(d);
+    const auto n = grid.face_counts(d);
+    face_count_[d] = std::size_t(n[0]) * n[1] * n[2];
+    open_[d].assign(face_count_[d], 0);
+    open_list_[d].reserve(face_count_[d]);
+  }
+  fluid_list_.reserve(grid.cells());
+  set_solid(std::vector<std::uint8_t>(grid.cells(), 0));
+}
+
+int FlowTopology::step_cell(int d, int i, int s) const {
+  const int n = d == 0 ? grid_.nx : d == 1 ? grid_.ny : grid_.nz;
+  i += s;
+  if (periodic_[d]) return (i % n + n) % n;
+  return (i < 0 || i >= n) ? -1 : i;
+}
+
+long FlowTopology::cell_neighbor(int i, int j, int k, int d, int s) const {
+  std::array<int, 3> c{i, j, k};
+  c[d] = step_cell(d, c[d], s);
+  if (c[d] < 0) return -1;
+  return long(grid_.index(c[0], c[1], c[2]));
+}
+
+void FlowTopology::face_cells(int d, int i, int j, int k, long& lo, long& hi) const {
+  std::array<int, 3> c{i, j, k};
+  const int n = d == 0 ? grid_.nx : d == 1 ? grid_.ny : grid_.nz;
+  const int id = c[d];
+  c[d] = step_cell(d, id, -1);
+  lo = c[d] < 0 ? -1 : long(grid_.index(c[0], c[1], c[2]));
+  c[d] = id < n ? id : (periodic_[d] ? 0 : -1);
+  hi = c[d] < 0 ? -1 : long(grid_.index(c[0], c[1], c[2]));
+}
+
+long FlowTopology::face_neighbor(int d, std::array<int, 3> ijk, int e, int s) const {
+  const auto n = grid_.face_counts(d);
+  ijk[e] += s;
+  if (periodic_[e]) {
+    const int m = e == d ? n[e] - 1 : n[e];  // the alias last face is the first one
+    ijk[e] = (ijk[e] % m + m) % m;
+  } else if (ijk[e] < 0 || ijk[e] >= n[e]) {
+    return -1;
+  }
+  return long(grid_.face_index(d, ijk[0], ijk[1], ijk[2]));
+}
+
+std::size_t FlowTopology::cell_face(int d, int i, int j, int k, int s) const {
+  std::array<int, 3> c{i, j, k};
+  if (s > 0) {
+    const int n = d == 0 ? grid_.nx : d == 1 ? grid_.ny : grid_.nz;
+    c[d] = (c[d] + 1 == n && periodic_[d]) ? 0 : c[d] + 1;
+  }
+  return grid_.face_index(d, c[0], c[1], c[2]);
+}
+
+std::array<int, 3> FlowTopology::face_ijk(int d, std::size_t f) const {
+  const auto n = grid_.face_counts(d);
+  const int i = int(f % std::size_t(n[0]));
+  const int j = int((f / std::size_t(n[0])) % std::size_t(n[1]));
+  const int k = int(f / (std::size_t(n[0]) * n[1]));
+  return {i, j, k};
+}
+
+void FlowTopology::set_solid(const std::vector<std::uint8_t>& solid) {
+  if (solid.size() != grid_.cells())
+    throw std::invalid_argument("fluid solid mask: size " + std::to_string(solid.size()) +
+                                " does not match the grid's " + std::to_string(grid_.cells()) + " cells");
+  solid_ = solid;
+  fluid_list_.clear();
+  for (std::size_t c = 0; c < solid_.size(); ++c)
+    if (!solid_[c]) fluid_list_.push_back(int(c));
+  for (int d = 0; d < 3; ++d) {
+    const auto n = grid_.face_counts(d);
+    open_list_[d].clear();
+    for (int k = 0; k < n[2]; ++k)
+      for (int j = 0; j < n[1]; ++j)
+        for (int i = 0; i < n[0]; ++i) {
+          const std::array<int, 3> c{i, j, k};
+          const std::size_t f = grid_.face_index(d, i, j, k);
+          long lo, hi;
+          face_cells(d, i, j, k, lo, hi);
+          const bool alias = periodic_[d] && c[d] == n[d] - 1;
+          const bool is_open = !alias && lo >= 0 && hi >= 0 && !solid_[lo] && !solid_[hi];
+          open_[d][f] = is_open;
+          if (is_open) open_list_[d].push_back(int(f));
+        }
+  }
+}
+
+void FlowTopology::copy_periodic(std::array<std::vector<double>, 3>& u) const {
+  for (int d = 0; d < 3; ++d) {
+    if (!periodic_[d]) continue;
+    const auto n = grid_.face_counts(d);
+    const int a = d == 0 ? n[1] : n[0], b = d == 2 ? n[1] : n[2];
+    for (int q = 0; q < b; ++q)
+      for (int p = 0; p < a; ++p) {
+        std::array<int, 3> first{0, 0, 0};
+        const int o1 = d == 0 ? 1 : 0, o2 = d == 2 ? 1 : 2;
+        first[o1] = p, first[o2] = q;
+        std::array<int, 3> last = first;
+        last[d] = n[d] - 1;
+        u[d][grid_.face_index(d, last[0], last[1], last[2])] =
+            u[d][grid_.face_index(d, first[0], first[1], first[2])];
+      }
+  }
+}
+
+}  // namespace meltsim::solver::fluid
