@@ -1,0 +1,98 @@
+#include <cmath>
+#include <meltsim/solver/fluid/stencil_solver.hpp>
+
+namespace meltsim::solver::fluid {
+
+void StencilMatrix::resize(std::size_t rows) {
+  diag.assign(rows, 1.0);
+  off.assign(rows, {0, 0, 0, 0, 0, 0});
+  nbr.assign(rows, {-1, -1, -1, -1, -1, -1});
+  active.clear();
+  active.reserve(rows);
+}
+
+void StencilMatrix::multiply(const std::vector<double>& x, std::vector<double>& y) const {
+  const long n = long(active.size());
+#pragma omp parallel for schedule(static) if (n > 16384)
+  for (long a = 0; a < n; ++a) {
+    const int r = active[a];
+    double s = diag[r] * x[r];
+    for (int m = 0; m < 6; ++m)
+      if (nbr[r][m] >= 0) s += off[r][m] * x[nbr[r][m]];
+    y[r] = s;
+  }
+}
+
+void ConjugateGradient::resize(std::size_t rows) {
+  b_.assign(rows, 0.0);
+  r_.assign(rows, 0.0);
+  z_.assign(rows, 0.0);
+  p_.assign(rows, 0.0);
+  q_.assign(rows, 0.0);
+}
+
+namespace {
+double dot(const std::vector<int>& rows, const std::vector<double>& a, const std::vector<double>& b) {
+  const long n = long(rows.size());
+  double s = 0;
+#pragma omp parallel for schedule(static) reduction(+ : s) if (n > 16384)
+  for (long i = 0; i < n; ++i) s += a[rows[i]] * b[rows[i]];
+  return s;
+}
+
+void remove_mean(const std::vector<int>& rows, std::vector<double>& v) {
+  if (rows.empty()) return;
+  double s = 0;
+  for (int r : rows) s += v[r];
+  const double mean = s / double(rows.size());
+  for (int r : rows) v[r] -= mean;
+}
+}  // namespace
+
+SolveReport ConjugateGradient::solve(const StencilMatrix& a, const std::vector<double>& b,
+                                     std::vector<double>& x, bool singular) {
+  if (b_.size() != a.diag.size()) resize(a.diag.size());
+  const auto& rows = a.active;
+  const long n = long(rows.size());
+  SolveReport rep;
+  for (int r : rows) b_[r] = b[r];
+  if (singular) remove_mean(rows, b_);
+  const double bnorm = std::sqrt(dot(rows, b_, b_));
+  if (bnorm == 0) {
+    for (int r : rows) x[r] = 0;
+    rep.converged = true;
+    return rep;
+  }
+  a.multiply(x, q_);
+  for (int r : rows) r_[r] = b_[r] - q_[r];
+  if (singular) remove_mean(rows, r_);
+  for (int r : rows) z_[r] = r_[r] / a.diag[r];
+  for (int r : rows) p_[r] = z_[r];
+  double rz = dot(rows, r_, z_);
+  double rnorm = std::sqrt(dot(rows, r_, r_));
+  while (rnorm > tolerance * bnorm && rep.iterations < max_iterations) {
+    a.multiply(p_, q_);
+    const double step = rz / dot(rows, p_, q_);
+#pragma omp parallel for schedule(static) if (n > 16384)
+    for (long i = 0; i < n; ++i) {
+      const int r = rows[i];
+      x[r] += step * p_[r];
+      r_[r] -= step * q_[r];
+    }
+    if (singular) remove_mean(rows, r_);
+#pragma omp parallel for schedule(static) if (n > 16384)
+    for (long i = 0; i < n; ++i) z_[rows[i]] = r_[rows[i]] / a.diag[rows[i]];
+    const double rz_new = dot(rows, r_, z_);
+    const double beta = rz_new / rz;
+    rz = rz_new;
+#pragma omp parallel for schedule(static) if (n > 16384)
+    for (long i = 0; i < n; ++i) p_[rows[i]] = z_[rows[i]] + beta * p_[rows[i]];
+    rnorm = std::sqrt(dot(rows, r_, r_));
+    ++rep.iterations;
+  }
+  rep.residual = rnorm / bnorm;
+  rep.converged = rnorm <= tolerance * bnorm;
+  return rep;
+}
+
+}  // namespace meltsim::solver::fluid
