@@ -1,0 +1,218 @@
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <meltsim/solver/fluid/vof_transport.hpp>
+#include <stdexcept>
+#include <string>
+
+namespace meltsim::solver::fluid {
+
+VofTransport::VofTransport(const FlowTopology& topology, VofSettings settings)
+    : topo_(topology), settings_(settings) {
+  if (!(settings.compression >= 0))
+    throw std::invalid_argument("VOF compression factor c_alpha must be >= 0");
+  const std::size_t n = topo_.grid().cells();
+  for (int d = 0; d < 3; ++d) {
+    low_[d].assign(topo_.faces(d), 0.0);
+    anti_[d].assign(topo_.faces(d), 0.0);
+    grad_[d].assign(n, 0.0);
+  }
+  melt_low_.assign(n, 0.0);
+  fluid_new_.assign(n, 0.0);
+  alpha_low_.assign(n, 0.0);
+  r_plus_.assign(n, 0.0);
+  r_minus_.assign(n, 0.0);
+}
+
+namespace {
+// Below this many cells (or faces) a loop runs on one thread: starting threads costs more.
+constexpr long kParallelCells = 16384;
+
+bool is_alias(const FlowTopology& t, int d, const std::array<int, 3>& ijk) {
+  const auto n = t.grid().face_counts(d);
+  return t.periodic(d) && ijk[d] == n[d] - 1;
+}
+}  // namespace
+
+void VofTransport::advance(std::vector<double>& alpha, const std::array<std::vector<double>, 3>& phi,
+                           const std::vector<double>& eps, const std::vector<double>& source, double dt) {
+  const Grid& g = topo_.grid();
+  const std::size_t nc = g.cells();
+  if (!(dt > 0)) throw std::invalid_argument("VOF step: dt must be > 0");
+  if (alpha.size() != nc || eps.size() != nc || (!source.empty() && source.size() != nc))
+    throw std::invalid_argument("VOF step: alpha, eps and source need one value per cell (" +
+                                std::to_string(nc) + ")");
+  for (int d = 0; d < 3; ++d)
+    if (phi[d].size() != topo_.faces(d))
+      throw std::invalid_argument("VOF step: the face flux of direction " + std::to_string(d) +
+                                  " has the wrong size");
+  const double h = g.h, vol = g.cell_volume();
+  const bool compress = settings_.high_order && settings_.compression > 0;
+  const long ncell = long(nc);
+
+  // Cell-centred gradient of alpha (central inside, one-sided next to walls): the interface normal.
+  if (compress) {
+#pragma omp parallel for schedule(static) if (ncell > kParallelCells)
+    for (long cell = 0; cell < ncell; ++cell) {
+      const std::size_t c = std::size_t(cell);
+      const auto [i, j, k] = g.ijk(c);
+      for (int d = 0; d < 3; ++d) {
+        long lo = topo_.cell_neighbor(i, j, k, d, -1), hi = topo_.cell_neighbor(i, j, k, d, +1);
+        if (lo >= 0 && eps[lo] <= 0) lo = -1;
+        if (hi >= 0 && eps[hi] <= 0) hi = -1;
+        const double a_lo = lo >= 0 ? alpha[lo] : alpha[c], a_hi = hi >= 0 ? alpha[hi] : alpha[c];
+        const double span = (lo >= 0 ? h : 0) + (hi >= 0 ? h : 0);
+        grad_[d][c] = span > 0 ? (a_hi - a_lo) / span : 0.0;
+      }
+    }
+  }
+
+  // Upwind and antidiffusive (high-order minus upwind) fluxes on every face that carries flow.
+  for (int d = 0; d < 3; ++d) {
+    const long nf = long(topo_.faces(d));
+#pragma omp parallel for schedule(static) if (nf > kParallelCells)
+    for (long f = 0; f < nf; ++f) {
+      low_[d][f] = anti_[d][f] = 0;
+      const double F = phi[d][f];
+      if (F == 0) continue;
+      const auto ijk = topo_.face_ijk(d, f);
+      if (is_alias(topo_, d, ijk)) continue;
+      long lo, hi;
+      topo_.face_cells(d, ijk[0], ijk[1], ijk[2], lo, hi);
+      if (lo < 0 || hi < 0) continue;
+      const long up = F > 0 ? lo : hi, down = F > 0 ? hi : lo;
+      const double a_up = alpha[up], a_down = alpha[down];
+      low_[d][f] = F * a_up;
+      if (!settings_.high_order) continue;
+      // Flux-limited Lax-Wendroff: second order where smooth, van Leer limiter at steps.
+      std::array<int, 3> u = topo_.face_ijk(d, f);
+      if (F < 0)
+        u[d] = topo_.step_cell(d, u[d] - 1, +1);  // upwind cell index along d
+      else
+        u[d] = topo_.step_cell(d, u[d], -1);
+      const long upup = u[d] < 0 ? -1 : topo_.cell_neighbor(u[0], u[1], u[2], d, F > 0 ? -1 : +1);
+      const double courant = std::min(1.0, std::abs(F) * dt / (eps[up] * vol));
+      const double jump = a_down - a_up;
+      double psi = 0;
+      if (upup >= 0 && eps[upup] > 0 && jump != 0) {
+        const double r = (a_up - alpha[upup]) / jump;
+        psi = (r + std::abs(r)) / (1 + std::abs(r));
+      }
+      double high = F * (a_up + 0.5 * (1 - courant) * psi * jump);
+      if (compress) {
+        // Eq. 18's compression: a flux c_alpha |phi| n_d alpha (1 - alpha) towards the melt.
+        const double gd = (alpha[hi] - alpha[lo]) / h;
+        double mag2 = gd * gd;
+        for (int e = 0; e < 3; ++e)
+          if (e != d) {
+            const double ge = 0.5 * (grad_[e][lo] + grad_[e][hi]);
+            mag2 += ge * ge;
+          }
+        const double mag = std::sqrt(mag2);
+        if (mag > 1e-8 / h) {
+          const double a_face = 0.5 * (alpha[lo] + alpha[hi]);
+          high += settings_.compression * std::abs(F) * (gd / mag) * a_face * (1 - a_face);
+        }
+      }
+      anti_[d][f] = high - low_[d][f];
+    }
+  }
+
+  // Upwind step: bounded (while no cell loses more than its fluid volume) and conservative.
+  bool too_long = false;
+#pragma omp parallel for schedule(static) reduction(|| : too_long) if (ncell > kParallelCells)
+  for (long cell = 0; cell < ncell; ++cell) {
+    const std::size_t c = std::size_t(cell);
+    const auto [i, j, k] = g.ijk(c);
+    if (eps[c] <= 0) continue;
+    double net_phi = 0, net_low = 0;
+    for (int d = 0; d < 3; ++d) {
+      const std::size_t fm = topo_.cell_face(d, i, j, k, -1), fp = topo_.cell_face(d, i, j, k, +1);
+      net_phi += phi[d][fp] - phi[d][fm];
+      net_low += low_[d][fp] - low_[d][fm];
+    }
+    const double s = source.empty() ? 0.0 : source[c];
+    fluid_new_[c] = eps[c] * vol - dt * net_phi + dt * s;
+    melt_low_[c] = eps[c] * alpha[c] * vol - dt * net_low + dt * s;
+    if (!(fluid_new_[c] > 0)) too_long = true;
+    alpha_low_[c] = fluid_new_[c] > 0 ? melt_low_[c] / fluid_new_[c] : alpha[c];
+  }
+  if (too_long)
+    throw std::invalid_argument(
+        "VOF step: dt is too long, a cell would lose all its fluid (use "
+        "max_time_step)");
+
+    // Zalesak's limiter: the share of each cell's incoming / outgoing antidiffusion that keeps it
+    // within the extremes of itself and its neighbours, before and after the upwind step.
+#pragma omp parallel for schedule(static) if (ncell > kParallelCells)
+  for (long cell = 0; cell < ncell; ++cell) {
+    const std::size_t c = std::size_t(cell);
+    const auto [i, j, k] = g.ijk(c);
+    if (eps[c] <= 0) continue;
+    double a_max = std::max(alpha[c], alpha_low_[c]), a_min = std::min(alpha[c], alpha_low_[c]);
+    double p_in = 0, p_out = 0;
+    for (int d = 0; d < 3; ++d)
+      for (int s = -1; s <= 1; s += 2) {
+        const long nb = topo_.cell_neighbor(i, j, k, d, s);
+        if (nb >= 0 && eps[nb] > 0) {
+          a_max = std::max({a_max, alpha[nb], alpha_low_[nb]});
+          a_min = std::min({a_min, alpha[nb], alpha_low_[nb]});
+        }
+        const double a = anti_[d][topo_.cell_face(d, i, j, k, s)];
+        const double gain = s < 0 ? a : -a;  // melt entering this cell
+        (gain > 0 ? p_in : p_out) += dt * std::abs(gain);
+      }
+    a_max = std::min(a_max, 1.0);
+    a_min = std::max(a_min, 0.0);
+    const double q_in = std::max(0.0, a_max * fluid_new_[c] - melt_low_[c]);
+    const double q_out = std::max(0.0, melt_low_[c] - a_min * fluid_new_[c]);
+    r_plus_[c] = p_in > 0 ? std::min(1.0, q_in / p_in) : 1.0;
+    r_minus_[c] = p_out > 0 ? std::min(1.0, q_out / p_out) : 1.0;
+  }
+  for (int d = 0; d < 3; ++d) {
+    const long nf = long(topo_.faces(d));
+#pragma omp parallel for schedule(static) if (nf > kParallelCells)
+    for (long f = 0; f < nf; ++f) {
+      const double a = anti_[d][f];
+      if (a == 0) continue;
+      const auto ijk = topo_.face_ijk(d, f);
+      long lo, hi;
+      topo_.face_cells(d, ijk[0], ijk[1], ijk[2], lo, hi);
+      anti_[d][f] = a * (a > 0 ? std::min(r_plus_[hi], r_minus_[lo]) : std::min(r_plus_[lo], r_minus_[hi]));
+    }
+  }
+
+  // Limited correction, then alpha = melt volume / fluid volume.
+#pragma omp parallel for schedule(static) if (ncell > kParallelCells)
+  for (long cell = 0; cell < ncell; ++cell) {
+    const std::size_t c = std::size_t(cell);
+    const auto [i, j, k] = g.ijk(c);
+    if (eps[c] <= 0) continue;
+    double net = 0;
+    for (int d = 0; d < 3; ++d)
+      net += anti_[d][topo_.cell_face(d, i, j, k, +1)] - anti_[d][topo_.cell_face(d, i, j, k, -1)];
+    alpha[c] = (melt_low_[c] - dt * net) / fluid_new_[c];
+  }
+}
+
+double VofTransport::max_time_step(const std::array<std::vector<double>, 3>& phi,
+                                   const std::vector<double>& eps, double courant) const {
+  const Grid& g = topo_.grid();
+  const double vol = g.cell_volume();
+  double dt = std::numeric_limits<double>::infinity();
+  for (int k = 0; k < g.nz; ++k)
+    for (int j = 0; j < g.ny; ++j)
+      for (int i = 0; i < g.nx; ++i) {
+        const std::size_t c = g.index(i, j, k);
+        if (eps[c] <= 0) continue;
+        double out = 0;
+        for (int d = 0; d < 3; ++d) {
+          out += std::max(0.0, phi[d][topo_.cell_face(d, i, j, k, +1)]);
+          out += std::max(0.0, -phi[d][topo_.cell_face(d, i, j, k, -1)]);
+        }
+        if (out > 0) dt = std::min(dt, courant * eps[c] * vol / out);
+      }
+  return dt;
+}
+
+}  // namespace meltsim::solver::fluid
