@@ -17,6 +17,13 @@ add_library(meltsim_solver
   src/heat/convection.cpp
   src/heat/thermal_system.cpp
   src/fluid/grid.cpp
+  src/fluid/flow_topology.cpp
+  src/fluid/stencil_solver.cpp
+  src/fluid/vof_transport.cpp
+  src/fluid/flow_solver.cpp
+  src/fluid/flow_momentum.cpp
+  src/fluid/flow_projection.cpp
+  src/fluid/surface_tension.cpp
   src/particle_fill.cpp
   src/simulation.cpp
 )

@@ -1,0 +1,145 @@
+// The momentum predictor of FlowSolver (Eq. 17 per cell volume) for one velocity component d:
+// explicit advection, gravity, old pressure gradient and surface tension on the right-hand side;
+// inertia, the drag K and the viscous term implicit in a symmetric 7-point system on the d-faces.
+#include <cmath>
+#include <meltsim/solver/fluid/flow_solver.hpp>
+#include <stdexcept>
+#include <string>
+
+namespace meltsim::solver::fluid {
+
+FlowSolver::Tangential FlowSolver::tangential(int d, const std::array<int, 3>& ijk, int e, int s) const {
+  Tangential t;
+  const long fn = topo_.face_neighbor(d, ijk, e, s);
+  if (fn < 0) {  // beyond the domain side
+    const Side& side = settings_.boundary.sides[2 * e + (s > 0 ? 1 : 0)];
+    t.wall = side.kind == SideKind::wall;
+    t.value = side.velocity[d];
+    return t;
+  }
+  if (topo_.open(d, fn)) {
+    t.face = fn;
+    return t;
+  }
+  // Closed because a solid cell touches it: a wall moving with the solid cell(s).
+  const auto nb = topo_.face_ijk(d, fn);
+  long lo, hi;
+  topo_.face_cells(d, nb[0], nb[1], nb[2], lo, hi);
+  int count = 0;
+  for (long c : {lo, hi})
+    if (c >= 0 && topo_.solid(c)) t.value += inputs.wall_velocity[c][d], ++count;
+  if (count > 0) t.value /= count;
+  t.wall = true;
+  return t;
+}
+
+void FlowSolver::predict_momentum(int d, double dt) {
+  const double h = grid_.h, h2 = h * h;
+  const auto& u = state.u;
+  const auto& fl = settings_.fluid;
+  const double sigma = fl.surface_tension;
+  StencilMatrix& a = viscous_[d];
+  a.active = topo_.open_faces(d);  // same capacity every step: no allocation
+  const auto& faces = a.active;
+  const long nf = long(faces.size());
+#pragma omp parallel for schedule(static) if (nf > 16384)
+  for (long q = 0; q < nf; ++q) {
+    const int f = faces[q];
+    const auto ijk = topo_.face_ijk(d, f);
+    long lo, hi;
+    topo_.face_cells(d, ijk[0], ijk[1], ijk[2], lo, hi);
+    const double eps_f = 0.5 * (eps_[lo] + eps_[hi]);
+    const double rho_f = 0.5 * (rho_[lo] + rho_[hi]);
+    const double k_f = 0.5 * (inputs.drag[lo] + inputs.drag[hi]);
+    const double up_f = 0.5 * (inputs.particle_velocity[lo][d] + inputs.particle_velocity[hi][d]);
+    const double mu_face = 0.5 * (mu_eps_[lo] + mu_eps_[hi]);
+    const double uP = u[d][f];
+
+    double diag = eps_f * rho_f / dt + k_f;
+    double rhs = eps_f * rho_f * uP / dt + k_f * up_f;
+    double advection = 0;  // u . grad u_d, first-order upwind
+    a.nbr[f] = {-1, -1, -1, -1, -1, -1};
+    a.off[f] = {0, 0, 0, 0, 0, 0};
+    for (int e = 0; e < 3; ++e) {
+      // the velocity component e at this face: itself, or the mean of the four e-faces around it
+      double ue = uP;
+      if (e != d) {
+        std::array<int, 3> cl = ijk, ch = ijk;
+        cl[d] = topo_.step_cell(d, ijk[d], -1);
+        ch[d] = topo_.step_cell(d, ijk[d] - 1, +1);
+        ue = 0.25 * (u[e][topo_.cell_face(e, cl[0], cl[1], cl[2], -1)] +
+                     u[e][topo_.cell_face(e, cl[0], cl[1], cl[2], +1)] +
+                     u[e][topo_.cell_face(e, ch[0], ch[1], ch[2], -1)] +
+                     u[e][topo_.cell_face(e, ch[0], ch[1], ch[2], +1)]);
+      }
+      for (int s = -1; s <= 1; s += 2) {
+        const int m = 2 * e + (s > 0 ? 1 : 0);
+        double nb_value, coef;
+        long nb_face = -1;
+        if (e == d) {
+          // the next d-face along d, a cell centre away; closed faces there carry u = 0 (walls)
+          const long fn = topo_.face_neighbor(d, ijk, d, s);
+          coef = mu_eps_[s < 0 ? lo : hi] / h2;
+          if (fn == f) continue;  // a periodic axis one cell long: the face is its own neighbour
+          if (topo_.open(d, fn)) nb_face = fn;
+          nb_value = nb_face >= 0 ? u[d][fn] : 0.0;
+        } else {
+          const Tangential t = tangential(d, ijk, e, s);
+          if (t.face == f) continue;
+          if (t.face >= 0) {
+            // viscosity on the cell edge between the two faces: mean of the four cells around it
+            const auto nb = topo_.face_ijk(d, t.face);
+            long lo2, hi2;
+            topo_.face_cells(d, nb[0], nb[1], nb[2], lo2, hi2);
+            coef = 0.25 * (mu_eps_[lo] + mu_eps_[hi] + mu_eps_[lo2] + mu_eps_[hi2]) / h2;
+            nb_face = t.face;
+            nb_value = u[d][t.face];
+          } else if (t.wall) {
+            coef = 2 * mu_face / h2;      // the wall is half a cell away
+            nb_value = 2 * t.value - uP;  // ghost value for the advection difference
+            rhs += coef * t.value;
+            diag += coef;
+            coef = 0;
+          } else {
+            coef = 0;  // slip: no shear, zero gradient
+            nb_value = uP;
+          }
+        }
+        if (coef > 0) {
+          diag += coef;
+          if (nb_face >= 0) {
+            a.nbr[f][m] = int(nb_face);
+            a.off[f][m] = -coef;
+          } else {
+            rhs += coef * nb_value;
+          }
+        }
+        if ((s < 0 && ue > 0) || (s > 0 && ue < 0))
+          advection += ue * (s < 0 ? uP - nb_value : nb_value - uP) / h;
+      }
+    }
+    double force = rho_f * (settings_.gravity[d] - advection) - (state.p[hi] - state.p[lo]) / h;
+    if (sigma > 0) {
+      // CSF, Eq. 17: sigma kappa grad(alpha), curvature from the cells that see the interface
+      const bool wl = kappa_[lo] != 0, wh = kappa_[hi] != 0;
+      const double kappa = (wl && wh) ? 0.5 * (kappa_[lo] + kappa_[hi]) : kappa_[lo] + kappa_[hi];
+      force += sigma * kappa * (state.alpha[hi] - state.alpha[lo]) / h;
+    }
+    rhs += eps_f * force;
+    a.diag[f] = diag;
+    rhs_face_[d][f] = rhs;
+    u_star_[d][f] = uP;  // initial guess
+    beta_[d][f] = eps_f / (eps_f * rho_f / dt + k_f);
+  }
+  // closed faces keep u = 0 (no flow into walls and solids)
+  const long all = long(topo_.faces(d));
+  for (long f = 0; f < all; ++f)
+    if (!topo_.open(d, f)) u_star_[d][f] = 0;
+  report_.viscous[d] = cg_.solve(a, rhs_face_[d], u_star_[d]);
+  if (!report_.viscous[d].converged)
+    throw std::runtime_error("fluid: the momentum solve (direction " + std::to_string(d) +
+                             ") did not converge: residual " + std::to_string(report_.viscous[d].residual) +
+                             " after " + std::to_string(report_.viscous[d].iterations) + " iterations");
+}
+
+}  // namespace meltsim::solver::fluid

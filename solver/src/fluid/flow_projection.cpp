@@ -1,0 +1,92 @@
+// The pressure projection of FlowSolver: the increment dp of the pressure that makes the predicted
+// face velocities satisfy the fluid's continuity,
+//   sum over a cell's faces of phi = eps_f h^2 (u* - beta grad dp) = s / rho_l - V d(eps)/dt,
+// with beta = eps / (eps rho / dt + K) from the predictor's diagonal (so strong drag is consistent).
+// A symmetric positive semi-definite system (pure Neumann: dp up to a constant).
+#include <algorithm>
+#include <cmath>
+#include <meltsim/solver/fluid/flow_solver.hpp>
+#include <stdexcept>
+#include <string>
+
+namespace meltsim::solver::fluid {
+
+void FlowSolver::project(double dt) {
+  const Grid& g = grid_;
+  const double h = g.h, vol = g.cell_volume();
+  StencilMatrix& a = poisson_;
+  a.active = topo_.fluid_cells();
+  const auto& cells = a.active;
+  const long nc = long(cells.size());
+#pragma omp parallel for schedule(static) if (nc > 16384)
+  for (long q = 0; q < nc; ++q) {
+    const int c = cells[q];
+    const int i = c % g.nx, j = (c / g.nx) % g.ny, k = c / (g.nx * g.ny);
+    double diag = 0, outflow = 0;
+    a.nbr[c] = {-1, -1, -1, -1, -1, -1};
+    a.off[c] = {0, 0, 0, 0, 0, 0};
+    for (int d = 0; d < 3; ++d)
+      for (int s = -1; s <= 1; s += 2) {
+        const std::size_t f = topo_.cell_face(d, i, j, k, s);
+        if (!topo_.open(d, f)) continue;
+        const long nb = topo_.cell_neighbor(i, j, k, d, s);
+        const auto fi = topo_.face_ijk(d, f);
+        long lo, hi;
+        topo_.face_cells(d, fi[0], fi[1], fi[2], lo, hi);
+        const double eps_f = 0.5 * (eps_[lo] + eps_[hi]);
+        outflow += s * eps_f * h * h * u_star_[d][f];
+        if (nb == c) continue;  // periodic axis one cell long
+        const double coef = eps_f * h * beta_[d][f];
+        diag += coef;
+        a.nbr[c][2 * d + (s > 0 ? 1 : 0)] = int(nb);
+        a.off[c][2 * d + (s > 0 ? 1 : 0)] = -coef;
+      }
+    // a cell without open faces (enclosed by solids) has nothing to solve: dp = 0
+    a.diag[c] = diag > 0 ? diag : 1.0;
+    const double source = melt_volume_source_[c] - vol * (eps_[c] - eps_old_[c]) / dt;
+    rhs_cell_[c] = diag > 0 ? source - outflow : 0.0;
+    dp_[c] = 0;
+  }
+  report_.pressure = cg_.solve(a, rhs_cell_, dp_, true);
+  if (!report_.pressure.converged)
+    throw std::runtime_error("fluid: the pressure solve did not converge: residual " +
+                             std::to_string(report_.pressure.residual) + " after " +
+                             std::to_string(report_.pressure.iterations) + " iterations");
+
+  // Correct the open faces, close the others; the new fluxes feed the VOF step.
+  for (int d = 0; d < 3; ++d) {
+    const long nf = long(topo_.faces(d));
+#pragma omp parallel for schedule(static) if (nf > 16384)
+    for (long f = 0; f < nf; ++f) {
+      if (!topo_.open(d, f)) {
+        state.u[d][f] = phi_[d][f] = 0;
+        continue;
+      }
+      const auto fi = topo_.face_ijk(d, f);
+      long lo, hi;
+      topo_.face_cells(d, fi[0], fi[1], fi[2], lo, hi);
+      const double un = u_star_[d][f] - beta_[d][f] * (dp_[hi] - dp_[lo]) / h;
+      state.u[d][f] = un;
+      phi_[d][f] = 0.5 * (eps_[lo] + eps_[hi]) * h * h * un;
+    }
+  }
+  topo_.copy_periodic(state.u);
+  topo_.copy_periodic(phi_);
+#pragma omp parallel for schedule(static) if (nc > 16384)
+  for (long q = 0; q < nc; ++q) state.p[cells[q]] += dp_[cells[q]];
+
+  // How well continuity holds now (the VOF step's boundedness depends on it).
+  double worst = 0;
+  for (long q = 0; q < nc; ++q) {
+    const int c = cells[q];
+    const int i = c % g.nx, j = (c / g.nx) % g.ny, k = c / (g.nx * g.ny);
+    double net = 0;
+    for (int d = 0; d < 3; ++d)
+      net += phi_[d][topo_.cell_face(d, i, j, k, +1)] - phi_[d][topo_.cell_face(d, i, j, k, -1)];
+    const double source = melt_volume_source_[c] - vol * (eps_[c] - eps_old_[c]) / dt;
+    worst = std::max(worst, std::abs(net - source) * dt / (eps_[c] * vol));
+  }
+  report_.continuity_error = worst;
+}
+
+}  // namespace meltsim::solver::fluid
