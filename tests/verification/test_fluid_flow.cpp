@@ -111,11 +111,283 @@ TEST(FluidFlow, PoiseuilleMatchesParabolicProfile) {
     FlowSolver f(make_grid(4, ny, 1, H / ny), s);
     std::fill(f.state.alpha.begin(), f.state.alpha.end(), 1.0);
     for (int n = 0; n < 20; ++n) f.step(1e-3);
-    const double err =
-        profile_error(f, 0, 0, ny, [&](double y) { return G * y * (H - y) / (2 * mu); }, umax);
+    const double err = profile_error(
+        f, 0, 0, ny, [&](double y) { return G * y * (H - y) / (2 * mu); }, umax);
     std::printf("Poiseuille, %d cells across: max |u - u_exact| / u_max = %.3e\n", ny, err);
     EXPECT_LT(err, 1e-2);
-    if (previous > 0) EXPECT_LT(err, 0.3 * previous);
+    if (previous > 0) {
+      EXPECT_LT(err, 0.3 * previous);
+    }
     previous = err;
   }
+}
+
+namespace {
+// Cell averages of an indicator function, sampled on s x s points per cell (z ignored).
+std::vector<double> cell_average(const Grid& g, const std::function<bool(double, double)>& inside,
+                                 int s = 8) {
+  std::vector<double> a(g.cells(), 0.0);
+  for (int j = 0; j < g.ny; ++j)
+    for (int i = 0; i < g.nx; ++i) {
+      int hits = 0;
+      for (int q = 0; q < s; ++q)
+        for (int p = 0; p < s; ++p) hits += inside((i + (p + 0.5) / s) * g.h, (j + (q + 0.5) / s) * g.h);
+      a[g.index(i, j, 0)] = double(hits) / (s * s);
+    }
+  return a;
+}
+
+// Face volume fluxes of the 2D flow with stream function psi (u = dpsi/dy, v = -dpsi/dx), one
+// cell deep: differences of psi at the face's corners, so every cell's net flux is zero exactly.
+void stream_fluxes(const FlowTopology& t, const std::function<double(double, double)>& psi,
+                   std::array<std::vector<double>, 3>& phi) {
+  const Grid& g = t.grid();
+  for (int d = 0; d < 3; ++d) phi[d].assign(t.faces(d), 0.0);
+  for (int j = 0; j < g.ny; ++j)
+    for (int i = 1; i < g.nx; ++i)
+      phi[0][g.face_index(0, i, j, 0)] = (psi(i * g.h, (j + 1) * g.h) - psi(i * g.h, j * g.h)) * g.h;
+  for (int j = 1; j < g.ny; ++j)
+    for (int i = 0; i < g.nx; ++i)
+      phi[1][g.face_index(1, i, j, 0)] = -(psi((i + 1) * g.h, j * g.h) - psi(i * g.h, j * g.h)) * g.h;
+}
+
+struct ShapeResult {
+  double l1 = 0;          // sum |alpha - alpha_0| / sum alpha_0
+  double lo = 1, hi = 0;  // extremes of alpha over the run
+  double mass = 0;        // |sum alpha - sum alpha_0| / sum alpha_0 at the end
+  int steps = 0;
+};
+
+// Advects `shape` on an n x n unit square through one period T of the flow with stream function
+// psi(x, y) speed(t) (speed evaluated at mid-step) and compares with the start.
+ShapeResult advect_and_return(int n, const std::function<bool(double, double)>& shape,
+                              const std::function<double(double, double)>& psi,
+                              const std::function<double(double)>& speed, double period,
+                              VofSettings settings = {}) {
+  DomainBoundary b;
+  b.sides[4].kind = b.sides[5].kind = SideKind::slip;
+  const Grid g = make_grid(n, n, 1, 1.0 / n);
+  FlowTopology topo(g, b);
+  VofTransport vof(topo, settings);
+  std::vector<double> alpha = cell_average(g, shape), eps(g.cells(), 1.0), source;
+  const std::vector<double> alpha0 = alpha;
+  std::array<std::vector<double>, 3> phi, phi0;
+  for (int d = 0; d < 3; ++d) phi[d].assign(topo.faces(d), 0.0);
+  stream_fluxes(topo, psi, phi0);
+  ShapeResult r;
+  // the step at VofSettings::courant (0.1) for the fastest flow (at t = 0 for both cases here)
+  r.steps = int(std::ceil(period / vof.max_time_step(phi0, eps) * std::abs(speed(0))));
+  const double dt = period / r.steps;
+  for (int s = 0; s < r.steps; ++s) {
+    const double v = speed((s + 0.5) * dt);
+    for (int d = 0; d < 3; ++d)
+      for (std::size_t f = 0; f < phi[d].size(); ++f) phi[d][f] = v * phi0[d][f];
+    vof.advance(alpha, phi, eps, source, dt);
+    for (double a : alpha) r.lo = std::min(r.lo, a), r.hi = std::max(r.hi, a);
+  }
+  double m0 = 0, m = 0, diff = 0;
+  for (std::size_t c = 0; c < alpha.size(); ++c)
+    m0 += alpha0[c], m += alpha[c], diff += std::abs(alpha[c] - alpha0[c]);
+  r.l1 = diff / m0;
+  r.mass = std::abs(m - m0) / m0;
+  return r;
+}
+}  // namespace
+
+// Zalesak's slotted disk (benchmarks.md): radius 0.15 at (0.5, 0.75), slot 0.05 wide and 0.25 deep,
+// one revolution of rigid rotation about (0.5, 0.5). The rotation is rigid out to r = 0.42 (the
+// disk reaches 0.40) and fades to rest at r = 0.48, so no flow crosses the box walls.
+TEST(FluidFlow, ZalesakDiskReturnsToItsShape) {
+  const double omega = 2 * kPi, r1 = 0.42, r2 = 0.48;
+  auto psi_r = [&](double r) {  // stream function of the speed omega r (r < r1), fading linearly to 0 at r2
+    if (r < r1) return 0.5 * omega * r * r;
+    const double rr = std::min(r, r2);
+    return 0.5 * omega * r1 * r1 + omega * r1 * (r2 * (rr - r1) - 0.5 * (rr * rr - r1 * r1)) / (r2 - r1);
+  };
+  auto psi = [&](double x, double y) { return psi_r(std::hypot(x - 0.5, y - 0.5)); };
+  auto disk = [](double x, double y) {
+    const bool in_disk = std::hypot(x - 0.5, y - 0.75) < 0.15;
+    const bool in_slot = std::abs(x - 0.5) < 0.025 && y < 0.85;
+    return in_disk && !in_slot;
+  };
+  double previous = 1;
+  for (int n : {50, 100}) {
+    const ShapeResult r = advect_and_return(n, disk, psi, [](double) { return 1.0; }, 1.0);
+    std::printf("Zalesak %3d^2: L1 shape error %.4f, alpha in [%.2e, 1 + %.2e], mass error %.2e, %d steps\n",
+                n, r.l1, r.lo, r.hi - 1, r.mass, r.steps);
+    EXPECT_LT(r.l1, previous);
+    EXPECT_GT(r.lo, -1e-8);
+    EXPECT_LT(r.hi, 1 + 1e-8);
+    EXPECT_LT(r.mass, 1e-10);
+    previous = r.l1;
+  }
+}
+
+// LeVeque's single vortex (benchmarks.md): psi = sin^2(pi x) sin^2(pi y) cos(pi t / T) / pi
+// stretches a circle of radius 0.15 at (0.5, 0.75) into a spiral and brings it back at t = T.
+TEST(FluidFlow, SingleVortexReturnsToACircle) {
+  const double period = 2;
+  auto psi = [](double x, double y) {
+    const double sx = std::sin(kPi * x), sy = std::sin(kPi * y);
+    return sx * sx * sy * sy / kPi;
+  };
+  auto speed = [&](double t) { return std::cos(kPi * t / period); };
+
+  auto circle = [](double x, double y) { return std::hypot(x - 0.5, y - 0.75) < 0.15; };
+  double previous = 1;
+  for (int n : {32, 64}) {
+    const ShapeResult r = advect_and_return(n, circle, psi, speed, period);
+    std::printf(
+        "single vortex %3d^2: L1 shape error %.4f, alpha in [%.2e, 1 + %.2e], mass error %.2e, %d steps\n", n,
+        r.l1, r.lo, r.hi - 1, r.mass, r.steps);
+    EXPECT_LT(r.l1, previous);
+    EXPECT_GT(r.lo, -1e-8);
+    EXPECT_LT(r.hi, 1 + 1e-8);
+    EXPECT_LT(r.mass, 1e-10);
+    previous = r.l1;
+  }
+}
+
+// A melt pool at rest under air (interface through the middle of a cell row, surface tension on):
+// the initial pressure (FlowSolver::initialize_pressure) must be the hydrostatic one, and 100 steps
+// must leave the fluid at rest: gravity, pressure and CSF are balanced on the faces, so what remains
+// is solver tolerance.
+TEST(FluidFlow, MeltPoolAtRestStaysAtRest) {
+  const int n = 20;
+  const double h = 1e-3, g = 9.81;
+  FlowSettings s;
+  s.gravity = Vec3(0, -g, 0);
+  s.fluid.surface_tension = 0.03;
+  s.boundary.sides[4].kind = s.boundary.sides[5].kind = SideKind::slip;
+  FlowSolver f(make_grid(n, n, 1, h), s);
+  const double level = 10.5 * h;
+  const Grid& grid = f.topology().grid();
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i)
+      f.state.alpha[grid.index(i, j, 0)] = std::clamp((level - j * h) / h, 0.0, 1.0);
+  const std::vector<double> alpha0 = f.state.alpha;
+  const double volume0 = f.melt_volume();
+  f.initialize_pressure();
+  const auto& fl = s.fluid;
+  const double dp_exact =
+      g * (fl.melt_density * (level - 0.5 * h) + fl.air_density * ((n - 0.5) * h - level));
+  const double dp_init = f.state.p[grid.index(n / 2, 0, 0)] - f.state.p[grid.index(n / 2, n - 1, 0)];
+  double t = 0;
+  for (int step = 0; step < 100; ++step) {
+    const double dt = f.max_time_step();
+    f.step(dt);
+    t += dt;
+  }
+  double umax = 0, dalpha = 0;
+  for (int d = 0; d < 2; ++d) umax = std::max(umax, max_abs(f.state.u[d]));
+  for (std::size_t c = 0; c < alpha0.size(); ++c)
+    dalpha = std::max(dalpha, std::abs(f.state.alpha[c] - alpha0[c]));
+  // p(bottom row) - p(top row), continuous hydrostatics between the two cell centres
+  const double dp = f.state.p[grid.index(n / 2, 0, 0)] - f.state.p[grid.index(n / 2, n - 1, 0)];
+  std::printf(
+      "pool at rest after %.3f s: max |u| = %.2e m/s, max |d alpha| = %.2e, hydrostatic dp error %.2e "
+      "(initial %.2e), volume error %.2e\n",
+      t, umax, dalpha, std::abs(dp - dp_exact) / dp_exact, std::abs(dp_init - dp_exact) / dp_exact,
+      std::abs(f.melt_volume() - volume0) / volume0);
+  EXPECT_LT(std::abs(dp_init - dp_exact) / dp_exact, 1e-3);
+  EXPECT_LT(umax, 1e-8);
+  EXPECT_LT(dalpha, 1e-8);
+  EXPECT_LT(std::abs(dp - dp_exact) / dp_exact, 1e-3);
+  EXPECT_LT(std::abs(f.melt_volume() - volume0) / volume0, 1e-10);
+}
+
+// Drag relaxation in a periodic box (no walls, no gravity): eps rho du/dt = K (u_p - u), so
+// u = u_p (1 - exp(-t K / (eps rho))). Implicit drag with dt = tau / 200.
+TEST(FluidFlow, DragRelaxesToParticleVelocity) {
+  FlowSettings s;
+  s.gravity = Vec3::Zero();
+  for (auto& side : s.boundary.sides) side.kind = SideKind::periodic;
+  FlowSolver f(make_grid(4, 4, 4, 1e-3), s);
+  const double eps = 0.5, K = 1e4, up = 0.1, rho = s.fluid.melt_density;
+  std::fill(f.state.alpha.begin(), f.state.alpha.end(), 1.0);
+  std::fill(f.inputs.eps.begin(), f.inputs.eps.end(), eps);
+  std::fill(f.inputs.drag.begin(), f.inputs.drag.end(), K);
+  std::fill(f.inputs.particle_velocity.begin(), f.inputs.particle_velocity.end(), Vec3(up, 0, 0));
+  const double tau = eps * rho / K, dt = tau / 200;
+  for (int n = 0; n < 200; ++n) f.step(dt);
+  const double exact = up * (1 - std::exp(-1.0));
+  const double u = f.cell_velocity(1, 2, 3).x();
+  std::printf("drag relaxation at t = tau: u = %.6f, exact %.6f (error %.2e)\n", u, exact,
+              std::abs(u - exact) / exact);
+  EXPECT_LT(std::abs(u - exact) / exact, 1e-2);
+}
+
+// Melting particles in a cell (Eq. 15 source with eps): the particles shrink (eps grows by the melt
+// volume) while melt appears; continuity then needs no flow, the melt volume grows by S t / rho_l
+// and alpha stays within [0, 1]. Elsewhere a "particle" moves through the melt (eps dips where it
+// is): the displaced melt flows (and lifts the interface ahead of it), alpha stays 1 inside the
+// pool and no melt is lost.
+TEST(FluidFlow, MeltSourceAndMovingVoidFractionKeepTheBooks) {
+  const int n = 20;
+  const double h = 1e-3;
+  FlowSettings s;
+  s.gravity = Vec3::Zero();
+  s.boundary.sides[4].kind = s.boundary.sides[5].kind = SideKind::slip;
+  FlowSolver f(make_grid(n, n, 1, h), s);
+  const Grid& g = f.topology().grid();
+  const double rho = s.fluid.melt_density, vol = g.cell_volume();
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i) f.state.alpha[g.index(i, j, 0)] = j < 14 ? 1.0 : 0.0;
+  const std::size_t melting = g.index(3, 17, 0);  // in the air
+  const double source = 1e-6;                     // kg/s
+  double eps_melting = 0.4;
+  auto moving_eps = [&](int i, int j, double t) {  // a particle crossing the melt along x
+    const double x = (i + 0.5) * h, y = (j + 0.5) * h, xp = (7 + 5 * t / 0.05) * h, yp = 7 * h;
+    // 1.5 cells wide, 7 from the walls: the grid's sum of eps stays constant (to 1e-10) as it moves
+    const double r2 = ((x - xp) * (x - xp) + (y - yp) * (y - yp)) / (2.25 * h * h);
+    return 1 - 0.5 * std::exp(-r2);
+  };
+  auto set_eps = [&](double t) {
+    for (int j = 0; j < n; ++j)
+      for (int i = 0; i < n; ++i) f.inputs.eps[g.index(i, j, 0)] = moving_eps(i, j, t);
+    f.inputs.eps[melting] = eps_melting;
+  };
+  set_eps(0);
+  f.step(1e-4);  // the first step takes eps as it is
+  const double volume0 = f.melt_volume();
+  const double dt = 5e-4;
+  double t = 0, lo = 1, hi = 0;
+  f.inputs.melt_source[melting] = source;
+  for (int step = 0; step < 100; ++step) {
+    t += dt;
+    eps_melting += source * dt / (rho * vol);  // solid density = melt density
+    set_eps(t);
+    f.step(dt);
+    for (double a : f.state.alpha) lo = std::min(lo, a), hi = std::max(hi, a);
+  }
+  double melt_alpha_min = 1;  // below the interface row (which moves with the displaced melt)
+  for (int j = 0; j < 13; ++j)
+    for (int i = 0; i < n; ++i) melt_alpha_min = std::min(melt_alpha_min, f.state.alpha[g.index(i, j, 0)]);
+  const double expected = volume0 + source * t / rho;
+  std::printf("melt books: volume error %.2e, alpha in [%.2e, 1 + %.2e], melt-region alpha >= 1 - %.2e\n",
+              std::abs(f.melt_volume() - expected) / expected, lo, hi - 1, 1 - melt_alpha_min);
+  EXPECT_LT(std::abs(f.melt_volume() - expected) / expected, 1e-10);
+  EXPECT_GT(lo, -1e-8);
+  EXPECT_LT(hi, 1 + 1e-8);
+  EXPECT_GT(melt_alpha_min, 1 - 1e-6);
+}
+
+TEST(FluidFlow, BadSettingsAreRejected) {
+  const Grid g = make_grid(4, 4, 1, 1e-3);
+  FlowSettings s;
+  s.fluid.melt_density = -1;
+  EXPECT_THROW(FlowSolver(g, s), std::invalid_argument);
+  s = FlowSettings();
+  s.courant = 0;
+  EXPECT_THROW(FlowSolver(g, s), std::invalid_argument);
+  s = FlowSettings();
+  s.boundary.sides[0].kind = SideKind::periodic;  // only one side
+  EXPECT_THROW(FlowSolver(g, s), std::invalid_argument);
+  FlowSolver f(g, FlowSettings());
+  EXPECT_THROW(f.step(0), std::invalid_argument);
+  f.inputs.eps[3] = 0;  // a fluid cell without fluid
+  EXPECT_THROW(f.step(1e-3), std::invalid_argument);
+  f.inputs.eps[3] = 1;
+  f.inputs.drag.resize(2);
+  EXPECT_THROW(f.step(1e-3), std::invalid_argument);
 }

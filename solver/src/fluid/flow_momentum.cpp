@@ -33,11 +33,22 @@ FlowSolver::Tangential FlowSolver::tangential(int d, const std::array<int, 3>& i
   return t;
 }
 
+double FlowSolver::body_force(int d, long lo, long hi) const {
+  const double rho_f = 0.5 * (rho_[lo] + rho_[hi]);
+  double force = rho_f * settings_.gravity[d];
+  if (settings_.fluid.surface_tension > 0) {
+    // CSF, Eq. 17: sigma kappa grad(alpha), curvature from the cells that see the interface; on
+    // the face like the pressure gradient, so that a pressure jump can balance it
+    const bool wl = kappa_[lo] != 0, wh = kappa_[hi] != 0;
+    const double kappa = (wl && wh) ? 0.5 * (kappa_[lo] + kappa_[hi]) : kappa_[lo] + kappa_[hi];
+    force += settings_.fluid.surface_tension * kappa * (state.alpha[hi] - state.alpha[lo]) / grid_.h;
+  }
+  return force;
+}
+
 void FlowSolver::predict_momentum(int d, double dt) {
   const double h = grid_.h, h2 = h * h;
   const auto& u = state.u;
-  const auto& fl = settings_.fluid;
-  const double sigma = fl.surface_tension;
   StencilMatrix& a = viscous_[d];
   a.active = topo_.open_faces(d);  // same capacity every step: no allocation
   const auto& faces = a.active;
@@ -118,16 +129,10 @@ void FlowSolver::predict_momentum(int d, double dt) {
           advection += ue * (s < 0 ? uP - nb_value : nb_value - uP) / h;
       }
     }
-    double force = rho_f * (settings_.gravity[d] - advection) - (state.p[hi] - state.p[lo]) / h;
-    if (sigma > 0) {
-      // CSF, Eq. 17: sigma kappa grad(alpha), curvature from the cells that see the interface
-      const bool wl = kappa_[lo] != 0, wh = kappa_[hi] != 0;
-      const double kappa = (wl && wh) ? 0.5 * (kappa_[lo] + kappa_[hi]) : kappa_[lo] + kappa_[hi];
-      force += sigma * kappa * (state.alpha[hi] - state.alpha[lo]) / h;
-    }
+    const double force = body_force(d, lo, hi) - rho_f * advection;
     rhs += eps_f * force;
     a.diag[f] = diag;
-    rhs_face_[d][f] = rhs;
+    rhs_face_[d][f] = rhs - eps_f * (state.p[hi] - state.p[lo]) / h;
     u_star_[d][f] = uP;  // initial guess
     beta_[d][f] = eps_f / (eps_f * rho_f / dt + k_f);
   }

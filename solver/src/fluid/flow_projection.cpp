@@ -1,8 +1,14 @@
-// The pressure projection of FlowSolver: the increment dp of the pressure that makes the predicted
-// face velocities satisfy the fluid's continuity,
-//   sum over a cell's faces of phi = eps_f h^2 (u* - beta grad dp) = s / rho_l - V d(eps)/dt,
-// with beta = eps / (eps rho / dt + K) from the predictor's diagonal (so strong drag is consistent).
-// A symmetric positive semi-definite system (pure Neumann: dp up to a constant).
+// The pressure projection of FlowSolver (incremental pressure correction). The predicted face
+// velocities u* (which saw the old pressure) are corrected by the gradient of a pressure increment
+// dp,  u = u* - beta grad dp,  beta = eps / (eps rho / dt + K)  (the predictor's diagonal without
+// viscosity, so that strong drag stays consistent), such that the fluid volume fluxes
+// phi = eps_f h^2 u satisfy continuity,
+//   sum over a cell's faces of phi = s / rho_l - V d(eps)/dt.
+// A symmetric positive semi-definite system (pure Neumann: p up to a constant).
+// Known weakness: where viscosity dominates (mu dt / (rho h^2) >> 1, the melt) the pressure reacts
+// to a change of the forcing over many steps (the splitting error is ~ rho h^2 / (mu dt) per step);
+// the rotational form (p += dp - mu div u*) fixes that for uniform viscosity but was unstable here
+// with the melt/air viscosity jump. initialize_pressure() gives the balanced pressure at once.
 #include <algorithm>
 #include <cmath>
 #include <meltsim/solver/fluid/flow_solver.hpp>
@@ -21,7 +27,7 @@ void FlowSolver::project(double dt) {
 #pragma omp parallel for schedule(static) if (nc > 16384)
   for (long q = 0; q < nc; ++q) {
     const int c = cells[q];
-    const int i = c % g.nx, j = (c / g.nx) % g.ny, k = c / (g.nx * g.ny);
+    const auto [i, j, k] = g.ijk(std::size_t(c));
     double diag = 0, outflow = 0;
     a.nbr[c] = {-1, -1, -1, -1, -1, -1};
     a.off[c] = {0, 0, 0, 0, 0, 0};
@@ -74,19 +80,59 @@ void FlowSolver::project(double dt) {
   topo_.copy_periodic(phi_);
 #pragma omp parallel for schedule(static) if (nc > 16384)
   for (long q = 0; q < nc; ++q) state.p[cells[q]] += dp_[cells[q]];
+  report_.continuity_error = continuity_error(dt);
+}
 
-  // How well continuity holds now (the VOF step's boundedness depends on it).
+void FlowSolver::initialize_pressure() {
+  check_inputs(1.0);
+  update_properties();
+  if (settings_.fluid.surface_tension > 0) compute_curvature();
+  const Grid& g = grid_;
+  const double h = g.h;
+  StencilMatrix& a = poisson_;
+  a.active = topo_.fluid_cells();
+  for (int c : a.active) {
+    const auto [i, j, k] = g.ijk(std::size_t(c));
+    double diag = 0, rhs = 0;
+    a.nbr[c] = {-1, -1, -1, -1, -1, -1};
+    a.off[c] = {0, 0, 0, 0, 0, 0};
+    for (int d = 0; d < 3; ++d)
+      for (int s = -1; s <= 1; s += 2) {
+        const std::size_t f = topo_.cell_face(d, i, j, k, s);
+        if (!topo_.open(d, f)) continue;
+        const long nb = topo_.cell_neighbor(i, j, k, d, s);
+        const auto fi = topo_.face_ijk(d, f);
+        long lo, hi;
+        topo_.face_cells(d, fi[0], fi[1], fi[2], lo, hi);
+        const double w = 0.5 * (eps_[lo] + eps_[hi]) / (0.5 * (rho_[lo] + rho_[hi]));
+        rhs -= s * w * h * h * body_force(d, lo, hi);
+        if (nb == c) continue;
+        diag += w * h;
+        a.nbr[c][2 * d + (s > 0 ? 1 : 0)] = int(nb);
+        a.off[c][2 * d + (s > 0 ? 1 : 0)] = -w * h;
+      }
+    a.diag[c] = diag > 0 ? diag : 1.0;
+    rhs_cell_[c] = diag > 0 ? rhs : 0.0;
+  }
+  report_.pressure = cg_.solve(a, rhs_cell_, state.p, true);
+  if (!report_.pressure.converged)
+    throw std::runtime_error("fluid: the initial pressure solve did not converge");
+}
+
+// Largest |sum(phi) - source| dt / (eps V) over the fluid cells: how far continuity is off.
+double FlowSolver::continuity_error(double dt) const {
+  const Grid& g = grid_;
+  const double vol = g.cell_volume();
   double worst = 0;
-  for (long q = 0; q < nc; ++q) {
-    const int c = cells[q];
-    const int i = c % g.nx, j = (c / g.nx) % g.ny, k = c / (g.nx * g.ny);
+  for (int c : topo_.fluid_cells()) {
+    const auto [i, j, k] = g.ijk(std::size_t(c));
     double net = 0;
     for (int d = 0; d < 3; ++d)
       net += phi_[d][topo_.cell_face(d, i, j, k, +1)] - phi_[d][topo_.cell_face(d, i, j, k, -1)];
     const double source = melt_volume_source_[c] - vol * (eps_[c] - eps_old_[c]) / dt;
     worst = std::max(worst, std::abs(net - source) * dt / (eps_[c] * vol));
   }
-  report_.continuity_error = worst;
+  return worst;
 }
 
 }  // namespace meltsim::solver::fluid

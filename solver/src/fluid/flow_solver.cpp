@@ -110,7 +110,11 @@ void FlowSolver::step(double dt) {
   for (int d = 0; d < 3; ++d) predict_momentum(d, dt);
   project(dt);
   // Melt moves with the fluxes that satisfy continuity, so alpha stays bounded with the new eps.
-  vof_.advance(state.alpha, phi_, eps_old_, melt_volume_source_, dt);
+  // Sub-steps keep the VOF Courant number at its setting while the flow step may be longer.
+  const double dt_vof = vof_.max_time_step(phi_, eps_old_);
+  const int substeps = dt_vof < dt ? int(std::ceil(dt / dt_vof)) : 1;
+  vof_.advance(state.alpha, phi_, eps_old_, melt_volume_source_, dt, substeps, eps_);
+  report_.vof_substeps = substeps;
   eps_old_ = eps_;
 }
 
@@ -122,8 +126,10 @@ double FlowSolver::max_time_step() const {
       for (int i = 0; i < grid_.nx; ++i) speed = std::max(speed, cell_velocity(i, j, k).cwiseAbs().sum());
   double dt = std::numeric_limits<double>::infinity();
   if (speed > 0) dt = settings_.courant * h / speed;
-  // The VOF limit with the last step's fluxes (zero before the first; solid cells carry none).
-  dt = std::min(dt, vof_.max_time_step(phi_, inputs.eps, settings_.courant));
+  // The VOF is sub-stepped to its own Courant number; the step itself must keep every cell's
+  // outflow below its fluid volume (with the last step's fluxes; solid cells carry none).
+  const double dt_vof = vof_.max_time_step(phi_, inputs.eps);
+  dt = std::min(dt, dt_vof * settings_.courant / settings_.vof.courant);
   const auto& f = settings_.fluid;
   if (f.surface_tension > 0)
     dt = std::min(dt, std::sqrt(0.5 * (f.melt_density + f.air_density) * h * h * h /

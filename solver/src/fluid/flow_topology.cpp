@@ -21,6 +21,7 @@ FlowTopology::FlowTopology(const Grid& grid, const DomainBoundary& boundary)
   boundary.validate();
   for (int d = 0; d < 3; ++d) {
     periodic_[d] = boundary.periodic(d);
+    cells_[d] = d == 0 ? grid.nx : d == 1 ? grid.ny : grid.nz;
     const auto n = grid.face_counts(d);
     face_count_[d] = std::size_t(n[0]) * n[1] * n[2];
     open_[d].assign(face_count_[d], 0);
@@ -28,30 +29,6 @@ FlowTopology::FlowTopology(const Grid& grid, const DomainBoundary& boundary)
   }
   fluid_list_.reserve(grid.cells());
   set_solid(std::vector<std::uint8_t>(grid.cells(), 0));
-}
-
-int FlowTopology::step_cell(int d, int i, int s) const {
-  const int n = d == 0 ? grid_.nx : d == 1 ? grid_.ny : grid_.nz;
-  i += s;
-  if (periodic_[d]) return (i % n + n) % n;
-  return (i < 0 || i >= n) ? -1 : i;
-}
-
-long FlowTopology::cell_neighbor(int i, int j, int k, int d, int s) const {
-  std::array<int, 3> c{i, j, k};
-  c[d] = step_cell(d, c[d], s);
-  if (c[d] < 0) return -1;
-  return long(grid_.index(c[0], c[1], c[2]));
-}
-
-void FlowTopology::face_cells(int d, int i, int j, int k, long& lo, long& hi) const {
-  std::array<int, 3> c{i, j, k};
-  const int n = d == 0 ? grid_.nx : d == 1 ? grid_.ny : grid_.nz;
-  const int id = c[d];
-  c[d] = step_cell(d, id, -1);
-  lo = c[d] < 0 ? -1 : long(grid_.index(c[0], c[1], c[2]));
-  c[d] = id < n ? id : (periodic_[d] ? 0 : -1);
-  hi = c[d] < 0 ? -1 : long(grid_.index(c[0], c[1], c[2]));
 }
 
 long FlowTopology::face_neighbor(int d, std::array<int, 3> ijk, int e, int s) const {
@@ -64,23 +41,6 @@ long FlowTopology::face_neighbor(int d, std::array<int, 3> ijk, int e, int s) co
     return -1;
   }
   return long(grid_.face_index(d, ijk[0], ijk[1], ijk[2]));
-}
-
-std::size_t FlowTopology::cell_face(int d, int i, int j, int k, int s) const {
-  std::array<int, 3> c{i, j, k};
-  if (s > 0) {
-    const int n = d == 0 ? grid_.nx : d == 1 ? grid_.ny : grid_.nz;
-    c[d] = (c[d] + 1 == n && periodic_[d]) ? 0 : c[d] + 1;
-  }
-  return grid_.face_index(d, c[0], c[1], c[2]);
-}
-
-std::array<int, 3> FlowTopology::face_ijk(int d, std::size_t f) const {
-  const auto n = grid_.face_counts(d);
-  const int i = int(f % std::size_t(n[0]));
-  const int j = int((f / std::size_t(n[0])) % std::size_t(n[1]));
-  const int k = int(f / (std::size_t(n[0]) * n[1]));
-  return {i, j, k};
 }
 
 void FlowTopology::set_solid(const std::vector<std::uint8_t>& solid) {

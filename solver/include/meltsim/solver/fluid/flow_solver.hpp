@@ -41,7 +41,7 @@ struct FlowSettings {
   DomainBoundary boundary;              // default: six no-slip walls at rest
   VofSettings vof;
   double courant = 0.5;        // for max_time_step
-  double tolerance = 1e-10;    // of the linear solves, relative residual
+  double tolerance = 1e-12;    // of the linear solves, relative residual
   int max_iterations = 10000;  // of each linear solve
   // Throws std::invalid_argument with the offending setting.
   void validate() const;
@@ -67,6 +67,7 @@ struct FlowState {
 struct FlowStepReport {
   std::array<SolveReport, 3> viscous;  // momentum predictor per direction
   SolveReport pressure;
+  int vof_substeps = 1;
   double continuity_error = 0;  // max over cells |sum(phi) dt - source dt| / (eps V) after projection
 };
 
@@ -81,9 +82,15 @@ class FlowSolver {
   // Advances by dt. Throws std::invalid_argument for dt <= 0, inputs of the wrong size or
   // eps outside (0, 1] in a fluid cell, and std::runtime_error when a linear solve fails.
   void step(double dt);
-  // The largest stable step for the present state: advective and VOF Courant limits, capillary
+  // The largest stable step for the present state: advective Courant limits (the VOF is sub-stepped
+  // to its own, smaller Courant number), capillary
   // limit sqrt(rho_avg h^3 / (2 pi sigma)), and sqrt(2 courant h / |g|) for a fluid at rest.
   double max_time_step() const;
+
+  // Sets the pressure that balances gravity and surface tension for the present alpha (a fluid at
+  // rest then stays at rest): the least-squares fit of grad p to the face forces,
+  // div(eps / rho (grad p - f)) = 0. For initial conditions; step() finds its pressure anyway.
+  void initialize_pressure();
 
   double melt_volume() const;                               // sum of eps alpha V over fluid cells, m^3
   geometry::Vec3 cell_velocity(int i, int j, int k) const;  // mean of the cell's faces, m/s
@@ -93,10 +100,12 @@ class FlowSolver {
 
  private:
   void check_inputs(double dt);
-  void update_properties();                 // rho, eps mu, eps in cells (flow_solver.cpp)
-  void compute_curvature();                 // surface_tension.cpp
-  void predict_momentum(int d, double dt);  // flow_momentum.cpp
-  void project(double dt);                  // flow_projection.cpp
+  void update_properties();                          // rho, eps mu, eps in cells (flow_solver.cpp)
+  void compute_curvature();                          // surface_tension.cpp
+  void predict_momentum(int d, double dt);           // flow_momentum.cpp
+  double body_force(int d, long lo, long hi) const;  // gravity + CSF on a d-face, N/m^3
+  void project(double dt);                           // flow_projection.cpp
+  double continuity_error(double dt) const;
   // A tangential neighbour of the d-face at ijk one step along e (!= d): an open face, a wall
   // (value: the wall's velocity component d, half a cell away) or a slip side.
   struct Tangential {

@@ -50,17 +50,41 @@ class FlowTopology {
   const std::vector<int>& fluid_cells() const { return fluid_list_; }
 
   // Position i on axis d moved by s cells: wrapped on a periodic axis, -1 outside the domain.
-  int step_cell(int d, int i, int s) const;
+  int step_cell(int d, int i, int s) const {
+    const int n = cells_[d];
+    i += s;
+    if (periodic_[d]) return i < 0 ? i + n : (i >= n ? i - n : i);
+    return (i < 0 || i >= n) ? -1 : i;
+  }
   // Flat index of the cell next to (i,j,k) along d (s = -1 or +1), -1 outside.
-  long cell_neighbor(int i, int j, int k, int d, int s) const;
+  long cell_neighbor(int i, int j, int k, int d, int s) const {
+    std::array<int, 3> c{i, j, k};
+    c[d] = step_cell(d, c[d], s);
+    return c[d] < 0 ? -1 : long(grid_.index(c[0], c[1], c[2]));
+  }
   // The cells below (lo) and above (hi) face (d; i,j,k) along d, -1 outside the domain.
-  void face_cells(int d, int i, int j, int k, long& lo, long& hi) const;
+  void face_cells(int d, int i, int j, int k, long& lo, long& hi) const {
+    std::array<int, 3> c{i, j, k};
+    const int id = c[d];
+    c[d] = step_cell(d, id, -1);
+    lo = c[d] < 0 ? -1 : long(grid_.index(c[0], c[1], c[2]));
+    c[d] = id < cells_[d] ? id : (periodic_[d] ? 0 : -1);
+    hi = c[d] < 0 ? -1 : long(grid_.index(c[0], c[1], c[2]));
+  }
   // The d-face one step along e from the d-face at ijk (wrapped; -1 outside the domain).
   long face_neighbor(int d, std::array<int, 3> ijk, int e, int s) const;
   // Face of cell (i,j,k) on its low (s = -1) or high (s = +1) side along d, periodic alias mapped.
-  std::size_t cell_face(int d, int i, int j, int k, int s) const;
+  std::size_t cell_face(int d, int i, int j, int k, int s) const {
+    std::array<int, 3> c{i, j, k};
+    if (s > 0) c[d] = (c[d] + 1 == cells_[d] && periodic_[d]) ? 0 : c[d] + 1;
+    return grid_.face_index(d, c[0], c[1], c[2]);
+  }
   // (i,j,k) of face f of direction d.
-  std::array<int, 3> face_ijk(int d, std::size_t f) const;
+  std::array<int, 3> face_ijk(int d, std::size_t f) const {
+    const auto n = grid_.face_counts(d);
+    const std::size_t n0 = std::size_t(n[0]), n01 = n0 * std::size_t(n[1]);
+    return {int(f % n0), int((f / n0) % std::size_t(n[1])), int(f / n01)};
+  }
   // Copies the first face onto the alias last face of periodic axes (after a face field changed).
   void copy_periodic(std::array<std::vector<double>, 3>& face_field) const;
 
@@ -68,6 +92,7 @@ class FlowTopology {
   Grid grid_;
   DomainBoundary boundary_;
   std::array<bool, 3> periodic_{};
+  std::array<int, 3> cells_{};  // nx, ny, nz
   std::array<std::size_t, 3> face_count_{};
   std::vector<std::uint8_t> solid_;
   std::array<std::vector<std::uint8_t>, 3> open_;
