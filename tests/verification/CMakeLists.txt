@@ -28,3 +28,6 @@ meltsim_add_test(NAME verification_heat_contacts LABEL verification
 meltsim_add_test(NAME verification_fluid_flow LABEL verification
   SOURCES test_fluid_flow.cpp
   LIBS meltsim::solver)
+meltsim_add_test(NAME verification_dam_break LABEL slow
+  SOURCES test_dam_break.cpp
+  LIBS meltsim::solver)
