@@ -2,12 +2,13 @@
 // at the 2.5 mm cells of OpenFOAM's damBreak tutorial: the surge front Z = x / a against the
 // measured one. The experiment's gate needs time to open, so only tau >= 1.4 is compared; the
 // bound (12 %) is what this VOF resolves at 2.5 mm (measured: within 8 %). Slow (~30 s).
+#include <meltsim/solver/fluid/dam_break.hpp>
+
 #include <gtest/gtest.h>
 
 #include <array>
 #include <cmath>
 #include <cstdio>
-#include <meltsim/solver/fluid/dam_break.hpp>
 #include <utility>
 
 using namespace meltsim::solver::fluid;

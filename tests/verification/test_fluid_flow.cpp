@@ -2,14 +2,15 @@
 // plane Couette and Poiseuille flow of the melt, rigid-body rotation of Zalesak's slotted disk and
 // LeVeque's single vortex (shape error, boundedness, conservation), a melt pool at rest, drag
 // relaxation and a melt source in a cell whose particles melt.
+#include <meltsim/solver/fluid/flow_solver.hpp>
+#include <meltsim/solver/fluid/vof_transport.hpp>
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <functional>
-#include <meltsim/solver/fluid/flow_solver.hpp>
-#include <meltsim/solver/fluid/vof_transport.hpp>
 #include <numbers>
 #include <stdexcept>
 
@@ -212,7 +213,8 @@ TEST(FluidFlow, ZalesakDiskReturnsToItsShape) {
   };
   double previous = 1;
   for (int n : {50, 100}) {
-    const ShapeResult r = advect_and_return(n, disk, psi, [](double) { return 1.0; }, 1.0);
+    const ShapeResult r = advect_and_return(
+        n, disk, psi, [](double) { return 1.0; }, 1.0);
     std::printf("Zalesak %3d^2: L1 shape error %.4f, alpha in [%.2e, 1 + %.2e], mass error %.2e, %d steps\n",
                 n, r.l1, r.lo, r.hi - 1, r.mass, r.steps);
     EXPECT_LT(r.l1, previous);

@@ -1,6 +1,7 @@
+#include <meltsim/solver/fluid/dam_break.hpp>
+
 #include <algorithm>
 #include <cmath>
-#include <meltsim/solver/fluid/dam_break.hpp>
 #include <stdexcept>
 
 namespace meltsim::solver::fluid {

@@ -1,8 +1,9 @@
 // The momentum predictor of FlowSolver (Eq. 17 per cell volume) for one velocity component d:
 // explicit advection, gravity, old pressure gradient and surface tension on the right-hand side;
 // inertia, the drag K and the viscous term implicit in a symmetric 7-point system on the d-faces.
-#include <cmath>
 #include <meltsim/solver/fluid/flow_solver.hpp>
+
+#include <cmath>
 #include <stdexcept>
 #include <string>
 

@@ -9,9 +9,10 @@
 // to a change of the forcing over many steps (the splitting error is ~ rho h^2 / (mu dt) per step);
 // the rotational form (p += dp - mu div u*) fixes that for uniform viscosity but was unstable here
 // with the melt/air viscosity jump. initialize_pressure() gives the balanced pressure at once.
+#include <meltsim/solver/fluid/flow_solver.hpp>
+
 #include <algorithm>
 #include <cmath>
-#include <meltsim/solver/fluid/flow_solver.hpp>
 #include <stdexcept>
 #include <string>
 

@@ -1,9 +1,10 @@
 // FlowSolver: construction, input checks, the order of one step, and the time-step limit.
 // The momentum predictor, the projection and the curvature live in their own files.
+#include <meltsim/solver/fluid/flow_solver.hpp>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <meltsim/solver/fluid/flow_solver.hpp>
 #include <numbers>
 #include <stdexcept>
 #include <string>

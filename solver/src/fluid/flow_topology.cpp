@@ -1,4 +1,5 @@
 #include <meltsim/solver/fluid/flow_topology.hpp>
+
 #include <stdexcept>
 #include <string>
 

@@ -1,5 +1,6 @@
-#include <cmath>
 #include <meltsim/solver/fluid/stencil_solver.hpp>
+
+#include <cmath>
 
 namespace meltsim::solver::fluid {
 

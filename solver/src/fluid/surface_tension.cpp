@@ -1,8 +1,9 @@
 // Interface curvature for the CSF surface tension force (Brackbill et al. 1992): the normal
 // n = grad(alpha) / |grad(alpha)| at cell centres and kappa = -div(n), both by central differences
 // (one-sided next to walls). Cells without a resolvable gradient get kappa = 0.
-#include <cmath>
 #include <meltsim/solver/fluid/flow_solver.hpp>
+
+#include <cmath>
 
 namespace meltsim::solver::fluid {
 

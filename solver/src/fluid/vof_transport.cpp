@@ -1,8 +1,8 @@
+#include <meltsim/solver/fluid/vof_transport.hpp>
+
 #include <algorithm>
 #include <cmath>
-#include <cstdlib>
 #include <limits>
-#include <meltsim/solver/fluid/vof_transport.hpp>
 #include <stdexcept>
 #include <string>
 

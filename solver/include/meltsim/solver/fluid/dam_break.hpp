@@ -4,6 +4,7 @@
 // wide and 2a high at the left wall of a tank, released at t = 0; quasi-2D (one cell thick, slip
 // front and back). Returns the surge front on the floor over time.
 #include <meltsim/solver/fluid/flow_solver.hpp>
+
 #include <vector>
 
 namespace meltsim::solver::fluid {

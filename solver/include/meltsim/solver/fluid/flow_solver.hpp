@@ -18,11 +18,12 @@
 // transposed-gradient part of the stress, which vanishes for uniform mu, is left out); the
 // pressure is determined up to a constant (closed domain, no outlet); a net volume source in a
 // closed domain is removed (its mean) before the Poisson solve.
-#include <array>
-#include <cstdint>
 #include <meltsim/solver/fluid/flow_topology.hpp>
 #include <meltsim/solver/fluid/stencil_solver.hpp>
 #include <meltsim/solver/fluid/vof_transport.hpp>
+
+#include <array>
+#include <cstdint>
 #include <vector>
 
 namespace meltsim::solver::fluid {

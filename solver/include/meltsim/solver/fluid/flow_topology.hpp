@@ -3,9 +3,10 @@
 // the six domain sides (no-slip wall, slip wall or periodic), the solid cells (masked parts), and
 // the look-ups with periodic wrap that every flow kernel shares. On a periodic axis d the last
 // face (index n_d) is the same face as the first one: it is never "open", its value is a copy.
+#include <meltsim/solver/fluid/grid.hpp>
+
 #include <array>
 #include <cstdint>
-#include <meltsim/solver/fluid/grid.hpp>
 #include <vector>
 
 namespace meltsim::solver::fluid {

@@ -9,8 +9,9 @@
 // transported quantity is the melt volume eps alpha V. The fluid volume after the step follows from
 // the same fluxes, eps V - dt sum(phi) + dt s: when the fluxes satisfy the fluid's continuity with
 // the new eps (the flow solver's projection does), this is the new eps V; alpha = melt / fluid.
-#include <array>
 #include <meltsim/solver/fluid/flow_topology.hpp>
+
+#include <array>
 #include <vector>
 
 namespace meltsim::solver::fluid {
