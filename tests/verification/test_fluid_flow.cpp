@@ -298,6 +298,31 @@ TEST(FluidFlow, MeltPoolAtRestStaysAtRest) {
   EXPECT_LT(std::abs(f.melt_volume() - volume0) / volume0, 1e-10);
 }
 
+// The same pool started from p = 0 (no initial pressure): the static pressure split finds the
+// hydrostatic pressure in the first step, so the melt hardly moves.
+TEST(FluidFlow, MeltPoolFindsItsPressure) {
+  const int n = 20;
+  const double h = 1e-3, g = 9.81;
+  FlowSettings s;
+  s.gravity = Vec3(0, -g, 0);
+  s.boundary.sides[4].kind = s.boundary.sides[5].kind = SideKind::slip;
+  FlowSolver f(make_grid(n, n, 1, h), s);
+  const Grid& grid = f.topology().grid();
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i) f.state.alpha[grid.index(i, j, 0)] = std::clamp((10.5 * h - j * h) / h, 0.0, 1.0);
+  double umax = 0;
+  for (int step = 0; step < 20; ++step) {
+    f.step(f.max_time_step());
+    for (int d = 0; d < 2; ++d) umax = std::max(umax, max_abs(f.state.u[d]));
+  }
+  const double dp = f.state.p[grid.index(n / 2, 0, 0)] - f.state.p[grid.index(n / 2, n - 1, 0)];
+  const double dp_exact = g * (s.fluid.melt_density * 10 * h + s.fluid.air_density * 9 * h);
+  std::printf("pool from p = 0: max |u| over 20 steps %.2e m/s, hydrostatic dp error %.2e\n", umax,
+              std::abs(dp - dp_exact) / dp_exact);
+  EXPECT_LT(umax, 1e-8);
+  EXPECT_LT(std::abs(dp - dp_exact) / dp_exact, 1e-6);
+}
+
 // Drag relaxation in a periodic box (no walls, no gravity): eps rho du/dt = K (u_p - u), so
 // u = u_p (1 - exp(-t K / (eps rho))). Implicit drag with dt = tau / 200.
 TEST(FluidFlow, DragRelaxesToParticleVelocity) {

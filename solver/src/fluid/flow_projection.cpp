@@ -5,10 +5,12 @@
 // phi = eps_f h^2 u satisfy continuity,
 //   sum over a cell's faces of phi = s / rho_l - V d(eps)/dt.
 // A symmetric positive semi-definite system (pure Neumann: p up to a constant).
-// Known weakness: where viscosity dominates (mu dt / (rho h^2) >> 1, the melt) the pressure reacts
-// to a change of the forcing over many steps (the splitting error is ~ rho h^2 / (mu dt) per step);
-// the rotational form (p += dp - mu div u*) fixes that for uniform viscosity but was unstable here
-// with the melt/air viscosity jump. initialize_pressure() gives the balanced pressure at once.
+// Where viscosity dominates (mu dt / (rho h^2) >> 1, the melt) this increment follows a change of
+// the forcing only over many steps (the splitting error is ~ rho h^2 / (mu dt) per step; the
+// rotational form p += dp - mu div u* removes it for uniform viscosity but was unstable here with
+// the melt/air viscosity jump). So the pressure is split, p = p_static + p_dynamic: the static part
+// balances gravity and surface tension for the present alpha (solve_static_pressure, every step),
+// the increments only carry the dynamic part.
 #include <meltsim/solver/fluid/flow_solver.hpp>
 
 #include <algorithm>
@@ -88,6 +90,11 @@ void FlowSolver::initialize_pressure() {
   check_inputs(1.0);
   update_properties();
   if (settings_.fluid.surface_tension > 0) compute_curvature();
+  solve_static_pressure(p_static_);
+  state.p = p_static_;
+}
+
+void FlowSolver::solve_static_pressure(std::vector<double>& p) {
   const Grid& g = grid_;
   const double h = g.h;
   StencilMatrix& a = poisson_;
@@ -115,9 +122,10 @@ void FlowSolver::initialize_pressure() {
     a.diag[c] = diag > 0 ? diag : 1.0;
     rhs_cell_[c] = diag > 0 ? rhs : 0.0;
   }
-  report_.pressure = cg_.solve(a, rhs_cell_, state.p, true);
-  if (!report_.pressure.converged)
-    throw std::runtime_error("fluid: the initial pressure solve did not converge");
+  report_.static_pressure = cg_.solve(a, rhs_cell_, p, true);  // warm start from the last one
+  if (!report_.static_pressure.converged)
+    throw std::runtime_error("fluid: the static pressure solve did not converge: residual " +
+                             std::to_string(report_.static_pressure.residual));
 }
 
 // Largest |sum(phi) - source| dt / (eps V) over the fluid cells: how far continuity is off.

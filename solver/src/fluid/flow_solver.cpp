@@ -47,7 +47,7 @@ FlowSolver::FlowSolver(const Grid& grid, FlowSettings settings)
   inputs.drag.assign(n, 0.0);
   inputs.particle_velocity.assign(n, geometry::Vec3::Zero());
   inputs.melt_source.assign(n, 0.0);
-  for (auto* v : {&rho_, &mu_eps_, &eps_, &eps_old_, &kappa_, &dp_, &rhs_cell_, &melt_volume_source_})
+  for (auto* v : {&rho_, &mu_eps_, &eps_, &eps_old_, &kappa_, &dp_, &p_static_, &rhs_cell_, &melt_volume_source_})
     v->assign(n, 0.0);
   poisson_.resize(n);
   std::size_t most = n;
@@ -108,6 +108,12 @@ void FlowSolver::step(double dt) {
   if (first_step_) eps_old_ = eps_;  // no change of eps before the first step
   first_step_ = false;
   if (settings_.fluid.surface_tension > 0) compute_curvature();
+  if (settings_.static_pressure) {
+    // p = p_static + p_dynamic: renew the static part for the present alpha, keep the dynamic one
+    for (int c : topo_.fluid_cells()) state.p[c] -= p_static_[c];
+    solve_static_pressure(p_static_);
+    for (int c : topo_.fluid_cells()) state.p[c] += p_static_[c];
+  }
   for (int d = 0; d < 3; ++d) predict_momentum(d, dt);
   project(dt);
   // Melt moves with the fluxes that satisfy continuity, so alpha stays bounded with the new eps.

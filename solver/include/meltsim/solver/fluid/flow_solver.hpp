@@ -44,6 +44,10 @@ struct FlowSettings {
   double courant = 0.5;        // for max_time_step
   double tolerance = 1e-12;    // of the linear solves, relative residual
   int max_iterations = 10000;  // of each linear solve
+  // Split p into a static part (balancing gravity and surface tension for the present alpha, one
+  // more Poisson solve per step) and the dynamic part the projection steps: a viscous melt then
+  // finds its hydrostatic pressure at once instead of over many steps.
+  bool static_pressure = true;
   // Throws std::invalid_argument with the offending setting.
   void validate() const;
 };
@@ -67,7 +71,8 @@ struct FlowState {
 
 struct FlowStepReport {
   std::array<SolveReport, 3> viscous;  // momentum predictor per direction
-  SolveReport pressure;
+  SolveReport pressure;         // the projection (pressure increment)
+  SolveReport static_pressure;  // the part balancing gravity and surface tension
   int vof_substeps = 1;
   double continuity_error = 0;  // max over cells |sum(phi) dt - source dt| / (eps V) after projection
 };
@@ -106,6 +111,7 @@ class FlowSolver {
   void predict_momentum(int d, double dt);           // flow_momentum.cpp
   double body_force(int d, long lo, long hi) const;  // gravity + CSF on a d-face, N/m^3
   void project(double dt);                           // flow_projection.cpp
+  void solve_static_pressure(std::vector<double>& p);  // div(eps / rho (grad p - f)) = 0
   double continuity_error(double dt) const;
   // A tangential neighbour of the d-face at ijk one step along e (!= d): an open face, a wall
   // (value: the wall's velocity component d, half a cell away) or a slip side.
@@ -125,7 +131,7 @@ class FlowSolver {
   bool first_step_ = true;
 
   // cell buffers
-  std::vector<double> rho_, mu_eps_, eps_, eps_old_, kappa_, dp_, rhs_cell_, melt_volume_source_;
+  std::vector<double> rho_, mu_eps_, eps_, eps_old_, kappa_, dp_, p_static_, rhs_cell_, melt_volume_source_;
   std::array<std::vector<double>, 3> grad_alpha_;
   // face buffers
   std::array<std::vector<double>, 3> u_star_, beta_, phi_, rhs_face_;
