@@ -13,6 +13,7 @@
 #include <functional>
 #include <numbers>
 #include <stdexcept>
+#include <utility>
 
 using namespace meltsim::solver::fluid;
 using meltsim::geometry::Vec3;
@@ -212,12 +213,15 @@ TEST(FluidFlow, ZalesakDiskReturnsToItsShape) {
     return in_disk && !in_slot;
   };
   double previous = 1;
-  for (int n : {50, 100}) {
+  // L1 bounds: measured 0.112 and 0.052 (CICSAM at Courant 0.1; 0.030 at 200^2, not run here)
+  const std::pair<int, double> cases[] = {{50, 0.15}, {100, 0.07}};
+  for (const auto& [n, bound] : cases) {
     const ShapeResult r = advect_and_return(
         n, disk, psi, [](double) { return 1.0; }, 1.0);
     std::printf("Zalesak %3d^2: L1 shape error %.4f, alpha in [%.2e, 1 + %.2e], mass error %.2e, %d steps\n",
                 n, r.l1, r.lo, r.hi - 1, r.mass, r.steps);
     EXPECT_LT(r.l1, previous);
+    EXPECT_LT(r.l1, bound);
     EXPECT_GT(r.lo, -1e-8);
     EXPECT_LT(r.hi, 1 + 1e-8);
     EXPECT_LT(r.mass, 1e-10);
@@ -237,12 +241,15 @@ TEST(FluidFlow, SingleVortexReturnsToACircle) {
 
   auto circle = [](double x, double y) { return std::hypot(x - 0.5, y - 0.75) < 0.15; };
   double previous = 1;
-  for (int n : {32, 64}) {
+  // L1 bounds: measured 0.064 and 0.031
+  const std::pair<int, double> cases[] = {{32, 0.08}, {64, 0.04}};
+  for (const auto& [n, bound] : cases) {
     const ShapeResult r = advect_and_return(n, circle, psi, speed, period);
     std::printf(
         "single vortex %3d^2: L1 shape error %.4f, alpha in [%.2e, 1 + %.2e], mass error %.2e, %d steps\n", n,
         r.l1, r.lo, r.hi - 1, r.mass, r.steps);
     EXPECT_LT(r.l1, previous);
+    EXPECT_LT(r.l1, bound);
     EXPECT_GT(r.lo, -1e-8);
     EXPECT_LT(r.hi, 1 + 1e-8);
     EXPECT_LT(r.mass, 1e-10);
@@ -309,7 +316,8 @@ TEST(FluidFlow, MeltPoolFindsItsPressure) {
   FlowSolver f(make_grid(n, n, 1, h), s);
   const Grid& grid = f.topology().grid();
   for (int j = 0; j < n; ++j)
-    for (int i = 0; i < n; ++i) f.state.alpha[grid.index(i, j, 0)] = std::clamp((10.5 * h - j * h) / h, 0.0, 1.0);
+    for (int i = 0; i < n; ++i)
+      f.state.alpha[grid.index(i, j, 0)] = std::clamp((10.5 * h - j * h) / h, 0.0, 1.0);
   double umax = 0;
   for (int step = 0; step < 20; ++step) {
     f.step(f.max_time_step());
@@ -321,6 +329,30 @@ TEST(FluidFlow, MeltPoolFindsItsPressure) {
               std::abs(dp - dp_exact) / dp_exact);
   EXPECT_LT(umax, 1e-8);
   EXPECT_LT(std::abs(dp - dp_exact) / dp_exact, 1e-6);
+}
+
+// Laplace pressure of a cylindrical drop (CSF, Eq. 17): p_in - p_out = sigma / R in 2D. Curvature
+// from a smeared alpha is the weak point of CSF, so the bound is loose (10 %; measured 6 %). The
+// spurious currents it drives are the known CSF ones, ~1e-3 of the capillary speed sigma / mu
+// (bound 1e-2): 0.1 m/s for water, but ~1e-7 m/s for the 1e3 Pa s melt.
+TEST(FluidFlow, DropLaplacePressure) {
+  const int n = 40;
+  const double L = 0.02, h = L / n, R = 0.25 * L, sigma = 0.07;
+  FlowSettings s;
+  s.gravity = Vec3::Zero();
+  s.fluid = {1000, 1e-3, 1, 1.8e-5, sigma};  // water-like, so the drop can move
+  s.boundary.sides[4].kind = s.boundary.sides[5].kind = SideKind::slip;
+  FlowSolver f(make_grid(n, n, 1, h), s);
+  const Grid& g = f.topology().grid();
+  f.state.alpha = cell_average(g, [&](double x, double y) { return std::hypot(x - L / 2, y - L / 2) < R; });
+  for (int step = 0; step < 20; ++step) f.step(f.max_time_step());
+  const double dp = f.state.p[g.index(n / 2, n / 2, 0)] - f.state.p[g.index(1, 1, 0)];
+  double umax = 0;
+  for (int d = 0; d < 2; ++d) umax = std::max(umax, max_abs(f.state.u[d]));
+  std::printf("drop: dp = %.3f Pa, sigma / R = %.3f Pa (error %.2e), spurious |u| %.2e m/s = %.1e sigma/mu\n",
+              dp, sigma / R, std::abs(dp - sigma / R) / (sigma / R), umax, umax / (sigma / 1e-3));
+  EXPECT_NEAR(dp, sigma / R, 0.1 * sigma / R);
+  EXPECT_LT(umax, 1e-2 * sigma / 1e-3);
 }
 
 // Drag relaxation in a periodic box (no walls, no gravity): eps rho du/dt = K (u_p - u), so
