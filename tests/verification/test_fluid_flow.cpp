@@ -77,6 +77,31 @@ TEST(FluidFlow, CouetteMatchesLinearProfile) {
   EXPECT_LT(max_abs(f.state.u[1]), 1e-9 * U);
 }
 
+// The same in 3D: periodic along x and z (every face direction active), the top wall moving
+// diagonally in the x-z plane; the profile is linear in both components.
+TEST(FluidFlow, CouetteIn3DWithDiagonalWall) {
+  const double H = 0.01, U = 0.02, W = -0.01;
+  const int ny = 10;
+  FlowSettings s = channel_settings();
+  s.boundary.sides[4].kind = s.boundary.sides[5].kind = SideKind::periodic;
+  s.boundary.sides[3].velocity = Vec3(U, 0, W);
+  FlowSolver f(make_grid(3, ny, 4, H / ny), s);
+  std::fill(f.state.alpha.begin(), f.state.alpha.end(), 1.0);
+  for (int n = 0; n < 20; ++n) f.step(1e-3);
+  const Grid& g = f.topology().grid();
+  double worst = 0;
+  for (int k = 0; k < g.nz; ++k)
+    for (int j = 0; j < ny; ++j)
+      for (int i = 0; i < g.nx; ++i) {
+        const double y = (j + 0.5) * g.h;
+        worst = std::max(worst, std::abs(f.state.u[0][g.face_index(0, i, j, k)] - U * y / H) / U);
+        worst = std::max(worst, std::abs(f.state.u[2][g.face_index(2, i, j, k)] - W * y / H) / U);
+      }
+  std::printf("Couette 3D: max error / U = %.3e\n", worst);
+  EXPECT_LT(worst, 1e-2);
+  EXPECT_LT(max_abs(f.state.u[1]), 1e-9 * U);
+}
+
 // The same flow between two solid layers of masked cells, the upper one moving (a rotating ring's
 // wall velocity): the plates are the faces between the solid and the fluid rows.
 TEST(FluidFlow, CouetteBetweenMovingSolidCells) {
@@ -264,45 +289,51 @@ TEST(FluidFlow, SingleVortexReturnsToACircle) {
 TEST(FluidFlow, MeltPoolAtRestStaysAtRest) {
   const int n = 20;
   const double h = 1e-3, g = 9.81;
-  FlowSettings s;
-  s.gravity = Vec3(0, -g, 0);
-  s.fluid.surface_tension = 0.03;
-  s.boundary.sides[4].kind = s.boundary.sides[5].kind = SideKind::slip;
-  FlowSolver f(make_grid(n, n, 1, h), s);
-  const double level = 10.5 * h;
-  const Grid& grid = f.topology().grid();
-  for (int j = 0; j < n; ++j)
-    for (int i = 0; i < n; ++i)
-      f.state.alpha[grid.index(i, j, 0)] = std::clamp((level - j * h) / h, 0.0, 1.0);
-  const std::vector<double> alpha0 = f.state.alpha;
-  const double volume0 = f.melt_volume();
-  f.initialize_pressure();
-  const auto& fl = s.fluid;
-  const double dp_exact =
-      g * (fl.melt_density * (level - 0.5 * h) + fl.air_density * ((n - 0.5) * h - level));
-  const double dp_init = f.state.p[grid.index(n / 2, 0, 0)] - f.state.p[grid.index(n / 2, n - 1, 0)];
-  double t = 0;
-  for (int step = 0; step < 100; ++step) {
-    const double dt = f.max_time_step();
-    f.step(dt);
-    t += dt;
+  for (int nz : {1, 4}) {  // quasi-2D (slip front and back) and 3D (no-slip walls all round)
+    FlowSettings s;
+    s.gravity = Vec3(0, -g, 0);
+    s.fluid.surface_tension = 0.03;
+    if (nz == 1) s.boundary.sides[4].kind = s.boundary.sides[5].kind = SideKind::slip;
+    FlowSolver f(make_grid(n, n, nz, h), s);
+    const double level = 10.5 * h;
+    const Grid& grid = f.topology().grid();
+    for (int k = 0; k < nz; ++k)
+      for (int j = 0; j < n; ++j)
+        for (int i = 0; i < n; ++i)
+          f.state.alpha[grid.index(i, j, k)] = std::clamp((level - j * h) / h, 0.0, 1.0);
+    const std::vector<double> alpha0 = f.state.alpha;
+    const double volume0 = f.melt_volume();
+    f.initialize_pressure();
+    const auto& fl = s.fluid;
+    // p(bottom row) - p(top row), continuous hydrostatics between the two cell centres
+    const double dp_exact =
+        g * (fl.melt_density * (level - 0.5 * h) + fl.air_density * ((n - 0.5) * h - level));
+    auto dp_now = [&] {
+      return f.state.p[grid.index(n / 2, 0, nz / 2)] - f.state.p[grid.index(n / 2, n - 1, nz / 2)];
+    };
+    const double dp_init = dp_now();
+    double t = 0;
+    for (int step = 0; step < 100; ++step) {
+      const double dt = f.max_time_step();
+      f.step(dt);
+      t += dt;
+    }
+    double umax = 0, dalpha = 0;
+    for (int d = 0; d < 3; ++d) umax = std::max(umax, max_abs(f.state.u[d]));
+    for (std::size_t c = 0; c < alpha0.size(); ++c)
+      dalpha = std::max(dalpha, std::abs(f.state.alpha[c] - alpha0[c]));
+    const double dp = dp_now();
+    std::printf(
+        "pool at rest (nz = %d) after %.3f s: max |u| = %.2e m/s, max |d alpha| = %.2e, hydrostatic dp "
+        "error %.2e (initial %.2e), volume error %.2e\n",
+        nz, t, umax, dalpha, std::abs(dp - dp_exact) / dp_exact, std::abs(dp_init - dp_exact) / dp_exact,
+        std::abs(f.melt_volume() - volume0) / volume0);
+    EXPECT_LT(std::abs(dp_init - dp_exact) / dp_exact, 1e-3);
+    EXPECT_LT(umax, 1e-8);
+    EXPECT_LT(dalpha, 1e-8);
+    EXPECT_LT(std::abs(dp - dp_exact) / dp_exact, 1e-3);
+    EXPECT_LT(std::abs(f.melt_volume() - volume0) / volume0, 1e-10);
   }
-  double umax = 0, dalpha = 0;
-  for (int d = 0; d < 2; ++d) umax = std::max(umax, max_abs(f.state.u[d]));
-  for (std::size_t c = 0; c < alpha0.size(); ++c)
-    dalpha = std::max(dalpha, std::abs(f.state.alpha[c] - alpha0[c]));
-  // p(bottom row) - p(top row), continuous hydrostatics between the two cell centres
-  const double dp = f.state.p[grid.index(n / 2, 0, 0)] - f.state.p[grid.index(n / 2, n - 1, 0)];
-  std::printf(
-      "pool at rest after %.3f s: max |u| = %.2e m/s, max |d alpha| = %.2e, hydrostatic dp error %.2e "
-      "(initial %.2e), volume error %.2e\n",
-      t, umax, dalpha, std::abs(dp - dp_exact) / dp_exact, std::abs(dp_init - dp_exact) / dp_exact,
-      std::abs(f.melt_volume() - volume0) / volume0);
-  EXPECT_LT(std::abs(dp_init - dp_exact) / dp_exact, 1e-3);
-  EXPECT_LT(umax, 1e-8);
-  EXPECT_LT(dalpha, 1e-8);
-  EXPECT_LT(std::abs(dp - dp_exact) / dp_exact, 1e-3);
-  EXPECT_LT(std::abs(f.melt_volume() - volume0) / volume0, 1e-10);
 }
 
 // The same pool started from p = 0 (no initial pressure): the static pressure split finds the

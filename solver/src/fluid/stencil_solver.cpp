@@ -52,7 +52,7 @@ void remove_mean(const std::vector<int>& rows, std::vector<double>& v) {
 
 SolveReport ConjugateGradient::solve(const StencilMatrix& a, const std::vector<double>& b,
                                      std::vector<double>& x, bool singular) {
-  if (b_.size() != a.diag.size()) resize(a.diag.size());
+  if (b_.size() < a.diag.size()) resize(a.diag.size());  // sized once for the largest system
   const auto& rows = a.active;
   const long n = long(rows.size());
   SolveReport rep;
