@@ -238,7 +238,7 @@ TEST(FluidFlow, ZalesakDiskReturnsToItsShape) {
     return in_disk && !in_slot;
   };
   double previous = 1;
-  // L1 bounds: measured 0.112 and 0.052 (CICSAM at Courant 0.1; 0.030 at 200^2, not run here)
+  // L1 bounds: measured 0.112 and 0.052 (200^2, not run here: 0.030)
   const std::pair<int, double> cases[] = {{50, 0.15}, {100, 0.07}};
   for (const auto& [n, bound] : cases) {
     const ShapeResult r = advect_and_return(
