@@ -47,7 +47,8 @@ FlowSolver::FlowSolver(const Grid& grid, FlowSettings settings)
   inputs.drag.assign(n, 0.0);
   inputs.particle_velocity.assign(n, geometry::Vec3::Zero());
   inputs.melt_source.assign(n, 0.0);
-  for (auto* v : {&rho_, &mu_eps_, &eps_, &eps_old_, &kappa_, &dp_, &p_static_, &rhs_cell_, &melt_volume_source_})
+  for (auto* v :
+       {&rho_, &mu_eps_, &eps_, &eps_old_, &kappa_, &dp_, &p_static_, &rhs_cell_, &melt_volume_source_})
     v->assign(n, 0.0);
   poisson_.resize(n);
   std::size_t most = n;
@@ -62,6 +63,7 @@ FlowSolver::FlowSolver(const Grid& grid, FlowSettings settings)
   cg_.resize(most);
   cg_.tolerance = settings_.tolerance;
   cg_.max_iterations = settings_.max_iterations;
+  cg_.preconditioner = settings_.preconditioner;
 }
 
 void FlowSolver::check_inputs(double dt) {

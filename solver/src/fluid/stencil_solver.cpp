@@ -30,6 +30,50 @@ void ConjugateGradient::resize(std::size_t rows) {
   z_.assign(rows, 0.0);
   p_.assign(rows, 0.0);
   q_.assign(rows, 0.0);
+  ic_diag_.assign(rows, 0.0);
+}
+
+// IC(0) of A = (D + L) D^-1 (D + L)^T with L the strictly lower part of A (lower = smaller row
+// index, the rows' natural order) and d_r = a_rr - sum_{k < r} a_rk^2 / d_k.
+void ConjugateGradient::factorize(const StencilMatrix& a) {
+  for (int r : a.active) {
+    double d = a.diag[r];
+    for (int m = 0; m < 6; ++m) {
+      const int k = a.nbr[r][m];
+      if (k >= 0 && k < r) d -= a.off[r][m] * a.off[r][m] / ic_diag_[k];
+    }
+    ic_diag_[r] = d > 1e-12 * a.diag[r] ? d : a.diag[r];  // keep the pivot positive
+  }
+}
+
+void ConjugateGradient::precondition(const StencilMatrix& a, const std::vector<double>& r,
+                                     std::vector<double>& z) {
+  const auto& rows = a.active;
+  const long n = long(rows.size());
+  if (preconditioner == Preconditioner::jacobi) {
+#pragma omp parallel for schedule(static) if (n > 16384)
+    for (long i = 0; i < n; ++i) z[rows[i]] = r[rows[i]] / a.diag[rows[i]];
+    return;
+  }
+  // (D + L) y = r, then (D + L^T) z = D y, in place in z
+  for (long i = 0; i < n; ++i) {
+    const int row = rows[i];
+    double s = r[row];
+    for (int m = 0; m < 6; ++m) {
+      const int k = a.nbr[row][m];
+      if (k >= 0 && k < row) s -= a.off[row][m] * z[k];
+    }
+    z[row] = s / ic_diag_[row];
+  }
+  for (long i = n - 1; i >= 0; --i) {
+    const int row = rows[i];
+    double s = 0;
+    for (int m = 0; m < 6; ++m) {
+      const int k = a.nbr[row][m];
+      if (k > row) s += a.off[row][m] * z[k];
+    }
+    z[row] -= s / ic_diag_[row];
+  }
 }
 
 namespace {
@@ -67,7 +111,8 @@ SolveReport ConjugateGradient::solve(const StencilMatrix& a, const std::vector<d
   a.multiply(x, q_);
   for (int r : rows) r_[r] = b_[r] - q_[r];
   if (singular) remove_mean(rows, r_);
-  for (int r : rows) z_[r] = r_[r] / a.diag[r];
+  if (preconditioner == Preconditioner::incomplete_cholesky) factorize(a);
+  precondition(a, r_, z_);
   for (int r : rows) p_[r] = z_[r];
   double rz = dot(rows, r_, z_);
   double rnorm = std::sqrt(dot(rows, r_, r_));
@@ -81,8 +126,7 @@ SolveReport ConjugateGradient::solve(const StencilMatrix& a, const std::vector<d
       r_[r] -= step * q_[r];
     }
     if (singular) remove_mean(rows, r_);
-#pragma omp parallel for schedule(static) if (n > 16384)
-    for (long i = 0; i < n; ++i) z_[rows[i]] = r_[rows[i]] / a.diag[rows[i]];
+    precondition(a, r_, z_);
     const double rz_new = dot(rows, r_, z_);
     const double beta = rz_new / rz;
     rz = rz_new;

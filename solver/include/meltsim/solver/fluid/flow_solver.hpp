@@ -44,6 +44,7 @@ struct FlowSettings {
   double courant = 0.5;        // for max_time_step
   double tolerance = 1e-12;    // of the linear solves, relative residual
   int max_iterations = 10000;  // of each linear solve
+  Preconditioner preconditioner = Preconditioner::incomplete_cholesky;  // of the linear solves
   // Split p into a static part (balancing gravity and surface tension for the present alpha, one
   // more Poisson solve per step) and the dynamic part the projection steps: a viscous melt then
   // finds its hydrostatic pressure at once instead of over many steps.
@@ -71,8 +72,8 @@ struct FlowState {
 
 struct FlowStepReport {
   std::array<SolveReport, 3> viscous;  // momentum predictor per direction
-  SolveReport pressure;         // the projection (pressure increment)
-  SolveReport static_pressure;  // the part balancing gravity and surface tension
+  SolveReport pressure;                // the projection (pressure increment)
+  SolveReport static_pressure;         // the part balancing gravity and surface tension
   int vof_substeps = 1;
   double continuity_error = 0;  // max over cells |sum(phi) dt - source dt| / (eps V) after projection
 };
@@ -106,11 +107,11 @@ class FlowSolver {
 
  private:
   void check_inputs(double dt);
-  void update_properties();                          // rho, eps mu, eps in cells (flow_solver.cpp)
-  void compute_curvature();                          // surface_tension.cpp
-  void predict_momentum(int d, double dt);           // flow_momentum.cpp
-  double body_force(int d, long lo, long hi) const;  // gravity + CSF on a d-face, N/m^3
-  void project(double dt);                           // flow_projection.cpp
+  void update_properties();                            // rho, eps mu, eps in cells (flow_solver.cpp)
+  void compute_curvature();                            // surface_tension.cpp
+  void predict_momentum(int d, double dt);             // flow_momentum.cpp
+  double body_force(int d, long lo, long hi) const;    // gravity + CSF on a d-face, N/m^3
+  void project(double dt);                             // flow_projection.cpp
   void solve_static_pressure(std::vector<double>& p);  // div(eps / rho (grad p - f)) = 0
   double continuity_error(double dt) const;
   // A tangential neighbour of the d-face at ijk one step along e (!= d): an open face, a wall

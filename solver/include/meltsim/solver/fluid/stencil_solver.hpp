@@ -1,8 +1,8 @@
 #pragma once
 // Symmetric 7-point systems on the grid's cells or faces, solved by conjugate gradients with a
-// Jacobi preconditioner. Both the viscous (momentum) and the pressure system have this shape; the
-// matrix keeps a fixed layout (one row per cell or face, six neighbour slots) so a time step only
-// rewrites numbers and nothing is allocated after construction.
+// Jacobi or an incomplete-Cholesky (IC(0), no fill) preconditioner. Both the viscous (momentum) and the
+// pressure system have this shape; the matrix keeps a fixed layout (one row per cell or face, six neighbour
+// slots) so a time step only rewrites numbers and nothing is allocated after construction.
 #include <array>
 #include <cstddef>
 #include <vector>
@@ -28,10 +28,16 @@ struct SolveReport {
   bool converged = false;
 };
 
+enum class Preconditioner {
+  jacobi,               // diagonal: cheap, parallel, many iterations
+  incomplete_cholesky,  // IC(0) in index order: ~3x fewer iterations, sequential triangular solves
+};
+
 class ConjugateGradient {
  public:
   double tolerance = 1e-10;  // on |r| / |b|
   int max_iterations = 5000;
+  Preconditioner preconditioner = Preconditioner::incomplete_cholesky;
 
   explicit ConjugateGradient(std::size_t rows = 0) { resize(rows); }
   void resize(std::size_t rows);
@@ -43,7 +49,9 @@ class ConjugateGradient {
                     bool singular = false);
 
  private:
-  std::vector<double> b_, r_, z_, p_, q_;
+  std::vector<double> b_, r_, z_, p_, q_, ic_diag_;
+  void factorize(const StencilMatrix& a);  // IC(0) pivots
+  void precondition(const StencilMatrix& a, const std::vector<double>& r, std::vector<double>& z);
 };
 
 }  // namespace meltsim::solver::fluid
