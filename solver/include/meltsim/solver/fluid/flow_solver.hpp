@@ -2,11 +2,13 @@
 // The melt/air flow (Eqs. 15-18 of the paper): incompressible two-phase flow on the Grid with MAC
 // staggered face velocities and cell-centred melt fraction alpha and pressure. One step:
 //   1. mixture density and viscosity from alpha: rho = alpha rho_l + (1 - alpha) rho_g, mu alike;
+//      the static pressure that balances gravity and surface tension for this alpha
+//      (FlowSettings::static_pressure; p = p_static + p_dynamic);
 //   2. momentum predictor (Eq. 17 per cell volume, eps the fluid fraction):
 //      (eps rho / dt + K) u* - div(eps mu grad u*) = eps rho u / dt + K <u_p>
 //                                 + eps (-rho u.grad u + rho g - grad p + sigma kappa grad alpha),
 //      viscosity and the drag K implicit (melt is ~1e3 Pa s), advection explicit first-order upwind;
-//   3. projection: a variable-coefficient Poisson equation for the pressure increment makes the
+//   3. projection: a variable-coefficient Poisson equation for the (dynamic) pressure increment makes the
 //      fluid volume fluxes phi = eps u h^2 satisfy continuity, sum(phi) = s/rho_l - V d(eps)/dt;
 //   4. VOF transport of alpha with these fluxes (VofTransport).
 // Solid cells (a flag per cell) are masked: faces touching them carry no flow, and they act as
