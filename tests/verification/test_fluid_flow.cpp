@@ -1,7 +1,8 @@
 // The melt/air flow numerics against analytic solutions (shared/reference/benchmarks.md, "Flow"):
-// plane Couette and Poiseuille flow of the melt, rigid-body rotation of Zalesak's slotted disk and
-// LeVeque's single vortex (shape error, boundedness, conservation), a melt pool at rest, drag
-// relaxation and a melt source in a cell whose particles melt.
+// plane Couette (domain wall, moving solid cells, 3D) and Poiseuille flow of the melt, Zalesak's
+// slotted disk and LeVeque's single vortex (shape error, boundedness, conservation), a melt pool at
+// rest (2D, 3D, from p = 0), the Laplace pressure of a drop, drag relaxation, and the melt books
+// with a melt source and moving void fraction. docs/fluid.md lists the measured figures.
 #include <meltsim/solver/fluid/flow_solver.hpp>
 #include <meltsim/solver/fluid/vof_transport.hpp>
 
