@@ -1,5 +1,5 @@
 // The melt/air flow numerics against analytic solutions (shared/reference/benchmarks.md, "Flow"):
-// plane Couette (domain wall, moving solid cells, 3D) and Poiseuille flow of the melt, Zalesak's
+// plane Couette (domain wall, start-up, moving solid cells, 3D) and Poiseuille flow of the melt, Zalesak's
 // slotted disk and LeVeque's single vortex (shape error, boundedness, conservation), a melt pool at
 // rest (2D, 3D, from p = 0), the Laplace pressure of a drop, drag relaxation, and the melt books
 // with a melt source and moving void fraction. docs/fluid.md lists the measured figures.
@@ -76,6 +76,31 @@ TEST(FluidFlow, CouetteMatchesLinearProfile) {
   std::printf("Couette (domain wall): max |u - U y/H| / U = %.3e\n", err);
   EXPECT_LT(err, 1e-2);
   EXPECT_LT(max_abs(f.state.u[1]), 1e-9 * U);
+}
+
+// Start-up of the Couette flow from rest (the viscous term in time): the series solution
+// u = U y / H - (2 U / pi) sum (-1)^(n+1) / n sin(n pi y / H) exp(-nu n^2 pi^2 t / H^2), compared at
+// t = 0.05 H^2 / nu (half-developed) with backward Euler at dt = t / 200.
+TEST(FluidFlow, CouetteStartUpMatchesSeries) {
+  const double H = 0.01, U = 0.02, mu = 1e3, rho = 900, nu = mu / rho;
+  const int ny = 40;
+  FlowSettings s = channel_settings();
+  s.boundary.sides[3].velocity = Vec3(U, 0, 0);
+  FlowSolver f(make_grid(2, ny, 1, H / ny), s);
+  std::fill(f.state.alpha.begin(), f.state.alpha.end(), 1.0);
+  const double t = 0.05 * H * H / nu;
+  const int steps = 200;
+  for (int n = 0; n < steps; ++n) f.step(t / steps);
+  auto exact = [&](double y) {
+    double u = U * y / H;
+    for (int n = 1; n < 200; ++n)
+      u -= 2 * U / kPi * ((n % 2) ? 1.0 : -1.0) / n * std::sin(n * kPi * y / H) *
+           std::exp(-nu * n * n * kPi * kPi * t / (H * H));
+    return u;
+  };
+  const double err = profile_error(f, 0, 0, ny, exact, U);
+  std::printf("Couette start-up at t = 0.05 H^2/nu: max |u - u_series| / U = %.3e\n", err);
+  EXPECT_LT(err, 1e-2);
 }
 
 // The same in 3D: periodic along x and z (every face direction active), the top wall moving
