@@ -4,6 +4,7 @@ add_library(meltsim_postprocess
   src/geometry_outputs.cpp
   src/run_writer.cpp
   src/particles_writer_vtk.cpp
+  src/fluid_writer_vtk.cpp
   src/vtk_write_vtk.cpp
 )
 add_library(meltsim::postprocess ALIAS meltsim_postprocess)

@@ -17,6 +17,9 @@ add_library(meltsim_solver
   src/heat/convection.cpp
   src/heat/thermal_system.cpp
   src/fluid/grid.cpp
+  src/fluid/void_fraction.cpp
+  src/fluid/melt_field.cpp
+  src/fluid/fluid_system.cpp
   src/particle_fill.cpp
   src/simulation.cpp
 )

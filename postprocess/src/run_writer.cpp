@@ -30,18 +30,28 @@ void RunWriter::row(const solver::TimeseriesRow& row) {
   write_text_atomically(dir_ / "timeseries.csv", csv_);
 }
 
+void RunWriter::write_collection(const std::string& name, const std::vector<std::pair<double, std::string>>& files) {
+  std::ostringstream pvd;
+  pvd << "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\">\n  <Collection>\n";
+  for (const auto& [t, f] : files)
+    pvd << "    <DataSet timestep=\"" << number(t) << "\" part=\"0\" file=\"" << f << "\"/>\n";
+  pvd << "  </Collection>\n</VTKFile>\n";
+  write_text_atomically(dir_ / "vtk" / name, pvd.str());
+}
+
 void RunWriter::snapshot(const solver::Snapshot& s) {
   if (!vtk_) return;
   char name[64];
   std::snprintf(name, sizeof name, "particles_%05d.vtp", s.index);
   write_particles_vtp(dir_ / "vtk" / name, s);
   snapshots_.emplace_back(s.time_s, name);
-  std::ostringstream pvd;
-  pvd << "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\">\n  <Collection>\n";
-  for (const auto& [t, f] : snapshots_)
-    pvd << "    <DataSet timestep=\"" << number(t) << "\" part=\"0\" file=\"" << f << "\"/>\n";
-  pvd << "  </Collection>\n</VTKFile>\n";
-  write_text_atomically(dir_ / "vtk" / "particles.pvd", pvd.str());
+  write_collection("particles.pvd", snapshots_);
+  if (s.fluid) {
+    std::snprintf(name, sizeof name, "fluid_%05d.vti", s.index);
+    write_fluid_vti(dir_ / "vtk" / name, *s.fluid);
+    fluid_snapshots_.emplace_back(s.time_s, name);
+    write_collection("fluid.pvd", fluid_snapshots_);
+  }
 }
 
 void RunWriter::finish(const solver::RunSummary& summary, const solver::Snapshot& s, const nlohmann::json& extra) {

@@ -1,18 +1,21 @@
 #include "vtk_write.hpp"
 
 #include <vtkNew.h>
+#include <vtkXMLImageDataWriter.h>
 #include <vtkXMLPolyDataWriter.h>
 
 #include <stdexcept>
 
 namespace meltsim::postprocess::detail {
 
-void write_polydata_atomically(const std::filesystem::path& file, vtkPolyData* poly) {
+namespace {
+template <class Writer, class Data>
+void write_atomically(const std::filesystem::path& file, Data* data) {
   auto tmp = file;
   tmp += ".tmp";
-  vtkNew<vtkXMLPolyDataWriter> writer;
+  vtkNew<Writer> writer;
   writer->SetFileName(tmp.string().c_str());
-  writer->SetInputData(poly);
+  writer->SetInputData(data);
   writer->SetDataModeToAppended();
   writer->SetCompressorTypeToZLib();
   if (writer->Write() != 1) {
@@ -25,6 +28,15 @@ void write_polydata_atomically(const std::filesystem::path& file, vtkPolyData* p
     std::filesystem::remove(tmp);
     throw std::runtime_error("cannot write " + file.string() + ": " + ec.message());
   }
+}
+}  // namespace
+
+void write_polydata_atomically(const std::filesystem::path& file, vtkPolyData* poly) {
+  write_atomically<vtkXMLPolyDataWriter>(file, poly);
+}
+
+void write_imagedata_atomically(const std::filesystem::path& file, vtkImageData* image) {
+  write_atomically<vtkXMLImageDataWriter>(file, image);
 }
 
 }  // namespace meltsim::postprocess::detail

@@ -1,5 +1,6 @@
 #include <meltsim/geometry/builder.hpp>
 #include <meltsim/geometry/surface_query.hpp>
+#include <meltsim/solver/fluid/fluid_system.hpp>
 #include <meltsim/solver/particle_fill.hpp>
 #include <meltsim/solver/scene_geometry.hpp>
 #include <meltsim/solver/simulation.hpp>
@@ -33,7 +34,7 @@ std::vector<double> TimeseriesRow::values() const {
 }
 
 json RunSummary::to_json() const {
-  return {{"status", status}, {"reason", reason}, {"wall_time_s", wall_time_s}, {"simulated_time_s", simulated_time_s},
+  json j = {{"status", status}, {"reason", reason}, {"wall_time_s", wall_time_s}, {"simulated_time_s", simulated_time_s},
           {"settle_time_s", settle_time_s}, {"steps", steps}, {"dt_s", dt_s}, {"rayleigh_fraction", rayleigh_fraction},
           {"particles_initial", particles_initial}, {"particles_final", particles_final},
           {"particles_lost", particles_lost}, {"particle_steps_per_s", particle_steps_per_s},
@@ -43,6 +44,8 @@ json RunSummary::to_json() const {
                                         ? json::array({melting_rate_window_s[0], melting_rate_window_s[1]}) : json()},
           {"energy_balance_relative_error", energy_balance_relative_error},
           {"modules", modules}, {"not_run", not_run}, {"threads", threads}, {"contact_model", contact_model}};
+  if (!fluid.is_null()) j["fluid"] = fluid;
+  return j;
 }
 
 namespace {
@@ -55,6 +58,9 @@ struct SceneWalls {
   geometry::Aabb domain;     // particles outside are lost
   geometry::Aabb fill_box;   // where a fill places particles
   std::vector<geometry::SurfaceQuery> solids;  // for the fill's clearance (body frame = world at t = 0)
+  std::vector<std::size_t> solid_walls;        // the wall index of each solid
+  std::vector<geometry::Aabb> solid_boxes;     // its bounds in its body frame
+  geometry::Aabb fluid_box;                    // the box the fluid grid covers
   std::vector<std::pair<int, double>> planes;  // box scenes: (axis*2 + side, position)
   int stamp = -1;
   double stamp_face = 0;
@@ -82,6 +88,7 @@ SceneWalls box_walls(const json& g, double d_max) {
   s.fill_box.expand(lo);
   s.fill_box.expand(lo + size);
   s.domain = s.fill_box;
+  s.fluid_box = s.fill_box;
   // Open faces: particles may leave; a margin of a few diameters before they count as lost.
   s.domain.lo -= Vec3::Constant(2 * d_max);
   s.domain.hi += Vec3::Constant(2 * d_max);
@@ -89,8 +96,11 @@ SceneWalls box_walls(const json& g, double d_max) {
 }
 
 void add_part(SceneWalls& s, const geometry::Part& part, dem::RigidMotion motion, double temperature, double bin) {
-  s.walls.add_mesh(part.name, part.mesh, motion, temperature, bin);
+  s.solid_walls.push_back(s.walls.add_mesh(part.name, part.mesh, motion, temperature, bin));
   s.solids.emplace_back(part.mesh);
+  geometry::Aabb box;
+  for (const auto& v : part.mesh.vertices) box.expand(v);
+  s.solid_boxes.push_back(box);
 }
 
 SceneWalls apparatus_walls(const Scene& scene, double d_max, double bin) {
@@ -178,6 +188,69 @@ std::string fmt(const char* f, double a, double b = 0) {
   char buf[256];
   std::snprintf(buf, sizeof buf, f, a, b);
   return buf;
+}
+
+// The fluid grid over the scene's fluid box, its walls (mesh parts in their motion's pose, planes),
+// outlets and initial melt. Throws SceneError for settings that cannot work.
+std::unique_ptr<fluid::FluidSystem> make_fluid(const json& r, SceneWalls& s, double d_max, const dem::Walls& walls,
+                                               std::vector<geometry::SurfaceQuery>& solids_store) {
+  const json& f = r["physics"]["fluid"];
+  const double h = f["cell_size"];
+  if (h < d_max)
+    throw SceneError("physics.fluid.cell_size", fmt("%.3g mm is smaller than the largest particle (%.3g mm): in "
+                                                     "unresolved CFD-DEM a cell holds at least one particle", h * 1e3, d_max * 1e3));
+  geometry::Aabb box = s.fluid_box.empty() ? s.domain : s.fluid_box;
+  fluid::FluidSettings fs;
+  fs.grid = fluid::Grid::covering(box, h);
+  const double cells = double(fs.grid.nx) * fs.grid.ny * fs.grid.nz;
+  if (cells > 5e7)
+    throw SceneError("physics.fluid.cell_size", fmt("%.3g mm gives %.3g cells: too many for this machine; use larger cells", h * 1e3, cells));
+  fs.melt_density = r["material"]["melt_density"];
+  fs.gravity = vec(r["physics"]["gravity"]);
+  const auto grid_box = [&] {
+    geometry::Aabb b;
+    b.expand(fs.grid.origin);
+    b.expand(fs.grid.origin + fs.grid.h * Vec3(fs.grid.nx, fs.grid.ny, fs.grid.nz));
+    return b;
+  }();
+  const auto overlaps = [&](const geometry::Aabb& b) {
+    return (b.lo.array() <= grid_box.hi.array()).all() && (b.hi.array() >= grid_box.lo.array()).all();
+  };
+  const auto read_box = [&](const json& j) {
+    geometry::Aabb b;
+    b.expand(vec(j[0]));
+    b.expand(vec(j[1]));
+    return b;
+  };
+  const json outlets = f.value("outlets", json::array()), initial = f.value("initial", json::array());
+  for (std::size_t k = 0; k < outlets.size(); ++k) {
+    const geometry::Aabb b = read_box(outlets[k]["box"]);
+    if (!overlaps(b))
+      throw SceneError("physics.fluid.outlets[" + std::to_string(k) + "].box",
+                       fmt("the outlet lies outside the fluid domain (x %.4g..", grid_box.lo.x(), grid_box.hi.x()) +
+                           fmt("%.4g, y %.4g..", grid_box.hi.x(), grid_box.lo.y()) +
+                           fmt("%.4g, z %.4g..", grid_box.hi.y(), grid_box.lo.z()) + fmt("%.4g m)", grid_box.hi.z()));
+    fs.outlets.push_back(b);
+  }
+  for (const auto& m : initial) fs.initial_melt.push_back({read_box(m["box"]), m.value("alpha_melt", 1.0)});
+  std::vector<fluid::FluidSolid> solids;
+  solids_store = std::move(s.solids);
+  for (std::size_t k = 0; k < solids_store.size(); ++k) {
+    fluid::FluidSolid fsld;
+    fsld.query = &solids_store[k];
+    fsld.motion = &walls.part(s.solid_walls[k]).motion;
+    fsld.body_box = s.solid_boxes[k];
+    solids.push_back(fsld);
+  }
+  for (auto [face, pos] : s.planes) {
+    fluid::FluidSolid plane;
+    plane.axis = face / 2, plane.position = pos, plane.sign = face % 2 ? -1 : 1;
+    solids.push_back(plane);
+  }
+  auto fluid = std::make_unique<fluid::FluidSystem>(std::move(fs), std::move(solids));
+  if (fluid->open_cells() == 0)
+    throw SceneError("physics.fluid", "the fluid domain has no open cells: every cell of the grid lies inside a wall part");
+  return fluid;
 }
 
 }  // namespace
@@ -328,12 +401,19 @@ Simulation::Simulation(const Scene& scene, int threads) : scene_(scene), threads
     warnings_.push_back("physics.melting is enabled but physics.heat is off: nothing can melt in this run");
   }
   if (phys["fluid"]["enabled"].get<bool>()) {
-    not_run_.push_back("physics.fluid");
-    warnings_.push_back("physics.fluid is enabled in the scene but not implemented in this version of meltsim: melt is "
-                        "counted in melt_out_kg and convection sees gas at rest (summary.json lists what ran under "
-                        "\"modules\" and what did not under \"not_run\")");
+    fluid_ = make_fluid(r, s, d_max, dem_->walls(), solids_);
+    coupling_interval_ = num["coupling_interval"];
+    modules_.push_back("fluid");
+    if (phys["fluid"]["mode"] == "flow") {
+      not_run_.push_back("physics.fluid.mode=flow");
+      warnings_.push_back("physics.fluid.mode = flow: this version of meltsim tracks the melt without a flow solve (as "
+                          "mode static: melt stays where it forms and overflowing cells spill into the lowest connected "
+                          "cells), and convection sees gas at rest at physics.heat.convection.fluid_temperature");
+    }
   }
 }
+
+
 
 double Simulation::molten_mass() const { return thermal_ ? thermal_->books().melted_mass : 0.0; }
 
@@ -364,10 +444,12 @@ TimeseriesRow Simulation::make_row() const {
     row.sensible_heat_J = b.sensible;
     row.heat_friction_walls_J = dem_->friction_heat_walls();
     row.energy_balance_relative_error = thermal_->balance_error(p, row.heat_walls_J + row.heat_friction_J);
-    row.melt_out_kg = b.melted_mass;  // no fluid module yet: all melt leaves
+    // without a fluid grid all melt leaves
+    row.melt_out_kg = fluid_ ? fluid_->melt().out() : b.melted_mass;
   } else {
     row.mean_temperature_K = row.max_temperature_K = temperature_;
   }
+  if (fluid_) row.melt_volume_m3 = fluid_->melt().total_volume();
   row.kinetic_energy_J = dem_->kinetic_energy();
   if (stamp_ >= 0) {
     const auto& motion = dem_->walls().part(stamp_).motion;
@@ -383,6 +465,7 @@ Snapshot Simulation::make_snapshot(int index) const {
   s.time_s = std::max(0.0, dem_->time() - time0_);
   s.index = index;
   s.particles = &dem_->particles();
+  s.fluid = fluid_.get();
   const std::size_t n = dem_->particles().size();
   s.temperature_mean_K.resize(n), s.temperature_center_K.resize(n), s.shells.resize(n);
   for (std::size_t i = 0; i < n; ++i) {
@@ -465,6 +548,7 @@ RunSummary Simulation::run(RunObserver& observer) {
     dem_->set_walls_moving(true);
     dem_->set_heat(conduction_, friction_heating_);
     time0_ = dem_->time();
+    if (fluid_) fluid_->couple(dem_->particles());
     int snapshot = 0;
     observer.row(make_row());
     molten_history_.emplace_back(0.0, molten_mass());
@@ -476,7 +560,21 @@ RunSummary Simulation::run(RunObserver& observer) {
       particle_steps += dem_->particles().size();
       if (thermal_ && (k % thermal_interval_ == 0 || k == steps_total)) {
         const double since = (k % thermal_interval_ == 0 ? thermal_interval_ : k % thermal_interval_) * dt_;
-        if (thermal_->update(dem_->particles(), since, molten_)) dem_->remove(molten_);
+        const std::size_t gone = thermal_->update(dem_->particles(), since, molten_, fluid_ ? &melted_ : nullptr);
+        if (fluid_) {  // the melt goes to the cell holding the particle (Eq. 15's source)
+          const auto& q = dem_->particles();
+          for (std::size_t i = 0; i < q.size(); ++i)
+            if (melted_[i] > 0) fluid_->add_melt(Vec3(q.x[i], q.y[i], q.z[i]), melted_[i]);
+        }
+        if (gone) dem_->remove(molten_);
+      }
+      if (fluid_ && (k % coupling_interval_ == 0 || k == steps_total)) {
+        try {
+          fluid_->couple(dem_->particles());
+          max_alpha_ = std::max(max_alpha_, fluid_->melt().max_alpha());
+        } catch (const std::runtime_error& e) {
+          throw RunFailure(std::string("fluid: ") + e.what() + fmt(" at t = %.6g s", dem_->time() - time0_));
+        }
       }
       const double t = dem_->time() - time0_;
       if (k % report_every == 0) {
@@ -518,6 +616,15 @@ RunSummary Simulation::run(RunObserver& observer) {
       sum.melting_rate_g_per_min = (n * stm - st * sm) / (n * stt - st * st) * 1e3 * 60;
       sum.melting_rate_window_s[0] = 0.5 * t_end, sum.melting_rate_window_s[1] = t_end;
     }
+  }
+  if (fluid_) {
+    const auto& m = fluid_->melt();
+    const auto& g = fluid_->grid();
+    sum.fluid = {{"mode", "static"}, {"cell_size_m", g.h}, {"cells", {g.nx, g.ny, g.nz}},
+                 {"open_cells", fluid_->open_cells()}, {"open_volume_m3", fluid_->open_volume()},
+                 {"melt_mass_kg", m.mass()}, {"melt_initial_kg", m.initial()}, {"melted_in_kg", m.melted_in()},
+                 {"melt_out_kg", m.out()}, {"melt_balance_relative_error", m.balance_error()},
+                 {"alpha_melt_max", max_alpha_}, {"open_fraction_updates", fluid_->mask_updates()}};
   }
   if (dem_->lost()) {
     const auto& f = dem_->fastest_lost();

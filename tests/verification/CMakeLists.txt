@@ -25,3 +25,6 @@ meltsim_add_test(NAME verification_shell_model LABEL verification
 meltsim_add_test(NAME verification_heat_contacts LABEL verification
   SOURCES test_heat_contacts.cpp
   LIBS meltsim::solver)
+meltsim_add_test(NAME verification_fluid_coupling LABEL verification
+  SOURCES test_fluid_coupling.cpp
+  LIBS meltsim::solver nlohmann_json::nlohmann_json)

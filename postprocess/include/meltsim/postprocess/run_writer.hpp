@@ -1,7 +1,8 @@
 #pragma once
 // The files of `meltsim run` (shared/SCENE.md): scene.resolved.json, timeseries.csv (rewritten
 // atomically at every row, so it can be read while the run goes on), particle snapshots for
-// ParaView (vtk/particles_NNNNN.vtp + vtk/particles.pvd), and at the end particles_final.csv and
+// ParaView (vtk/particles_NNNNN.vtp + vtk/particles.pvd; with a fluid vtk/fluid_NNNNN.vti +
+// vtk/fluid.pvd), and at the end particles_final.csv and
 // summary.json.
 #include <meltsim/solver/scene.hpp>
 #include <meltsim/solver/simulation.hpp>
@@ -24,13 +25,17 @@ class RunWriter : public solver::RunObserver {
   static void write_failed_summary(const std::filesystem::path& out_dir, const std::string& reason);
 
  private:
+  void write_collection(const std::string& name, const std::vector<std::pair<double, std::string>>& files);
   std::filesystem::path dir_;
   bool vtk_ = true;
   std::string csv_;
-  std::vector<std::pair<double, std::string>> snapshots_;  // time, file (relative to vtk/)
+  std::vector<std::pair<double, std::string>> snapshots_, fluid_snapshots_;  // time, file (relative to vtk/)
 };
 
 // Writes a particle snapshot as VTK XML PolyData (position, velocity, diameter, temperature, id).
 void write_particles_vtp(const std::filesystem::path& file, const solver::Snapshot& s);
+// Writes the fluid grid as VTK XML ImageData, one value per cell (alpha_melt, melt_volume,
+// void_fraction, open_fraction, outlet).
+void write_fluid_vti(const std::filesystem::path& file, const solver::fluid::FluidSystem& fluid);
 
 }  // namespace meltsim::postprocess

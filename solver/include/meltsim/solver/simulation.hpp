@@ -2,6 +2,7 @@
 // A scene turned into a running simulation: geometry -> walls with their motions, particles,
 // time step, the time loop, and what it reports. Writers are not known here: the run hands rows,
 // snapshots and the summary to a RunObserver (postprocess plugs its writers in).
+#include <meltsim/geometry/surface_query.hpp>
 #include <meltsim/solver/dem/dem_system.hpp>
 #include <meltsim/solver/heat/thermal_system.hpp>
 #include <meltsim/solver/scene.hpp>
@@ -13,6 +14,10 @@
 #include <vector>
 
 namespace meltsim::solver {
+
+namespace fluid {
+class FluidSystem;
+}
 
 // One row of timeseries.csv (shared/SCENE.md); columns that do not apply yet stay 0.
 struct TimeseriesRow {
@@ -35,6 +40,7 @@ struct Snapshot {
   double time_s = 0;
   int index = 0;
   const dem::Particles* particles = nullptr;  // particles->temperature: the surface temperatures
+  const fluid::FluidSystem* fluid = nullptr;  // null when no fluid runs
   // Per particle, in the particles' order: mean and centre temperature (K), shells left.
   std::vector<double> temperature_mean_K, temperature_center_K;
   std::vector<int> shells;
@@ -58,6 +64,8 @@ struct RunSummary {
   std::vector<std::string> not_run;  // physics the scene asks for that this version does not have
   int threads = 1;
   std::string contact_model;
+  // When the fluid ran: its grid, the melt books (kg) and the largest alpha_melt seen.
+  nlohmann::json fluid;
   nlohmann::json to_json() const;
 };
 
@@ -86,6 +94,7 @@ class Simulation {
   RunSummary run(RunObserver& observer);
 
   const dem::DemSystem& dem() const { return *dem_; }
+  const fluid::FluidSystem* fluid() const { return fluid_.get(); }
   Snapshot snapshot() const { return make_snapshot(-1); }  // the current state
   double dt() const { return dt_; }
   const std::vector<std::string>& warnings() const { return warnings_; }
@@ -99,6 +108,11 @@ class Simulation {
   const Scene& scene_;
   std::unique_ptr<dem::DemSystem> dem_;
   std::unique_ptr<heat::ThermalSystem> thermal_;  // null when heat is off
+  std::vector<geometry::SurfaceQuery> solids_;    // the wall parts' inside tests, for the fluid's open cells
+  std::unique_ptr<fluid::FluidSystem> fluid_;     // null when physics.fluid is off
+  int coupling_interval_ = 1;
+  double max_alpha_ = 0;                          // the largest alpha_melt after any coupling
+  std::vector<double> melted_;                    // kg per particle in the last thermal update
   bool conduction_ = false, friction_heating_ = false;
   int thermal_interval_ = 1;
   std::vector<std::uint8_t> molten_;

@@ -45,7 +45,9 @@ class ThermalSystem final : public dem::ParticleFollower {
   // Advances every particle by dt (the time since the last update), consuming p.heat; sets
   // p.temperature to the surface temperatures and the radii of melting particles. Particles that
   // melted away are flagged in `molten` (sized p.size()); returns how many.
-  std::size_t update(dem::Particles& p, double dt, std::vector<std::uint8_t>& molten);
+  // `melted_per_particle`, if given: the mass (kg) each particle lost to the melt in this update.
+  std::size_t update(dem::Particles& p, double dt, std::vector<std::uint8_t>& molten,
+                     std::vector<double>* melted_per_particle = nullptr);
 
   const ShellModel& shells() const { return model_; }
   const ThermalBooks& books() const { return books_; }

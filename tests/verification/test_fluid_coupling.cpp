@@ -1,0 +1,242 @@
+// The fluid grid's coupling to the particles and the melt (physics.fluid, mode static): the divided
+// void fraction against the analytic volume of a sphere cut by a cell face, the melt pool and its
+// books, a whole melting run through the program, and bad fluid input.
+#include "../support/run_command.hpp"
+
+#include <meltsim/solver/fluid/fluid_system.hpp>
+#include <meltsim/solver/fluid/melt_field.hpp>
+#include <meltsim/solver/fluid/void_fraction.hpp>
+
+#include <nlohmann/json.hpp>
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <numbers>
+#include <random>
+#include <sstream>
+
+using namespace meltsim::solver;
+using meltsim::geometry::Vec3;
+namespace fs = std::filesystem;
+
+namespace {
+fluid::Grid grid(int nx, int ny, int nz, double h) {
+  fluid::Grid g;
+  g.h = h, g.nx = nx, g.ny = ny, g.nz = nz;
+  return g;
+}
+double sphere_volume(double r) { return 4.0 / 3.0 * std::numbers::pi * r * r * r; }
+
+std::string slurp(const fs::path& f) {
+  std::ifstream in(f);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+fs::path scene_file(const std::string& name, const std::string& text) {
+  const fs::path dir = fs::temp_directory_path() / "meltsim_fluid_test";
+  fs::create_directories(dir);
+  std::ofstream(dir / name) << text;
+  return dir / name;
+}
+}  // namespace
+
+// Every sub-point lands in some cell (outside the grid: the nearest), so the grid holds exactly the
+// particles' volume.
+TEST(DividedVoidFraction, TheGridHoldsExactlyTheParticlesVolume) {
+  const auto g = grid(6, 5, 4, 4e-3);
+  dem::Particles p;
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> pos(-2e-3, 26e-3), rad(0.5e-3, 2e-3);
+  double total = 0;
+  for (int k = 0; k < 300; ++k) {
+    const double r = rad(rng);
+    p.add(pos(rng), pos(rng) * 0.8, pos(rng) * 0.66, r);
+    total += sphere_volume(r);
+  }
+  std::vector<double> solid;
+  fluid::DividedVoidFraction::solid_volume(p, g, solid);
+  double sum = 0;
+  for (double v : solid) sum += v;
+  EXPECT_NEAR(sum / total, 1.0, 1e-12);
+}
+
+// A sphere across a cell face: the share in the far cell against the analytic cap volume
+// pi c^2 (3 r - c) / 3 (c = r - s, s the centre's distance from the face), over s in [-r, r].
+// The centre model is off by up to 0.5 of the sphere here; the divided model must do far better.
+TEST(DividedVoidFraction, ASphereAcrossACellFaceIsSharedAsTheSphericalCap) {
+  const double h = 4e-3, r = 1.75e-3;
+  const auto g = grid(2, 1, 1, h);
+  double worst = 0, worst_centre = 0, sum_err = 0;
+  int n = 0;
+  for (double s = -r; s <= r + 1e-12; s += r / 50, ++n) {
+    dem::Particles p;
+    p.add(h - s, 0.5 * h, 0.5 * h, r);  // the face at x = h; the centre s before it
+    std::vector<double> solid;
+    fluid::DividedVoidFraction::solid_volume(p, g, solid);
+    const double c = r - s, cap = std::numbers::pi * c * c * (3 * r - c) / 3 / sphere_volume(r);
+    const double share = solid[1] / sphere_volume(r);
+    worst = std::max(worst, std::abs(share - cap));
+    sum_err += std::abs(share - cap);
+    worst_centre = std::max(worst_centre, std::abs((s < 0 ? 1.0 : 0.0) - cap));
+  }
+  std::printf("divided void fraction vs the spherical cap: worst %.4f, mean %.4f of the sphere (centre model: worst %.3f)\n",
+              worst, sum_err / n, worst_centre);
+  EXPECT_LT(worst, 0.08);
+  EXPECT_LT(sum_err / n, 0.025);
+  EXPECT_LT(worst, worst_centre / 6);
+}
+
+TEST(DividedVoidFraction, VoidFractionIsBoundedAndFollowsTheOpenRoom) {
+  const auto g = grid(1, 1, 1, 4e-3);
+  std::vector<double> eps;
+  fluid::DividedVoidFraction::void_fraction({0.25 * g.cell_volume()}, {1.0f}, g, eps);
+  EXPECT_NEAR(eps[0], 0.75, 1e-14);
+  fluid::DividedVoidFraction::void_fraction({0.25 * g.cell_volume()}, {0.5f}, g, eps);
+  EXPECT_NEAR(eps[0], 0.5, 1e-14);  // the particle fills half of the open half
+  fluid::DividedVoidFraction::void_fraction({2.0 * g.cell_volume()}, {1.0f}, g, eps);
+  EXPECT_EQ(eps[0], fluid::DividedVoidFraction::kMinimum);
+}
+
+// Melt formed in one top cell of a closed 4 x 4 x 6 box: the cell keeps what fits (static mode: melt
+// stays where it forms), the surplus fills a pool from the bottom. With 2.5 layers of melt: the
+// source cell full, layers 0 and 1 full, 7 of the 16 cells of layer 2, and not a bit lost.
+TEST(MeltField, SurplusFillsAPoolFromTheBottom) {
+  const auto g = grid(4, 4, 6, 1e-3);
+  fluid::MeltField melt(g, 750, Vec3(0, 0, -9.81));
+  const std::vector<float> open(g.cells(), 1.0f);
+  const std::vector<double> eps(g.cells(), 1.0);
+  const std::vector<std::uint8_t> outlet(g.cells(), 0);
+  const double layer = 16 * g.cell_volume();
+  melt.add(g.index(1, 2, 5), 2.5 * layer * 750);
+  melt.settle(open, eps, outlet);
+  for (int k = 0; k < g.nz; ++k) {
+    double a = 0;
+    for (int j = 0; j < g.ny; ++j)
+      for (int i = 0; i < g.nx; ++i) a += melt.alpha(g.index(i, j, k)) / 16;
+    EXPECT_NEAR(a, k < 2 ? 1.0 : k == 2 ? 7.0 / 16 : k == 5 ? 1.0 / 16 : 0.0, 1e-12) << "layer " << k;
+  }
+  EXPECT_LE(melt.max_alpha(), 1 + 1e-12);
+  EXPECT_NEAR(melt.alpha(g.index(1, 2, 5)), 1.0, 1e-12);
+  EXPECT_LT(melt.balance_error(), 1e-14);
+}
+
+// Particles moving into melt push it out: the surplus of a cell whose void fraction drops goes
+// elsewhere, and melt that reaches an outlet leaves the books as melt_out.
+TEST(MeltField, AnOutletTakesWhatReachesIt) {
+  const auto g = grid(3, 1, 3, 1e-3);
+  fluid::MeltField melt(g, 750, Vec3(0, 0, -9.81));
+  const std::vector<float> open(g.cells(), 1.0f);
+  std::vector<double> eps(g.cells(), 1.0);
+  std::vector<std::uint8_t> outlet(g.cells(), 0);
+  outlet[g.index(2, 0, 0)] = 1;  // the bottom right cell
+  const double kg = 750 * g.cell_volume();
+  for (int i = 0; i < 2; ++i) melt.add(g.index(i, 0, 0), 0.9 * kg);  // the bottom left cells nearly full
+  melt.settle(open, eps, outlet);
+  EXPECT_NEAR(melt.out(), 0.0, 1e-20);
+  eps[g.index(0, 0, 0)] = 0.4;  // particles pack into the first cell: 0.5 of a cell must go
+  melt.settle(open, eps, outlet);
+  EXPECT_NEAR(melt.alpha(g.index(0, 0, 0)), 1.0, 1e-12);
+  EXPECT_NEAR(melt.out(), 0.4 * kg, 1e-12 * kg);  // the neighbour had room for 0.1, the outlet took the rest
+  EXPECT_NEAR(melt.alpha(g.index(1, 0, 0)), 1.0, 1e-12);
+  EXPECT_LT(melt.balance_error(), 1e-14);
+}
+
+TEST(MeltField, NoRoomLeftStopsWithAMessage) {
+  const auto g = grid(2, 1, 1, 1e-3);
+  fluid::MeltField melt(g, 750, Vec3(0, 0, -9.81));
+  melt.add(0, 750 * 3 * g.cell_volume());
+  EXPECT_THROW(melt.settle({1.0f, 1.0f}, {1.0, 1.0}, {0, 0}), std::runtime_error);
+}
+
+// A whole run: 60 granules on a 200 degC floor in hot gas melt away; the melt goes to the grid (and
+// out through an outlet at the bottom), and the books close: in the grid + out = melted.
+TEST(FluidRun, MeltBooksCloseOverAWholeMeltingRun) {
+  const auto scene = scene_file("melt.json", R"({
+    "geometry": {"kind": "box", "size": ["20 mm", "20 mm", "20 mm"], "walls": {"temperature": "200 degC"}},
+    "particles": {"fill": {"count": 60}, "diameter": "3.5 mm", "temperature": "140 degC", "seed": 3},
+    "physics": {"contact": {"youngs_modulus": "1e7 Pa"},
+                "heat": {"convection": {"model": "fixed", "h": 400, "fluid_temperature": "250 degC"}},
+                "melting": {"shells": 5, "r_min": 0.3},
+                "fluid": {"mode": "static", "cell_size": "4 mm",
+                          "outlets": [{"name": "drain", "box": [[0, 0, 0], ["4 mm", "20 mm", "4 mm"]]}]}},
+    "numerics": {"settle_time": "0.05 s", "end_time": "3 s", "thermal_interval": 10, "coupling_interval": 20},
+    "output": {"interval": "0.5 s"}
+  })");
+  const fs::path out = fs::temp_directory_path() / "meltsim_fluid_run";
+  fs::remove_all(out);
+  const auto r = meltsim::test::run("run " + scene.string() + " --out " + out.string() + " --quiet --threads 1");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto s = nlohmann::json::parse(slurp(out / "summary.json"));
+  const auto& f = s["fluid"];
+  std::printf("fluid run: melted %.6g g, in the grid %.6g g, out %.6g g, melt books %.2e, alpha max %.12f\n",
+              f["melted_in_kg"].get<double>() * 1e3, f["melt_mass_kg"].get<double>() * 1e3,
+              f["melt_out_kg"].get<double>() * 1e3, f["melt_balance_relative_error"].get<double>(),
+              f["alpha_melt_max"].get<double>());
+  EXPECT_NEAR(s["molten_mass_percent"].get<double>(), 100.0, 1e-6);
+  // all of the solid went to the melt field
+  EXPECT_NEAR(f["melted_in_kg"].get<double>() / s["solid_mass_initial_kg"].get<double>(), 1.0, 1e-9);
+  EXPECT_LT(f["melt_balance_relative_error"].get<double>(), 1e-10);
+  EXPECT_GT(f["melt_out_kg"].get<double>(), 0.0);
+  EXPECT_LT(f["melt_out_kg"].get<double>(), f["melted_in_kg"].get<double>());
+  EXPECT_LE(f["alpha_melt_max"].get<double>(), 1 + 1e-8);
+  EXPECT_TRUE(std::find(s["modules"].begin(), s["modules"].end(), "fluid") != s["modules"].end());
+  EXPECT_TRUE(fs::exists(out / "vtk" / "fluid.pvd"));
+  EXPECT_TRUE(fs::exists(out / "vtk" / "fluid_00000.vti"));
+  // timeseries.csv: melt_out_kg and melt_volume_m3 come from the field
+  const std::string csv = slurp(out / "timeseries.csv");
+  const auto last = csv.substr(csv.rfind('\n', csv.size() - 2) + 1);
+  std::vector<double> v;
+  std::stringstream ss(last);
+  for (std::string x; std::getline(ss, x, ',');) v.push_back(std::stod(x));
+  EXPECT_NEAR(v[16], f["melt_out_kg"].get<double>(), 1e-12);
+  EXPECT_NEAR(v[15] * 753, f["melt_mass_kg"].get<double>(), 1e-9);
+}
+
+namespace {
+void expect_bad_input(const std::string& args, const std::string& key) {
+  const auto r = meltsim::test::run(args);
+  EXPECT_EQ(r.exit_code, 2) << args << "\n" << r.output;
+  EXPECT_EQ(r.lines(), 1) << r.output;
+  EXPECT_NE(r.output.find(key), std::string::npos) << "expected '" << key << "' in: " << r.output;
+}
+}  // namespace
+
+TEST(FluidRun, BadFluidInput) {
+  const auto scene = scene_file("bad.json", R"({
+    "geometry": {"kind": "box", "size": ["20 mm", "20 mm", "20 mm"]},
+    "particles": {"fill": {"count": 10}, "diameter": "3.5 mm"},
+    "physics": {"fluid": {"mode": "static", "cell_size": "4 mm"}}
+  })");
+  const std::string run = "run " + scene.string() + " --out /tmp/meltsim_fluid_bad ";
+  expect_bad_input(run + "--set physics.fluid.cell_size=0.003", "physics.fluid.cell_size");
+  const fs::path outlet = scene_file("outlet.json", R"({
+    "geometry": {"kind": "box", "size": ["20 mm", "20 mm", "20 mm"]},
+    "particles": {"fill": {"count": 10}, "diameter": "3.5 mm"},
+    "physics": {"fluid": {"mode": "static", "outlets": [{"box": [[0.1, 0.1, 0.1], [0.2, 0.2, 0.2]]}]}}
+  })");
+  expect_bad_input("run " + outlet.string() + " --out /tmp/meltsim_fluid_bad", "physics.fluid.outlets[0].box");
+  // a part that fills the domain but for a slab thinner than half a cell leaves no open cell
+  std::ofstream(fs::temp_directory_path() / "meltsim_fluid_test" / "block.stl") << [] {
+    std::string s = "solid b\n";
+    const double v[8][3] = {{-1, -1, -1}, {1, -1, -1}, {1, 1, -1}, {-1, 1, -1}, {-1, -1, 0.48}, {1, -1, 0.48}, {1, 1, 0.48}, {-1, 1, 0.48}};
+    const int t[12][3] = {{0, 2, 1}, {0, 3, 2}, {4, 5, 6}, {4, 6, 7}, {0, 1, 5}, {0, 5, 4},
+                          {1, 2, 6}, {1, 6, 5}, {2, 3, 7}, {2, 7, 6}, {3, 0, 4}, {3, 4, 7}};
+    for (const auto& f : t) {
+      s += "facet normal 0 0 0\nouter loop\n";
+      for (int k : f) s += "vertex " + std::to_string(v[k][0]) + " " + std::to_string(v[k][1]) + " " + std::to_string(v[k][2]) + "\n";
+      s += "endloop\nendfacet\n";
+    }
+    return s + "endsolid b\n";
+  }();
+  const fs::path blocked = scene_file("blocked.json", R"({
+    "geometry": {"kind": "stl", "parts": [{"file": "block.stl"}], "domain": {"box": [[-0.5, -0.5, -0.5], [0.5, 0.5, 0.5]]}},
+    "particles": {"list": [{"position": [0, 0, 0.49]}], "diameter": "3.5 mm"},
+    "physics": {"fluid": {"mode": "static", "cell_size": "0.1 m"}}
+  })");
+  expect_bad_input("run " + blocked.string() + " --out /tmp/meltsim_fluid_bad", "physics.fluid");
+}
