@@ -62,6 +62,7 @@ struct SceneWalls {
   std::vector<geometry::Aabb> solid_boxes;     // its bounds in its body frame
   geometry::Aabb fluid_box;                    // the box the fluid grid covers
   std::vector<std::pair<int, double>> planes;  // box scenes: (axis*2 + side, position)
+  std::vector<std::size_t> plane_walls;        // the wall index of each plane
   int stamp = -1;
   double stamp_face = 0;
 };
@@ -82,7 +83,8 @@ SceneWalls box_walls(const json& g, double d_max) {
     if (open) continue;
     const int axis = f / 2, side = f % 2;
     const double pos = lo[axis] + side * size[axis];
-    s.walls.add_plane(faces[f], axis, pos, side ? -1 : +1, wall_temperature(walls["temperature"], faces[f]));
+    s.plane_walls.push_back(
+        s.walls.add_plane(faces[f], axis, pos, side ? -1 : +1, wall_temperature(walls["temperature"], faces[f])));
     s.planes.emplace_back(f, pos);
   }
   s.fill_box.expand(lo);
@@ -205,7 +207,12 @@ std::unique_ptr<fluid::FluidSystem> make_fluid(const json& r, SceneWalls& s, dou
   const double cells = double(fs.grid.nx) * fs.grid.ny * fs.grid.nz;
   if (cells > 5e7)
     throw SceneError("physics.fluid.cell_size", fmt("%.3g mm gives %.3g cells: too many for this machine; use larger cells", h * 1e3, cells));
-  fs.melt_density = r["material"]["melt_density"];
+  const json& mat = r["material"];
+  const json& air = mat["air"];
+  fs.properties = {air["density"], air["heat_capacity"], air["thermal_conductivity"], mat["melt_density"],
+                   mat["heat_capacity"], mat["thermal_conductivity"], mat["melting_temperature"]};
+  fs.initial_temperature = heat_options(r["physics"]["heat"])["convection"]["fluid_temperature"];
+  fs.reference_temperature = r["particles"]["temperature"];
   fs.gravity = vec(r["physics"]["gravity"]);
   const auto grid_box = [&] {
     geometry::Aabb b;
@@ -240,11 +247,14 @@ std::unique_ptr<fluid::FluidSystem> make_fluid(const json& r, SceneWalls& s, dou
     fsld.query = &solids_store[k];
     fsld.motion = &walls.part(s.solid_walls[k]).motion;
     fsld.body_box = s.solid_boxes[k];
+    fsld.temperature = walls.part(s.solid_walls[k]).temperature;
     solids.push_back(fsld);
   }
-  for (auto [face, pos] : s.planes) {
+  for (std::size_t k = 0; k < s.planes.size(); ++k) {
+    const auto [face, pos] = s.planes[k];
     fluid::FluidSolid plane;
     plane.axis = face / 2, plane.position = pos, plane.sign = face % 2 ? -1 : 1;
+    plane.temperature = walls.part(s.plane_walls[k]).temperature;
     solids.push_back(plane);
   }
   auto fluid = std::make_unique<fluid::FluidSystem>(std::move(fs), std::move(solids));
@@ -408,7 +418,7 @@ Simulation::Simulation(const Scene& scene, int threads) : scene_(scene), threads
       not_run_.push_back("physics.fluid.mode=flow");
       warnings_.push_back("physics.fluid.mode = flow: this version of meltsim tracks the melt without a flow solve (as "
                           "mode static: melt stays where it forms and overflowing cells spill into the lowest connected "
-                          "cells), and convection sees gas at rest at physics.heat.convection.fluid_temperature");
+                          "cells), and the gas stays at rest (its temperature is solved)");
     }
   }
 }
@@ -548,7 +558,7 @@ RunSummary Simulation::run(RunObserver& observer) {
     dem_->set_walls_moving(true);
     dem_->set_heat(conduction_, friction_heating_);
     time0_ = dem_->time();
-    if (fluid_) fluid_->couple(dem_->particles());
+    if (fluid_) fluid_->couple(dem_->particles(), 0.0);
     int snapshot = 0;
     observer.row(make_row());
     molten_history_.emplace_back(0.0, molten_mass());
@@ -560,17 +570,32 @@ RunSummary Simulation::run(RunObserver& observer) {
       particle_steps += dem_->particles().size();
       if (thermal_ && (k % thermal_interval_ == 0 || k == steps_total)) {
         const double since = (k % thermal_interval_ == 0 ? thermal_interval_ : k % thermal_interval_) * dt_;
-        const std::size_t gone = thermal_->update(dem_->particles(), since, molten_, fluid_ ? &melted_ : nullptr);
-        if (fluid_) {  // the melt goes to the cell holding the particle (Eq. 15's source)
+        heat::FluidExchange exchange;
+        if (fluid_) {  // convection sees the gas temperature of the particle's cell
           const auto& q = dem_->particles();
-          for (std::size_t i = 0; i < q.size(); ++i)
-            if (melted_[i] > 0) fluid_->add_melt(Vec3(q.x[i], q.y[i], q.z[i]), melted_[i]);
+          gas_temperature_.resize(q.size());
+          for (std::size_t i = 0; i < q.size(); ++i) gas_temperature_[i] = fluid_->temperature_at(Vec3(q.x[i], q.y[i], q.z[i]));
+          exchange = {&gas_temperature_, &melted_, &convective_};
+        }
+        const std::size_t gone = thermal_->update(dem_->particles(), since, molten_, exchange);
+        if (fluid_) {  // the melt goes to the cell holding the particle (Eq. 15's source), the gas gives the heat
+          const auto& q = dem_->particles();
+          try {
+            for (std::size_t i = 0; i < q.size(); ++i) {
+              const Vec3 x(q.x[i], q.y[i], q.z[i]);
+              if (melted_[i] > 0) fluid_->add_melt(x, melted_[i]);
+              if (convective_[i] != 0) fluid_->add_heat(x, -convective_[i]);
+            }
+          } catch (const std::runtime_error& e) {
+            throw RunFailure(std::string("fluid: ") + e.what() + fmt(" at t = %.6g s", dem_->time() - time0_));
+          }
         }
         if (gone) dem_->remove(molten_);
       }
       if (fluid_ && (k % coupling_interval_ == 0 || k == steps_total)) {
         try {
-          fluid_->couple(dem_->particles());
+          const std::size_t since = k % coupling_interval_ == 0 ? coupling_interval_ : k % coupling_interval_;
+          fluid_->couple(dem_->particles(), since * dt_);
           max_alpha_ = std::max(max_alpha_, fluid_->melt().max_alpha());
         } catch (const std::runtime_error& e) {
           throw RunFailure(std::string("fluid: ") + e.what() + fmt(" at t = %.6g s", dem_->time() - time0_));
@@ -625,6 +650,17 @@ RunSummary Simulation::run(RunObserver& observer) {
                  {"melt_mass_kg", m.mass()}, {"melt_initial_kg", m.initial()}, {"melted_in_kg", m.melted_in()},
                  {"melt_out_kg", m.out()}, {"melt_balance_relative_error", m.balance_error()},
                  {"alpha_melt_max", max_alpha_}, {"open_fraction_updates", fluid_->mask_updates()}};
+    const auto& e = fluid_->energy();
+    double t_mean = 0, v = 0;
+    for (std::size_t c = 0; c < g.cells(); ++c) {
+      const double w = fluid_->open_fraction()[c] * fluid_->void_fraction()[c];
+      t_mean += w * e.temperature(c), v += w;
+    }
+    sum.fluid["temperature_mean_K"] = v > 0 ? t_mean / v : 0.0;
+    sum.fluid["energy"] = {{"stored_J", e.stored()}, {"from_walls_J", e.books().walls},
+                           {"from_particles_J", e.books().particles}, {"melt_in_J", e.books().melt_in},
+                           {"melt_out_J", e.books().melt_out}, {"displaced_J", e.books().displaced},
+                           {"balance_relative_error", e.balance_error()}};
   }
   if (dem_->lost()) {
     const auto& f = dem_->fastest_lost();

@@ -153,12 +153,41 @@ TEST(MeltField, NoRoomLeftStopsWithAMessage) {
   EXPECT_THROW(melt.settle({1.0f, 1.0f}, {1.0, 1.0}, {0, 0}), std::runtime_error);
 }
 
-// A whole run: 60 granules on a 200 degC floor in hot gas melt away; the melt goes to the grid (and
-// out through an outlet at the bottom), and the books close: in the grid + out = melted.
+// Gas between a hot and a cold wall (the grid's -x and +x faces) reaches the linear profile of
+// steady conduction, T = T1 + (T2 - T1) x / L at the cell centres, and carries k A (T1 - T2) / L.
+TEST(FluidEnergy, SteadyConductionBetweenTwoWallsIsLinear) {
+  const auto g = grid(10, 2, 2, 2e-3);
+  fluid::FluidProperties props{1.0, 1000.0, 0.03, 750, 2000, 0.2, 418.15};
+  fluid::FluidEnergy e(g, props, 300.0, 293.15);
+  e.set_contents(std::vector<double>(g.cells(), g.cell_volume()), std::vector<double>(g.cells(), 0.0));
+  const double T1 = 400, T2 = 300, L = 10 * g.h;
+  const std::vector<int> wall_of(g.cells(), -1);
+  const std::vector<double> wall_T = {T1, T2};
+  const std::array<int, 6> faces{0, 1, -1, -1, -1, -1};  // -x: wall 0, +x: wall 1, the others adiabatic
+  for (int s = 0; s < 400; ++s) e.conduct(0.1, wall_of, wall_T, faces);  // 40 s >> L^2 / alpha = 13 s
+  double worst = 0;
+  for (int i = 0; i < g.nx; ++i) {
+    const double x = (i + 0.5) * g.h, exact = T1 + (T2 - T1) * x / L;
+    worst = std::max(worst, std::abs(e.temperature(g.index(i, 1, 1)) - exact) / (T1 - T2));
+  }
+  // the heat through the middle face against k A (T1 - T2) / L
+  const double A = 4 * g.h * g.h, q = props.gas_conductivity * A * (e.temperature(g.index(4, 1, 1)) - e.temperature(g.index(5, 1, 1))) / g.h;
+  const double q_exact = props.gas_conductivity * A * (T1 - T2) / L;
+  std::printf("steady conduction: worst deviation from the linear profile %.2e of T1 - T2, flux %.6g W (exact %.6g W)\n",
+              worst, q, q_exact);
+  EXPECT_LT(worst, 1e-6);
+  EXPECT_NEAR(q / q_exact, 1.0, 1e-6);
+  EXPECT_LT(e.balance_error(), 1e-10);
+}
+
+// A whole run: 60 granules just below the melting temperature in hot gas, on hot walls, melt away
+// (a small latent heat, so it happens in 3 s); the melt goes to the grid and out through an outlet
+// at the bottom; the books close: in the grid + out = melted, and the fluid's energy balances.
 TEST(FluidRun, MeltBooksCloseOverAWholeMeltingRun) {
   const auto scene = scene_file("melt.json", R"({
     "geometry": {"kind": "box", "size": ["20 mm", "20 mm", "20 mm"], "walls": {"temperature": "200 degC"}},
-    "particles": {"fill": {"count": 60}, "diameter": "3.5 mm", "temperature": "140 degC", "seed": 3},
+    "particles": {"fill": {"count": 60}, "diameter": "3.5 mm", "temperature": "144.9 degC", "seed": 3},
+    "material": {"base": "pp-moplen-rp210g", "latent_heat": "500 J/kg"},
     "physics": {"contact": {"youngs_modulus": "1e7 Pa"},
                 "heat": {"convection": {"model": "fixed", "h": 400, "fluid_temperature": "250 degC"}},
                 "melting": {"shells": 5, "r_min": 0.3},
@@ -184,6 +213,14 @@ TEST(FluidRun, MeltBooksCloseOverAWholeMeltingRun) {
   EXPECT_GT(f["melt_out_kg"].get<double>(), 0.0);
   EXPECT_LT(f["melt_out_kg"].get<double>(), f["melted_in_kg"].get<double>());
   EXPECT_LE(f["alpha_melt_max"].get<double>(), 1 + 1e-8);
+  std::printf("fluid energy: walls %.4g J, to the particles %.4g J, balance %.2e; gas at %.2f K on average\n",
+              f["energy"]["from_walls_J"].get<double>(), -f["energy"]["from_particles_J"].get<double>(),
+              f["energy"]["balance_relative_error"].get<double>(), f["temperature_mean_K"].get<double>());
+  EXPECT_LT(f["energy"]["balance_relative_error"].get<double>(), 1e-9);
+  EXPECT_LT(s["energy_balance_relative_error"].get<double>(), 1e-9);
+  // the gas lies between the coldest (the granules at Tm) and the hottest (250 degC at the start) temperature
+  EXPECT_GT(f["temperature_mean_K"].get<double>(), 418.0);
+  EXPECT_LT(f["temperature_mean_K"].get<double>(), 523.15);
   EXPECT_TRUE(std::find(s["modules"].begin(), s["modules"].end(), "fluid") != s["modules"].end());
   EXPECT_TRUE(fs::exists(out / "vtk" / "fluid.pvd"));
   EXPECT_TRUE(fs::exists(out / "vtk" / "fluid_00000.vti"));

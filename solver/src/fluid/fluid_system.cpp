@@ -19,12 +19,24 @@ std::array<Vec3, 8> corners(const geometry::Aabb& b) {
 
 FluidSystem::FluidSystem(FluidSettings settings, std::vector<FluidSolid> solids)
     : settings_(std::move(settings)), solids_(std::move(solids)),
-      melt_(settings_.grid, settings_.melt_density, settings_.gravity) {
+      melt_(settings_.grid, settings_.properties.melt_density, settings_.gravity),
+      energy_(settings_.grid, settings_.properties, settings_.initial_temperature, settings_.reference_temperature) {
   const Grid& g = settings_.grid;
   open_.assign(g.cells(), 1.0f);
   eps_.assign(g.cells(), 1.0);
   outlet_.assign(g.cells(), 0);
+  wall_of_.assign(g.cells(), -1);
   placed_.resize(solids_.size());
+  for (const auto& s : solids_) wall_temperature_.push_back(s.temperature);
+  // A plane at (or inside) a face of the grid is the wall beyond that face.
+  for (std::size_t w = 0; w < solids_.size(); ++w) {
+    const auto& s = solids_[w];
+    if (s.axis < 0) continue;
+    const int n[3] = {g.nx, g.ny, g.nz};
+    const double lo = g.origin[s.axis], hi = lo + n[s.axis] * g.h, tol = 1e-9 * g.h;
+    if (s.sign > 0 && s.position >= lo - tol) boundary_wall_[2 * s.axis] = int(w);
+    if (s.sign < 0 && s.position <= hi + tol) boundary_wall_[2 * s.axis + 1] = int(w);
+  }
   update_open_fraction(true);
   for (int k = 0; k < g.nz; ++k)
     for (int j = 0; j < g.ny; ++j)
@@ -37,17 +49,18 @@ FluidSystem::FluidSystem(FluidSettings settings, std::vector<FluidSolid> solids)
       }
 }
 
-bool FluidSystem::solid_at(const Vec3& x) const {
-  for (const auto& s : solids_) {
+int FluidSystem::solid_at(const Vec3& x) const {
+  for (std::size_t w = 0; w < solids_.size(); ++w) {
+    const auto& s = solids_[w];
     if (s.axis >= 0) {
-      if (s.sign * (x[s.axis] - s.position) < 0) return true;
+      if (s.sign * (x[s.axis] - s.position) < 0) return int(w);
       continue;
     }
     const Vec3 b = s.motion ? s.motion->to_body(x) : x;
     if ((b.array() < s.body_box.lo.array()).any() || (b.array() > s.body_box.hi.array()).any()) continue;
-    if (s.query->inside(b)) return true;
+    if (s.query->inside(b)) return int(w);
   }
-  return false;
+  return -1;
 }
 
 void FluidSystem::update_open_fraction(bool all) {
@@ -88,28 +101,70 @@ void FluidSystem::update_open_fraction(bool all) {
             touched = touched || ((lo.array() <= r.hi.array()).all() && ((lo.array() + g.h) >= r.lo.array()).all());
           if (!touched) continue;
         }
-        int open = 0;
+        int open = 0, first = -1;
         for (int c = 0; c < n; ++c)
           for (int b = 0; b < n; ++b)
-            for (int a = 0; a < n; ++a) open += !solid_at(lo + step * Vec3(a + 0.5, b + 0.5, c + 0.5));
+            for (int a = 0; a < n; ++a) {
+              const int w = solid_at(lo + step * Vec3(a + 0.5, b + 0.5, c + 0.5));
+              open += w < 0;
+              if (first < 0) first = w;
+            }
         open_[g.index(i, j, k)] = float(open) / float(n * n * n);
+        wall_of_[g.index(i, j, k)] = first;
       }
 }
 
-void FluidSystem::couple(const dem::Particles& p) {
+void FluidSystem::couple(const dem::Particles& p, double dt) {
+  const Grid& g = settings_.grid;
   update_open_fraction(false);
-  DividedVoidFraction::solid_volume(p, settings_.grid, solid_volume_);
-  DividedVoidFraction::void_fraction(solid_volume_, open_, settings_.grid, eps_);
+  DividedVoidFraction::solid_volume(p, g, solid_volume_);
+  DividedVoidFraction::void_fraction(solid_volume_, open_, g, eps_);
+  room_.resize(g.cells());
+  for (std::size_t c = 0; c < room_.size(); ++c) room_[c] = open_[c] * eps_[c] * g.cell_volume();
+  energy_.set_contents(room_, melt_.volume());
   melt_.settle(open_, eps_, outlet_);
+  for (const auto& t : melt_.transfers())  // the spilled melt carries its heat
+    if (t.to == MeltField::kOut) energy_.remove_melt(t.from, t.volume);
+    else energy_.move_melt(t.from, t.to, t.volume);
+  if (dt > 0) energy_.conduct(dt, wall_of_, wall_temperature_, boundary_wall_);
+}
+
+std::size_t FluidSystem::cell_at(const Vec3& x) const {
+  const Grid& g = settings_.grid;
+  const auto cell = [&](double v, double lo, int n) { return std::clamp(int(std::floor((v - lo) / g.h)), 0, n - 1); };
+  return g.index(cell(x.x(), g.origin.x(), g.nx), cell(x.y(), g.origin.y(), g.ny), cell(x.z(), g.origin.z(), g.nz));
+}
+
+std::size_t FluidSystem::fluid_cell_near(const Vec3& x) const {
+  const std::size_t c = cell_at(x);
+  if (energy_.holds_fluid(c)) return c;
+  const Grid& g = settings_.grid;
+  for (int r = 1; r <= 2; ++r)  // a particle's centre in a closed cell: a neighbour with fluid
+    for (int dz = -r; dz <= r; ++dz)
+      for (int dy = -r; dy <= r; ++dy)
+        for (int dx = -r; dx <= r; ++dx) {
+          const std::size_t n = cell_at(x + g.h * Vec3(dx, dy, dz));
+          if (energy_.holds_fluid(n)) return n;
+        }
+  return c;
 }
 
 void FluidSystem::add_melt(const Vec3& where, double kg) {
-  const Grid& g = settings_.grid;
-  const auto cell = [&](double x, double lo, int n) { return std::clamp(int(std::floor((x - lo) / g.h)), 0, n - 1); };
-  melt_.add(g.index(cell(where.x(), g.origin.x(), g.nx), cell(where.y(), g.origin.y(), g.ny),
-                    cell(where.z(), g.origin.z(), g.nz)),
-            kg);
+  const std::size_t c = cell_at(where);
+  melt_.add(c, kg);
+  energy_.add_melt(c, kg / settings_.properties.melt_density);
 }
+
+void FluidSystem::add_heat(const Vec3& where, double joules) {
+  const std::size_t c = fluid_cell_near(where);
+  if (!energy_.holds_fluid(c))
+    throw std::runtime_error("a particle exchanges heat with the gas far from any open fluid cell (at " +
+                             std::to_string(where.x()) + ", " + std::to_string(where.y()) + ", " +
+                             std::to_string(where.z()) + " m)");
+  energy_.add_heat(c, joules);
+}
+
+double FluidSystem::temperature_at(const Vec3& where) const { return energy_.temperature(fluid_cell_near(where)); }
 
 std::size_t FluidSystem::open_cells() const {
   return std::size_t(std::count_if(open_.begin(), open_.end(), [](float f) { return f >= 0.5f; }));

@@ -45,6 +45,7 @@ double MeltField::max_alpha() const {
 void MeltField::settle(const std::vector<float>& open_fraction, const std::vector<double>& eps,
                        const std::vector<std::uint8_t>& outlet) {
   const double vc = grid_.cell_volume();
+  transfers_.clear();
   for (std::size_t c = 0; c < room_.size(); ++c) room_[c] = open_fraction[c] * eps[c] * vc;
   for (std::size_t c = 0; c < volume_.size(); ++c) {
     const double surplus = volume_[c] - room_[c];
@@ -55,7 +56,10 @@ void MeltField::settle(const std::vector<float>& open_fraction, const std::vecto
     }
   }
   for (std::size_t c = 0; c < volume_.size(); ++c)
-    if (outlet[c] && volume_[c] > 0) out_ += volume_[c] * density_, volume_[c] = 0;
+    if (outlet[c] && volume_[c] > 0) {
+      transfers_.push_back({std::uint32_t(c), kOut, volume_[c]});
+      out_ += volume_[c] * density_, volume_[c] = 0;
+    }
 }
 
 // The surplus runs down from `from` (steepest descent through open cells) to a low point, then
@@ -113,6 +117,7 @@ void MeltField::spill(std::size_t from, double surplus, const std::vector<std::u
     heap_.pop_back();
     if (outlet[c]) {
       volume_[c] += surplus;  // drained by settle()
+      transfers_.push_back({std::uint32_t(from), std::uint32_t(c), surplus});
       return;
     }
     const double free = room_[c] - volume_[c];
@@ -120,6 +125,7 @@ void MeltField::spill(std::size_t from, double surplus, const std::vector<std::u
       const double put = std::min(free, surplus);
       volume_[c] += put;
       surplus -= put;
+      transfers_.push_back({std::uint32_t(from), std::uint32_t(c), put});
     }
     for_neighbours(c, push);
   }

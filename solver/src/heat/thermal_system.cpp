@@ -32,11 +32,14 @@ ThermalSystem::ThermalSystem(dem::Particles& p, ThermalSettings settings)
 ThermalSystem::~ThermalSystem() { p_.unfollow(this); }
 
 std::size_t ThermalSystem::update(dem::Particles& p, double dt, std::vector<std::uint8_t>& molten,
-                                  std::vector<double>* melted_per_particle) {
+                                  const FluidExchange& fluid) {
   const std::size_t n = p.size();
   molten.assign(n, 0);
-  if (melted_per_particle) melted_per_particle->assign(n, 0.0);
-  double* const melted_i = melted_per_particle ? melted_per_particle->data() : nullptr;
+  if (fluid.melted) fluid.melted->assign(n, 0.0);
+  if (fluid.convective) fluid.convective->assign(n, 0.0);
+  double* const melted_i = fluid.melted ? fluid.melted->data() : nullptr;
+  double* const convective_i = fluid.convective ? fluid.convective->data() : nullptr;
+  const double* const gas_i = fluid.gas_temperature ? fluid.gas_temperature->data() : nullptr;
   double contact = 0, convection = 0, sensible = 0, latent = 0, removal = 0, melted = 0;
   std::size_t count = 0;
 #pragma omp parallel for schedule(static) reduction(+ : contact, convection, sensible, latent, removal, melted, count) if (n > 256)
@@ -50,10 +53,11 @@ std::size_t ThermalSystem::update(dem::Particles& p, double dt, std::vector<std:
       in.speed = std::sqrt(p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i]);  // gas at rest
       h = s_.convection->h(in);
     }
-    const ShellStep st = model_.advance(i, dt, q / dt, h, s_.gas_temperature);
+    const ShellStep st = model_.advance(i, dt, q / dt, h, gas_i ? gas_i[i] : s_.gas_temperature);
     contact += q, convection += st.convective, sensible += st.sensible, latent += st.latent;
     removal += st.removal_heat, melted += st.melted_mass;
     if (melted_i) melted_i[i] = st.melted_mass;
+    if (convective_i) convective_i[i] = st.convective;
     p.temperature[i] = model_.surface_temperature(i);
     if (st.removed) {
       molten[i] = 1, ++count;

@@ -5,6 +5,7 @@
 #include <meltsim/geometry/surface_query.hpp>
 #include <meltsim/solver/dem/motion.hpp>
 #include <meltsim/solver/dem/particles.hpp>
+#include <meltsim/solver/fluid/fluid_energy.hpp>
 #include <meltsim/solver/fluid/grid.hpp>
 #include <meltsim/solver/fluid/melt_field.hpp>
 
@@ -15,7 +16,9 @@ namespace meltsim::solver::fluid {
 
 struct FluidSettings {
   Grid grid;
-  double melt_density = 0;  // kg/m^3
+  FluidProperties properties;
+  double initial_temperature = 293.15;    // K, the gas at the start
+  double reference_temperature = 293.15;  // K, of the energy books
   geometry::Vec3 gravity = geometry::Vec3::Zero();
   int subsamples = 2;       // per direction, for the open fraction of a cell
   struct Box {
@@ -35,37 +38,50 @@ struct FluidSolid {
   int axis = -1;                                  // a plane: coordinate `axis` beyond position is solid
   double position = 0;
   int sign = 1;                                   // +1: x[axis] < position is solid
+  double temperature = 293.15;                    // K; NaN: adiabatic
 };
 
 class FluidSystem {
  public:
   FluidSystem(FluidSettings settings, std::vector<FluidSolid> solids);
 
-  // One exchange with the DEM: the open fraction follows moving parts, the void fraction the
-  // particles, then the melt settles and drains. Throws std::runtime_error when the melt has no room.
-  void couple(const dem::Particles& p);
+  // One exchange with the DEM, `dt` since the last: the open fraction follows moving parts, the
+  // void fraction the particles, the melt settles and drains, heat is conducted. Throws
+  // std::runtime_error when the melt has no room.
+  void couple(const dem::Particles& p, double dt);
   // Melt (kg) formed at `where` (the particle's centre).
   void add_melt(const geometry::Vec3& where, double kg);
+  // Heat (J) a particle at `where` gave to the fluid (convection), and the fluid temperature there.
+  void add_heat(const geometry::Vec3& where, double joules);
+  double temperature_at(const geometry::Vec3& where) const;
 
   const Grid& grid() const { return settings_.grid; }
   const std::vector<float>& open_fraction() const { return open_; }
   const std::vector<double>& void_fraction() const { return eps_; }
   const std::vector<std::uint8_t>& outlet() const { return outlet_; }
   const MeltField& melt() const { return melt_; }
+  const FluidEnergy& energy() const { return energy_; }
   std::size_t open_cells() const;     // cells at least half open
   double open_volume() const;         // m^3 of the grid not inside walls
   std::size_t mask_updates() const { return mask_updates_; }
 
  private:
   void update_open_fraction(bool all);
-  bool solid_at(const geometry::Vec3& x) const;
+  int solid_at(const geometry::Vec3& x) const;  // the solid there, -1 none
+  std::size_t cell_at(const geometry::Vec3& x) const;  // nearest cell (clamped)
+  std::size_t fluid_cell_near(const geometry::Vec3& x) const;  // that cell or a neighbour with fluid
 
   FluidSettings settings_;
   std::vector<FluidSolid> solids_;
   std::vector<float> open_;
   std::vector<double> solid_volume_, eps_;
   std::vector<std::uint8_t> outlet_;
+  std::vector<int> wall_of_;             // per cell: the solid holding most of its closed part
+  std::vector<double> wall_temperature_;  // per solid
+  std::array<int, 6> boundary_wall_{-1, -1, -1, -1, -1, -1};  // the plane beyond each grid face
+  std::vector<double> room_;             // scratch: open x eps x cell volume
   MeltField melt_;
+  FluidEnergy energy_;
   // Per moving solid, where a few of its body points were when the open fraction was last computed.
   std::vector<std::array<geometry::Vec3, 8>> placed_;
   std::vector<geometry::Aabb> regions_;  // scratch: what moved parts cover

@@ -36,6 +36,14 @@ class MeltField {
   // |initial + melted - in the grid - out| / max(initial + melted, tiny): the melt book.
   double balance_error() const;
   double max_alpha() const;
+  // What the last settle() moved: `volume` m^3 from cell `from` to cell `to` (kOut: out through the
+  // outlet `from`), in order, so the fluid's energy can move the melt's heat with it.
+  static constexpr std::uint32_t kOut = 0xffffffffu;
+  struct Transfer {
+    std::uint32_t from, to;
+    double volume;
+  };
+  const std::vector<Transfer>& transfers() const { return transfers_; }
 
  private:
   void spill(std::size_t from, double surplus, const std::vector<std::uint8_t>& outlet);
@@ -53,6 +61,7 @@ class MeltField {
     std::uint32_t order, cell;
   };
   std::vector<Entry> heap_;
+  std::vector<Transfer> transfers_;
 };
 
 }  // namespace meltsim::solver::fluid

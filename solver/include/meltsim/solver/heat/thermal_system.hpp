@@ -33,6 +33,15 @@ struct ThermalBooks {
   std::size_t melted_particles = 0;
 };
 
+// With a fluid solved: the gas temperature each particle sees (K, instead of the settings'
+// constant) in, and per particle the mass it lost to the melt (kg) and the heat it took from the
+// gas (J, negative: it gave heat to the gas) in an update, out.
+struct FluidExchange {
+  const std::vector<double>* gas_temperature = nullptr;
+  std::vector<double>* melted = nullptr;
+  std::vector<double>* convective = nullptr;
+};
+
 class ThermalSystem final : public dem::ParticleFollower {
  public:
   // Shells for every particle of `p` at its radius and temperature; follows p's reorders/removals.
@@ -45,9 +54,9 @@ class ThermalSystem final : public dem::ParticleFollower {
   // Advances every particle by dt (the time since the last update), consuming p.heat; sets
   // p.temperature to the surface temperatures and the radii of melting particles. Particles that
   // melted away are flagged in `molten` (sized p.size()); returns how many.
-  // `melted_per_particle`, if given: the mass (kg) each particle lost to the melt in this update.
+  // `fluid`: what the particles exchange with a solved fluid (none by default).
   std::size_t update(dem::Particles& p, double dt, std::vector<std::uint8_t>& molten,
-                     std::vector<double>* melted_per_particle = nullptr);
+                     const FluidExchange& fluid = FluidExchange());
 
   const ShellModel& shells() const { return model_; }
   const ThermalBooks& books() const { return books_; }

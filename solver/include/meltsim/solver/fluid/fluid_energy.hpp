@@ -1,0 +1,76 @@
+#pragma once
+// The fluid's energy: one temperature per cell for the gas and the melt in it (they share it),
+// explicit conduction between cells and to the walls they touch, heat exchanged with the particles
+// (convection, computed on the particles' side), melt that arrives at the melting temperature and
+// carries its heat when it spills or leaves. The books (J, relative to T_ref): stored = initial +
+// walls + particles + melt in - melt out + displaced (the gas a cell gains or loses when particles
+// or melt take its room, at the cell's temperature: air at rest is pushed aside, not heated).
+#include <meltsim/solver/fluid/grid.hpp>
+
+#include <algorithm>
+#include <array>
+#include <cstdint>
+#include <vector>
+
+namespace meltsim::solver::fluid {
+
+struct FluidProperties {
+  double gas_density = 0, gas_heat_capacity = 0, gas_conductivity = 0;      // SI
+  double melt_density = 0, melt_heat_capacity = 0, melt_conductivity = 0;   // SI
+  double melt_temperature = 0;  // K: melt arrives at it
+};
+
+struct FluidEnergyBooks {
+  double walls = 0;       // conducted from the walls into the fluid
+  double particles = 0;   // from the particles (convection; negative: the particles took heat)
+  double melt_in = 0;     // sensible heat of the melt that formed (c (Tm - T_ref) per kg)
+  double melt_out = 0;    // carried out through outlets
+  double displaced = 0;   // gas that came or went with the room (see above)
+};
+
+class FluidEnergy {
+ public:
+  FluidEnergy(const Grid& grid, const FluidProperties& props, double initial_temperature, double reference_temperature);
+
+  // The room of each cell (m^3: open x void fraction x cell volume) and its melt volume changed:
+  // the temperatures stay, the gas that came or went is booked.
+  void set_contents(const std::vector<double>& room, const std::vector<double>& melt_volume);
+  void add_melt(std::size_t cell, double volume);                      // melt formed, at Tm
+  void move_melt(std::size_t from, std::size_t to, double volume);     // spilled, at T_from
+  void remove_melt(std::size_t cell, double volume);                   // out through an outlet
+  void add_heat(std::size_t cell, double joules);                      // from a particle (none in a closed cell)
+  bool holds_fluid(std::size_t cell) const { return capacity(cell) > 0; }
+  // Conduction over dt between open cells and from walls: `wall_of[c]` the wall of a closed cell
+  // (-1: none), `wall_temperature[w]` (NaN: adiabatic), `boundary_wall[face]` the wall beyond each
+  // of the grid's six faces (-x, +x, -y, +y, -z, +z; -1: adiabatic). Sub-steps if dt is above the
+  // explicit limit of the smallest cell.
+  void conduct(double dt, const std::vector<int>& wall_of, const std::vector<double>& wall_temperature,
+               const std::array<int, 6>& boundary_wall);
+
+  double temperature(std::size_t cell) const { return T_[cell]; }
+  const std::vector<double>& temperature() const { return T_; }
+  double stored() const;  // J relative to T_ref
+  const FluidEnergyBooks& books() const { return books_; }
+  // |stored - initial - sum of the books| / (|initial| + sum of |books| + tiny)
+  double balance_error() const;
+
+ private:
+  double gas(std::size_t c) const { return std::max(0.0, room_[c] - melt_[c]); }  // m^3
+  double capacity(std::size_t c) const {  // J/K
+    return gas(c) * props_.gas_density * props_.gas_heat_capacity + melt_[c] * props_.melt_density * props_.melt_heat_capacity;
+  }
+  double conductivity(std::size_t c) const;
+  // `volume` of melt (m^3, negative: leaves) with `heat` (J rel. T_ref) comes to cell c; the gas it
+  // displaces (or makes room for) is booked at T_c.
+  void change_melt(std::size_t c, double volume, double heat);
+
+  Grid grid_;
+  FluidProperties props_;
+  double t_ref_;
+  std::vector<double> T_, room_, melt_, dH_;
+  double initial_ = 0;
+  bool started_ = false;
+  FluidEnergyBooks books_;
+};
+
+}  // namespace meltsim::solver::fluid

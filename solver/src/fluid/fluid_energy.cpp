@@ -1,0 +1,133 @@
+#include <meltsim/solver/fluid/fluid_energy.hpp>
+
+#include <algorithm>
+#include <cmath>
+
+namespace meltsim::solver::fluid {
+
+FluidEnergy::FluidEnergy(const Grid& grid, const FluidProperties& props, double initial_temperature,
+                         double reference_temperature)
+    : grid_(grid), props_(props), t_ref_(reference_temperature) {
+  T_.assign(grid.cells(), initial_temperature);
+  room_.assign(grid.cells(), 0.0);
+  melt_.assign(grid.cells(), 0.0);
+  dH_.assign(grid.cells(), 0.0);
+}
+
+double FluidEnergy::stored() const {
+  double e = 0;
+  for (std::size_t c = 0; c < T_.size(); ++c) e += capacity(c) * (T_[c] - t_ref_);
+  return e;
+}
+
+double FluidEnergy::balance_error() const {
+  const auto& b = books_;
+  const double in = initial_ + b.walls + b.particles + b.melt_in - b.melt_out + b.displaced;
+  const double scale = std::abs(initial_) + std::abs(b.walls) + std::abs(b.particles) + std::abs(b.melt_in) +
+                       std::abs(b.melt_out) + std::abs(b.displaced);
+  return std::abs(stored() - in) / std::max(scale, 1e-300);
+}
+
+void FluidEnergy::change_melt(std::size_t c, double volume, double heat) {
+  const double gas_before = gas(c);
+  melt_[c] = std::max(0.0, melt_[c] + volume);
+  const double dgas = gas(c) - gas_before;  // the gas that came or went with it, at T_c
+  books_.displaced += dgas * props_.gas_density * props_.gas_heat_capacity * (T_[c] - t_ref_);
+  const double C = capacity(c);
+  const double H = (C - volume * props_.melt_density * props_.melt_heat_capacity) * (T_[c] - t_ref_) + heat;
+  if (C > 0) T_[c] = t_ref_ + H / C;
+}
+
+void FluidEnergy::set_contents(const std::vector<double>& room, const std::vector<double>& melt_volume) {
+  const bool first = !started_;
+  for (std::size_t c = 0; c < T_.size(); ++c) {
+    const double before = capacity(c);
+    room_[c] = room[c], melt_[c] = melt_volume[c];
+    // the temperature stays: what the room change brought or took is booked as displaced
+    if (!first) books_.displaced += (capacity(c) - before) * (T_[c] - t_ref_);
+  }
+  if (first) initial_ = stored(), started_ = true;
+}
+
+void FluidEnergy::add_melt(std::size_t c, double volume) {
+  const double heat = volume * props_.melt_density * props_.melt_heat_capacity * (props_.melt_temperature - t_ref_);
+  change_melt(c, volume, heat);
+  books_.melt_in += heat;
+}
+
+void FluidEnergy::move_melt(std::size_t from, std::size_t to, double volume) {
+  const double heat = volume * props_.melt_density * props_.melt_heat_capacity * (T_[from] - t_ref_);
+  change_melt(from, -volume, -heat);
+  change_melt(to, volume, heat);
+}
+
+void FluidEnergy::remove_melt(std::size_t c, double volume) {
+  const double heat = volume * props_.melt_density * props_.melt_heat_capacity * (T_[c] - t_ref_);
+  change_melt(c, -volume, -heat);
+  books_.melt_out += heat;
+}
+
+void FluidEnergy::add_heat(std::size_t c, double joules) {
+  const double C = capacity(c);
+  if (!(C > 0)) return;  // a cell without fluid: the caller puts particles' heat only where there is some
+  books_.particles += joules;
+  T_[c] += joules / C;
+}
+
+double FluidEnergy::conductivity(std::size_t c) const {
+  const double a = room_[c] > 0 ? std::clamp(melt_[c] / room_[c], 0.0, 1.0) : 0.0;
+  return a * props_.melt_conductivity + (1 - a) * props_.gas_conductivity;
+}
+
+void FluidEnergy::conduct(double dt, const std::vector<int>& wall_of, const std::vector<double>& wall_temperature,
+                          const std::array<int, 6>& boundary_wall) {
+  const Grid& g = grid_;
+  const double h = g.h;
+  const auto wall_T = [&](int w) { return w >= 0 ? wall_temperature[std::size_t(w)] : std::nan(""); };
+  // the explicit limit: C / (sum of conductances) of the most tightly coupled cell
+  double limit = 1e300;
+  for (std::size_t c = 0; c < T_.size(); ++c)
+    if (room_[c] > 0) limit = std::min(limit, capacity(c) / (6 * 2 * std::max(conductivity(c), props_.melt_conductivity) * h));
+  const int sub = std::max(1, int(std::ceil(dt / (0.5 * limit))));
+  const double step = dt / sub;
+  for (int s = 0; s < sub; ++s) {
+    std::fill(dH_.begin(), dH_.end(), 0.0);
+    for (int k = 0; k < g.nz; ++k)
+      for (int j = 0; j < g.ny; ++j)
+        for (int i = 0; i < g.nx; ++i) {
+          const std::size_t c = g.index(i, j, k);
+          if (room_[c] <= 0) continue;
+          const double kc = conductivity(c);
+          const int at[3] = {i, j, k}, n[3] = {g.nx, g.ny, g.nz};
+          for (int d = 0; d < 3; ++d)
+            for (int side : {-1, 1}) {
+              int q[3] = {i, j, k};
+              q[d] += side;
+              double tw = std::nan("");
+              if (q[d] < 0 || q[d] >= n[d]) {
+                tw = wall_T(boundary_wall[2 * d + (side > 0)]);
+              } else {
+                const std::size_t m = g.index(q[0], q[1], q[2]);
+                if (room_[m] > 0) {
+                  // cell to cell, each face once (from the lower cell): harmonic mean conductivity
+                  if (side < 0) continue;
+                  const double km = conductivity(m), G = 2 * kc * km / (kc + km) * h;
+                  const double flow = G * (T_[m] - T_[c]) * step;
+                  dH_[c] += flow, dH_[m] -= flow;
+                  continue;
+                }
+                tw = wall_T(wall_of[m]);
+              }
+              if (std::isnan(tw)) continue;  // adiabatic
+              const double flow = 2 * kc * h * (tw - T_[c]) * step;  // the wall half a cell away
+              dH_[c] += flow;
+              books_.walls += flow;
+              (void)at;
+            }
+        }
+    for (std::size_t c = 0; c < T_.size(); ++c)
+      if (room_[c] > 0) T_[c] += dH_[c] / capacity(c);
+  }
+}
+
+}  // namespace meltsim::solver::fluid
