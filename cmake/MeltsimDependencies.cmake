@@ -20,3 +20,7 @@ find_package(VTK 9.1 REQUIRED COMPONENTS CommonCore CommonDataModel IOXML)
 
 # valijson is header-only (Debian: libvalijson-dev)
 find_path(VALIJSON_INCLUDE_DIR valijson/schema.hpp REQUIRED)
+
+# HDF5 1.10 has no CMake config: FindHDF5 with the C library (run.h5); includes stay in
+# postprocess/src/run_h5.cpp.
+find_package(HDF5 REQUIRED COMPONENTS C)

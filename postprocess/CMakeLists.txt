@@ -5,11 +5,13 @@ add_library(meltsim_postprocess
   src/run_writer.cpp
   src/particles_writer_vtk.cpp
   src/fluid_writer_vtk.cpp
+  src/run_h5.cpp
   src/vtk_write_vtk.cpp
 )
 add_library(meltsim::postprocess ALIAS meltsim_postprocess)
 target_include_directories(meltsim_postprocess PUBLIC include)
 target_link_libraries(meltsim_postprocess
   PUBLIC meltsim::solver
-  PRIVATE VTK::CommonCore VTK::CommonDataModel VTK::IOXML)
+  PRIVATE VTK::CommonCore VTK::CommonDataModel VTK::IOXML ${HDF5_C_LIBRARIES})
+target_include_directories(meltsim_postprocess PRIVATE ${HDF5_C_INCLUDE_DIRS})
 vtk_module_autoinit(TARGETS meltsim_postprocess MODULES VTK::CommonCore VTK::CommonDataModel VTK::IOXML)

@@ -17,6 +17,7 @@ std::string number(double v) {
 RunWriter::RunWriter(const std::filesystem::path& out_dir, const solver::Scene& scene) : dir_(out_dir) {
   vtk_ = scene.resolved["output"]["vtk"];
   if (vtk_) std::filesystem::create_directories(dir_ / "vtk");
+  if (vtk_) h5_ = std::make_unique<RunH5>(dir_);
   write_text_atomically(dir_ / "scene.resolved.json", scene.resolved.dump(2) + "\n");
   const auto cols = solver::TimeseriesRow::columns();
   for (std::size_t c = 0; c < cols.size(); ++c) csv_ += (c ? "," : "") + cols[c];
@@ -46,6 +47,7 @@ void RunWriter::snapshot(const solver::Snapshot& s) {
   write_particles_vtp(dir_ / "vtk" / name, s);
   snapshots_.emplace_back(s.time_s, name);
   write_collection("particles.pvd", snapshots_);
+  h5_->snapshot(s);
   if (s.fluid) {
     std::snprintf(name, sizeof name, "fluid_%05d.vti", s.index);
     write_fluid_vti(dir_ / "vtk" / name, *s.fluid);
@@ -55,6 +57,7 @@ void RunWriter::snapshot(const solver::Snapshot& s) {
 }
 
 void RunWriter::finish(const solver::RunSummary& summary, const solver::Snapshot& s, const nlohmann::json& extra) {
+  if (h5_) h5_->finish();
   std::string csv = "id,x,y,z,vx,vy,vz,diameter,mass,temperature_mean_K,temperature_surface_K,temperature_center_K,shells\n";
   const auto& p = *s.particles;
   for (std::size_t i = 0; i < p.size(); ++i) {

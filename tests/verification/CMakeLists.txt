@@ -27,4 +27,5 @@ meltsim_add_test(NAME verification_heat_contacts LABEL verification
   LIBS meltsim::solver)
 meltsim_add_test(NAME verification_fluid_coupling LABEL verification
   SOURCES test_fluid_coupling.cpp
-  LIBS meltsim::solver nlohmann_json::nlohmann_json)
+  LIBS meltsim::solver nlohmann_json::nlohmann_json ${HDF5_C_LIBRARIES})
+target_include_directories(verification_fluid_coupling PRIVATE ${HDF5_C_INCLUDE_DIRS})

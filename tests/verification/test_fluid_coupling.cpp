@@ -7,6 +7,7 @@
 #include <meltsim/solver/fluid/melt_field.hpp>
 #include <meltsim/solver/fluid/void_fraction.hpp>
 
+#include <hdf5.h>
 #include <nlohmann/json.hpp>
 
 #include <gtest/gtest.h>
@@ -232,6 +233,33 @@ TEST(FluidRun, MeltBooksCloseOverAWholeMeltingRun) {
   for (std::string x; std::getline(ss, x, ',');) v.push_back(std::stod(x));
   EXPECT_NEAR(v[16], f["melt_out_kg"].get<double>(), 1e-12);
   EXPECT_NEAR(v[15] * 753, f["melt_mass_kg"].get<double>(), 1e-9);
+
+  // run.h5 + run.xmf: every dataset the XDMF file names exists in run.h5 with the dimensions it states
+  ASSERT_TRUE(fs::exists(out / "run.h5"));
+  EXPECT_FALSE(fs::exists(out / "run.h5.part"));
+  const std::string xmf = slurp(out / "run.xmf");
+  const hid_t h5 = H5Fopen((out / "run.h5").string().c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  ASSERT_GE(h5, 0);
+  int datasets = 0;
+  for (std::size_t at = 0; (at = xmf.find("<DataItem Dimensions=\"", at)) != std::string::npos; ++at) {
+    const std::size_t d0 = at + 22, d1 = xmf.find('"', d0);
+    const std::size_t body = xmf.find('>', d1) + 1, end = xmf.find("</DataItem>", body);
+    const std::string dims = xmf.substr(d0, d1 - d0), text = xmf.substr(body, end - body);
+    if (text.rfind("run.h5:", 0) != 0) continue;
+    const hid_t set = H5Dopen2(h5, text.substr(7).c_str(), H5P_DEFAULT);
+    ASSERT_GE(set, 0) << text;
+    const hid_t space = H5Dget_space(set);
+    hsize_t shape[3] = {0, 0, 0};
+    const int rank = H5Sget_simple_extent_dims(space, shape, nullptr);
+    std::string got;
+    for (int r = 0; r < rank; ++r) got += (r ? " " : "") + std::to_string(shape[r]);
+    EXPECT_EQ(got, dims) << text;
+    H5Sclose(space);
+    H5Dclose(set);
+    ++datasets;
+  }
+  H5Fclose(h5);
+  EXPECT_EQ(datasets, 8 * 7);  // 7 snapshots, particles (4) and fluid (4) each
 }
 
 namespace {

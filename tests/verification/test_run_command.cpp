@@ -52,7 +52,8 @@ TEST(RunCommand, ShortBoxRunWritesTheContractFiles) {
   fs::remove_all(out);
   const auto r = run("run " + scene.string() + " --out " + out.string() + " --threads 2");
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  for (const char* f : {"scene.resolved.json", "summary.json", "timeseries.csv", "particles_final.csv", "vtk/particles.pvd"})
+  for (const char* f : {"scene.resolved.json", "summary.json", "timeseries.csv", "particles_final.csv", "vtk/particles.pvd",
+                        "run.h5", "run.xmf"})
     EXPECT_TRUE(fs::exists(out / f)) << f;
   const auto summary = nlohmann::json::parse(slurp(out / "summary.json"));
   EXPECT_EQ(summary["status"], "ok");

@@ -2,8 +2,9 @@
 // The files of `meltsim run` (shared/SCENE.md): scene.resolved.json, timeseries.csv (rewritten
 // atomically at every row, so it can be read while the run goes on), particle snapshots for
 // ParaView (vtk/particles_NNNNN.vtp + vtk/particles.pvd; with a fluid vtk/fluid_NNNNN.vti +
-// vtk/fluid.pvd), and at the end particles_final.csv and
+// vtk/fluid.pvd), run.h5 + run.xmf (the same snapshots for ParaView's XDMF reader), and at the end particles_final.csv and
 // summary.json.
+#include <meltsim/postprocess/run_h5.hpp>
 #include <meltsim/solver/scene.hpp>
 #include <meltsim/solver/simulation.hpp>
 
@@ -28,6 +29,7 @@ class RunWriter : public solver::RunObserver {
   void write_collection(const std::string& name, const std::vector<std::pair<double, std::string>>& files);
   std::filesystem::path dir_;
   bool vtk_ = true;
+  std::unique_ptr<RunH5> h5_;  // run.h5 + run.xmf (with output.vtk)
   std::string csv_;
   std::vector<std::pair<double, std::string>> snapshots_, fluid_snapshots_;  // time, file (relative to vtk/)
 };

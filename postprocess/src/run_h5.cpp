@@ -1,0 +1,142 @@
+#include <meltsim/postprocess/geometry_outputs.hpp>
+#include <meltsim/postprocess/run_h5.hpp>
+#include <meltsim/solver/fluid/fluid_system.hpp>
+
+#include <hdf5.h>
+
+#include <cstdio>
+#include <sstream>
+#include <stdexcept>
+
+namespace meltsim::postprocess {
+
+struct RunH5::File {
+  hid_t id = -1;
+  std::filesystem::path path;
+  ~File() {
+    if (id >= 0) H5Fclose(id);
+  }
+};
+
+namespace {
+void check(herr_t status, const std::filesystem::path& file) {
+  if (status < 0) throw std::runtime_error("cannot write " + file.string());
+}
+
+// A dataset of doubles with the given dimensions under `group`.
+void write(hid_t group, const char* name, const std::vector<hsize_t>& dims, const double* data,
+           const std::filesystem::path& file) {
+  const hid_t space = H5Screate_simple(int(dims.size()), dims.data(), nullptr);
+  const hid_t set = H5Dcreate2(group, name, H5T_NATIVE_DOUBLE, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+  const herr_t status = set < 0 ? -1 : H5Dwrite(set, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, data);
+  if (set >= 0) H5Dclose(set);
+  H5Sclose(space);
+  check(status, file);
+}
+
+std::string group_name(const char* kind, int index) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "/%s/%05d", kind, index);
+  return buf;
+}
+}  // namespace
+
+RunH5::RunH5(const std::filesystem::path& out_dir) : file_(std::make_unique<File>()), dir_(out_dir) {
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);  // errors become exceptions with the file's name, not HDF5's stack
+  file_->path = dir_ / "run.h5.part";
+  file_->id = H5Fcreate(file_->path.string().c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+  if (file_->id < 0) throw std::runtime_error("cannot create " + file_->path.string());
+  for (const char* g : {"/particles", "/fluid"}) {
+    const hid_t group = H5Gcreate2(file_->id, g, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    check(group < 0 ? -1 : H5Gclose(group), file_->path);
+  }
+}
+
+RunH5::~RunH5() = default;
+
+void RunH5::snapshot(const solver::Snapshot& s) {
+  if (!file_->id || file_->id < 0) return;
+  const auto& p = *s.particles;
+  const std::size_t n = p.size();
+  hid_t group = H5Gcreate2(file_->id, group_name("particles", s.index).c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+  if (group < 0) throw std::runtime_error("cannot write " + file_->path.string());
+  std::vector<double> buf(3 * n);
+  for (std::size_t i = 0; i < n; ++i) buf[3 * i] = p.x[i], buf[3 * i + 1] = p.y[i], buf[3 * i + 2] = p.z[i];
+  write(group, "position", {hsize_t(n), 3}, buf.data(), file_->path);
+  for (std::size_t i = 0; i < n; ++i) buf[3 * i] = p.vx[i], buf[3 * i + 1] = p.vy[i], buf[3 * i + 2] = p.vz[i];
+  write(group, "velocity", {hsize_t(n), 3}, buf.data(), file_->path);
+  buf.resize(n);
+  for (std::size_t i = 0; i < n; ++i) buf[i] = 2 * p.radius[i];
+  write(group, "diameter", {hsize_t(n)}, buf.data(), file_->path);
+  write(group, "temperature", {hsize_t(n)}, p.temperature.data(), file_->path);
+  H5Gclose(group);
+  if (s.fluid) {
+    const auto& f = *s.fluid;
+    const auto& g = f.grid();
+    cells_ = {g.nx, g.ny, g.nz}, h_ = g.h;
+    for (int d = 0; d < 3; ++d) origin_[d] = g.origin[d];
+    group = H5Gcreate2(file_->id, group_name("fluid", s.index).c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    if (group < 0) throw std::runtime_error("cannot write " + file_->path.string());
+    const std::vector<hsize_t> dims = {hsize_t(g.nz), hsize_t(g.ny), hsize_t(g.nx)};  // x fastest, as the grid
+    std::vector<double> cells(g.cells());
+    for (std::size_t c = 0; c < cells.size(); ++c) cells[c] = f.melt().alpha(c);
+    write(group, "alpha_melt", dims, cells.data(), file_->path);
+    write(group, "void_fraction", dims, f.void_fraction().data(), file_->path);
+    for (std::size_t c = 0; c < cells.size(); ++c) cells[c] = f.open_fraction()[c];
+    write(group, "open_fraction", dims, cells.data(), file_->path);
+    write(group, "temperature", dims, f.energy().temperature().data(), file_->path);
+    H5Gclose(group);
+  }
+  check(H5Fflush(file_->id, H5F_SCOPE_GLOBAL), file_->path);
+  entries_.push_back({s.time_s, s.index, n, s.fluid != nullptr});
+}
+
+void RunH5::finish() {
+  if (file_->id < 0) return;
+  H5Fclose(file_->id);
+  file_->id = -1;
+  std::error_code ec;
+  std::filesystem::rename(file_->path, dir_ / "run.h5", ec);
+  if (ec) throw std::runtime_error("cannot write " + (dir_ / "run.h5").string() + ": " + ec.message());
+  // XDMF 3: a temporal collection; per time a spatial collection of the particles (points) and
+  // the fluid cells (a co-rectilinear grid, values per cell).
+  std::ostringstream x;
+  x << "<?xml version=\"1.0\"?>\n<Xdmf Version=\"3.0\">\n<Domain>\n"
+    << "<Grid Name=\"run\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
+  for (const auto& e : entries_) {
+    char idx[16];
+    std::snprintf(idx, sizeof idx, "%05d", e.index);
+    x << "<Grid Name=\"t" << idx << "\" GridType=\"Collection\" CollectionType=\"Spatial\">\n<Time Value=\"" << e.time
+      << "\"/>\n";
+    x << "<Grid Name=\"particles\"><Topology TopologyType=\"Polyvertex\" NumberOfElements=\"" << e.particles
+      << "\"/>\n<Geometry GeometryType=\"XYZ\"><DataItem Dimensions=\"" << e.particles
+      << " 3\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">run.h5:/particles/" << idx
+      << "/position</DataItem></Geometry>\n";
+    x << "<Attribute Name=\"velocity\" AttributeType=\"Vector\" Center=\"Node\"><DataItem Dimensions=\"" << e.particles
+      << " 3\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">run.h5:/particles/" << idx << "/velocity</DataItem></Attribute>\n";
+    for (const char* a : {"diameter", "temperature"})
+      x << "<Attribute Name=\"" << a << "\" Center=\"Node\"><DataItem Dimensions=\"" << e.particles
+        << "\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">run.h5:/particles/" << idx << "/" << a
+        << "</DataItem></Attribute>\n";
+    x << "</Grid>\n";
+    if (e.fluid) {
+      const std::string cells = std::to_string(cells_[2]) + " " + std::to_string(cells_[1]) + " " + std::to_string(cells_[0]);
+      const std::string nodes =
+          std::to_string(cells_[2] + 1) + " " + std::to_string(cells_[1] + 1) + " " + std::to_string(cells_[0] + 1);
+      x << "<Grid Name=\"fluid\"><Topology TopologyType=\"3DCoRectMesh\" Dimensions=\"" << nodes << "\"/>\n"
+        << "<Geometry GeometryType=\"ORIGIN_DXDYDZ\"><DataItem Dimensions=\"3\" Format=\"XML\">" << origin_[2] << " "
+        << origin_[1] << " " << origin_[0] << "</DataItem><DataItem Dimensions=\"3\" Format=\"XML\">" << h_ << " " << h_
+        << " " << h_ << "</DataItem></Geometry>\n";
+      for (const char* a : {"alpha_melt", "void_fraction", "open_fraction", "temperature"})
+        x << "<Attribute Name=\"" << a << "\" Center=\"Cell\"><DataItem Dimensions=\"" << cells
+          << "\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">run.h5:/fluid/" << idx << "/" << a
+          << "</DataItem></Attribute>\n";
+      x << "</Grid>\n";
+    }
+    x << "</Grid>\n";
+  }
+  x << "</Grid>\n</Domain>\n</Xdmf>\n";
+  write_text_atomically(dir_ / "run.xmf", x.str());
+}
+
+}  // namespace meltsim::postprocess
