@@ -3,6 +3,7 @@
 // books, a whole melting run through the program, and bad fluid input.
 #include "../support/run_command.hpp"
 
+#include <meltsim/geometry/surface_query.hpp>
 #include <meltsim/solver/fluid/fluid_system.hpp>
 #include <meltsim/solver/fluid/melt_field.hpp>
 #include <meltsim/solver/fluid/void_fraction.hpp>
@@ -152,6 +153,53 @@ TEST(MeltField, NoRoomLeftStopsWithAMessage) {
   fluid::MeltField melt(g, 750, Vec3(0, 0, -9.81));
   melt.add(0, 750 * 3 * g.cell_volume());
   EXPECT_THROW(melt.settle({1.0f, 1.0f}, {1.0, 1.0}, {0, 0}), std::runtime_error);
+}
+
+namespace {
+meltsim::geometry::TriangleMesh cube(const Vec3& lo, const Vec3& hi) {
+  meltsim::geometry::TriangleMesh m;
+  for (int k = 0; k < 8; ++k) m.vertices.emplace_back(k & 1 ? hi.x() : lo.x(), k & 2 ? hi.y() : lo.y(), k & 4 ? hi.z() : lo.z());
+  // outward: -z, +z, -y, +y, -x, +x
+  m.triangles = {{0, 2, 1}, {1, 2, 3}, {4, 5, 6}, {5, 7, 6}, {0, 1, 4}, {1, 5, 4},
+                 {2, 6, 3}, {3, 6, 7}, {0, 4, 2}, {2, 4, 6}, {1, 3, 5}, {3, 7, 5}};
+  return m;
+}
+}  // namespace
+
+// The open fraction follows moving parts: after the part turned (or moved) the cells it swept are
+// classified again, and the result equals a fresh classification in the new pose, cell for cell.
+TEST(FluidSystem, OpenFractionFollowsMovingParts) {
+  const auto mesh = cube(Vec3(0.012, -0.004, 0.004), Vec3(0.02, 0.004, 0.012));
+  ASSERT_GT(mesh.signed_volume(), 0);
+  const meltsim::geometry::SurfaceQuery query(mesh);
+  for (const bool rotating : {true, false}) {
+    dem::RigidMotion motion = rotating ? dem::RigidMotion::rotate(Vec3::UnitZ(), Vec3::Zero(), 60.0)
+                                       : dem::RigidMotion::translate(Vec3(0, 0.1, 0));
+    fluid::FluidSettings fs;
+    meltsim::geometry::Aabb box;
+    box.expand(Vec3(-0.03, -0.03, 0));
+    box.expand(Vec3(0.03, 0.03, 0.016));
+    fs.grid = fluid::Grid::covering(box, 2e-3);
+    fs.properties = {1.0, 1000.0, 0.03, 750, 2000, 0.2, 418.15};
+    fluid::FluidSolid solid;
+    solid.query = &query, solid.motion = &motion, solid.body_box = mesh.bounds();
+    fluid::FluidSystem moving(fs, {solid});
+    const dem::Particles none;
+    const double before = moving.open_volume();
+    for (int k = 0; k < 20; ++k) {
+      motion.advance(0.0025, Vec3::Zero());  // 20 x 2.5 ms: 0.31 rad, or 5 mm
+      moving.couple(none, 0.0025);
+    }
+    fluid::FluidSystem fresh(fs, {solid});  // built in the final pose
+    int differ = 0;
+    for (std::size_t c = 0; c < fresh.grid().cells(); ++c) differ += moving.open_fraction()[c] != fresh.open_fraction()[c];
+    std::printf("%s part: %zu re-classifications, %d cells differ from a fresh classification, open volume %.4g -> %.4g cm3\n",
+                rotating ? "rotating" : "translating", moving.mask_updates(), differ, before * 1e6, moving.open_volume() * 1e6);
+    EXPECT_EQ(differ, 0);
+    EXPECT_GT(moving.mask_updates(), 2u);
+    // a rigid part keeps its volume: the sampled volume changes only by the sampling error (1 mm sub-points)
+    EXPECT_NEAR(moving.open_volume(), before, 0.1 * mesh.signed_volume());
+  }
 }
 
 // Gas between a hot and a cold wall (the grid's -x and +x faces) reaches the linear profile of

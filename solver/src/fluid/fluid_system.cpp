@@ -63,26 +63,49 @@ int FluidSystem::solid_at(const Vec3& x) const {
   return -1;
 }
 
+bool FluidSystem::Region::covers(const Vec3& lo, double h) const {
+  if (!cylinder) return (lo.array() <= box.hi.array()).all() && ((lo.array() + h) >= box.lo.array()).all();
+  const Vec3 d = lo + Vec3::Constant(0.5 * h) - origin;
+  const double t = d.dot(axis), half = 0.8660254037844386 * h;  // the cell's half diagonal
+  return t >= t0 - half && t <= t1 + half && (d - t * axis).norm() <= radius + half;
+}
+
 void FluidSystem::update_open_fraction(bool all) {
   const Grid& g = settings_.grid;
   // The cells to recompute: all, or those a moved part covers now or covered before.
-  std::vector<geometry::Aabb>& regions = regions_;
+  std::vector<Region>& regions = regions_;
   regions.clear();
+  placed_angle_.resize(solids_.size(), 0.0);
   for (std::size_t s = 0; s < solids_.size(); ++s) {
     const auto& solid = solids_[s];
-    if (solid.axis >= 0 || !solid.motion || !solid.motion->moving()) {
-      if (!all) continue;
-    }
-    if (solid.axis >= 0) continue;
-    std::array<Vec3, 8> now = corners(solid.body_box);
+    if (solid.axis >= 0) continue;  // planes do not move
+    if (!all && (!solid.motion || !solid.motion->moving())) continue;
+    const auto body = corners(solid.body_box);
+    std::array<Vec3, 8> now = body;
     for (auto& c : now) c = solid.motion ? solid.motion->to_world(c) : c;
-    double moved = 0;
-    for (int k = 0; k < 8; ++k) moved = std::max(moved, (now[k] - placed_[s][k]).norm());
-    if (!all && moved < 0.25 * g.h) continue;  // a quarter cell: the open fraction barely changes
-    geometry::Aabb region;
-    for (int k = 0; k < 8; ++k) region.expand(now[k]);
-    if (!all)
-      for (int k = 0; k < 8; ++k) region.expand(placed_[s][k]);
+    Region region;
+    if (solid.motion && solid.motion->kind() == dem::RigidMotion::Kind::rotate) {
+      // a rotating part stays inside the cylinder its body bounds sweep: only the rim moves by R dphi
+      region.cylinder = true;
+      region.origin = solid.motion->origin(), region.axis = solid.motion->axis().normalized();
+      region.t0 = 1e300, region.t1 = -1e300;
+      for (const auto& c : body) {
+        const Vec3 d = c - region.origin;
+        const double t = d.dot(region.axis);
+        region.t0 = std::min(region.t0, t), region.t1 = std::max(region.t1, t);
+        region.radius = std::max(region.radius, (d - t * region.axis).norm());
+      }
+      const double moved = std::abs(solid.motion->angle() - placed_angle_[s]) * region.radius;
+      if (!all && moved < 0.25 * g.h) continue;  // a quarter cell: the open fraction barely changes
+      placed_angle_[s] = solid.motion->angle();
+    } else {
+      double moved = 0;
+      for (int k = 0; k < 8; ++k) moved = std::max(moved, (now[k] - placed_[s][k]).norm());
+      if (!all && moved < 0.25 * g.h) continue;
+      for (int k = 0; k < 8; ++k) region.box.expand(now[k]);
+      if (!all)
+        for (int k = 0; k < 8; ++k) region.box.expand(placed_[s][k]);
+    }
     placed_[s] = now;
     regions.push_back(region);
   }
@@ -97,8 +120,7 @@ void FluidSystem::update_open_fraction(bool all) {
         const Vec3 lo = g.origin + g.h * Vec3(i, j, k);
         if (!all) {
           bool touched = false;
-          for (const auto& r : regions)
-            touched = touched || ((lo.array() <= r.hi.array()).all() && ((lo.array() + g.h) >= r.lo.array()).all());
+          for (const auto& r : regions) touched = touched || r.covers(lo, g.h);
           if (!touched) continue;
         }
         int open = 0, first = -1;

@@ -38,6 +38,7 @@ class RigidMotion {
   double servo_speed() const { return speed_; }          // m/s, along the push direction
   double target_force() const { return target_; }
   const Vec3& axis() const { return axis_; }
+  const Vec3& origin() const { return origin_; }         // a point on the rotation axis
 
  private:
   Kind kind_ = Kind::fixed;

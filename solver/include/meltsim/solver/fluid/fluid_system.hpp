@@ -84,7 +84,17 @@ class FluidSystem {
   FluidEnergy energy_;
   // Per moving solid, where a few of its body points were when the open fraction was last computed.
   std::vector<std::array<geometry::Vec3, 8>> placed_;
-  std::vector<geometry::Aabb> regions_;  // scratch: what moved parts cover
+  // Where a moved part can have changed cells: a box (old and new bounds), or for a rotating part
+  // the cylinder its bounds sweep about the axis.
+  struct Region {
+    geometry::Aabb box;
+    bool cylinder = false;
+    geometry::Vec3 origin, axis;
+    double radius = 0, t0 = 0, t1 = 0;
+    bool covers(const geometry::Vec3& cell_lo, double h) const;
+  };
+  std::vector<Region> regions_;  // scratch
+  std::vector<double> placed_angle_;
   std::size_t mask_updates_ = 0;
 };
 
