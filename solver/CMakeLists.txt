@@ -20,6 +20,7 @@ add_library(meltsim_solver
   src/fluid/void_fraction.cpp
   src/fluid/melt_field.cpp
   src/fluid/fluid_energy.cpp
+  src/fluid/drag.cpp
   src/fluid/fluid_system.cpp
   src/particle_fill.cpp
   src/simulation.cpp

@@ -23,14 +23,14 @@ std::vector<std::string> TimeseriesRow::columns() {
           "zeta_eq28_percent", "mean_temperature_K", "max_temperature_K", "kinetic_energy_J", "stamp_force_N",
           "stamp_position_m", "heat_walls_J", "heat_friction_J", "heat_convection_J", "latent_heat_J",
           "melt_volume_m3", "melt_out_kg", "dissipated_J", "sensible_heat_J", "heat_friction_walls_J",
-          "energy_balance_relative_error"};
+          "energy_balance_relative_error", "drag_work_J"};
 }
 
 std::vector<double> TimeseriesRow::values() const {
   return {time_s, double(particles), solid_mass_kg, molten_mass_percent, melting_rate_g_per_min, zeta_eq28_percent,
           mean_temperature_K, max_temperature_K, kinetic_energy_J, stamp_force_N, stamp_position_m, heat_walls_J,
           heat_friction_J, heat_convection_J, latent_heat_J, melt_volume_m3, melt_out_kg, dissipated_J,
-          sensible_heat_J, heat_friction_walls_J, energy_balance_relative_error};
+          sensible_heat_J, heat_friction_walls_J, energy_balance_relative_error, drag_work_J};
 }
 
 json RunSummary::to_json() const {
@@ -210,7 +210,9 @@ std::unique_ptr<fluid::FluidSystem> make_fluid(const json& r, SceneWalls& s, dou
   const json& mat = r["material"];
   const json& air = mat["air"];
   fs.properties = {air["density"], air["heat_capacity"], air["thermal_conductivity"], mat["melt_density"],
-                   mat["heat_capacity"], mat["thermal_conductivity"], mat["melting_temperature"]};
+                   mat["heat_capacity"], mat["thermal_conductivity"], mat["melting_temperature"], air["viscosity"],
+                   mat["melt_viscosity"]};
+  fs.drag = f.value("drag", "gidaspow");
   fs.initial_temperature = heat_options(r["physics"]["heat"])["convection"]["fluid_temperature"];
   fs.reference_temperature = r["particles"]["temperature"];
   fs.gravity = vec(r["physics"]["gravity"]);
@@ -467,6 +469,7 @@ TimeseriesRow Simulation::make_row() const {
     row.stamp_position_m = stamp_face0_ + motion.shift().dot(Vec3::UnitZ());
   }
   row.dissipated_J = dem_->dissipated();
+  row.drag_work_J = dem_->drag_work();
   return row;
 }
 
@@ -558,7 +561,11 @@ RunSummary Simulation::run(RunObserver& observer) {
     dem_->set_walls_moving(true);
     dem_->set_heat(conduction_, friction_heating_);
     time0_ = dem_->time();
-    if (fluid_) fluid_->couple(dem_->particles(), 0.0);
+    if (fluid_) {
+      fluid_->couple(dem_->particles(), 0.0);
+      fluid_->particle_forces(dem_->particles());
+      dem_->set_fluid_forces(true);
+    }
     int snapshot = 0;
     observer.row(make_row());
     molten_history_.emplace_back(0.0, molten_mass());
@@ -596,6 +603,7 @@ RunSummary Simulation::run(RunObserver& observer) {
         try {
           const std::size_t since = k % coupling_interval_ == 0 ? coupling_interval_ : k % coupling_interval_;
           fluid_->couple(dem_->particles(), since * dt_);
+          fluid_->particle_forces(dem_->particles());
           max_alpha_ = std::max(max_alpha_, fluid_->melt().max_alpha());
         } catch (const std::runtime_error& e) {
           throw RunFailure(std::string("fluid: ") + e.what() + fmt(" at t = %.6g s", dem_->time() - time0_));

@@ -229,7 +229,7 @@ TEST(FluidEnergy, SteadyConductionBetweenTwoWallsIsLinear) {
   EXPECT_LT(e.balance_error(), 1e-10);
 }
 
-// A whole run: 60 granules just below the melting temperature in hot gas, on hot walls, melt away
+// A whole run: 60 granules just below the melting temperature in hot gas, on hot walls, melt
 // (a small latent heat, so it happens in 3 s); the melt goes to the grid and out through an outlet
 // at the bottom; the books close: in the grid + out = melted, and the fluid's energy balances.
 TEST(FluidRun, MeltBooksCloseOverAWholeMeltingRun) {
@@ -255,9 +255,11 @@ TEST(FluidRun, MeltBooksCloseOverAWholeMeltingRun) {
               f["melted_in_kg"].get<double>() * 1e3, f["melt_mass_kg"].get<double>() * 1e3,
               f["melt_out_kg"].get<double>() * 1e3, f["melt_balance_relative_error"].get<double>(),
               f["alpha_melt_max"].get<double>());
-  EXPECT_NEAR(s["molten_mass_percent"].get<double>(), 100.0, 1e-6);
-  // all of the solid went to the melt field
-  EXPECT_NEAR(f["melted_in_kg"].get<double>() / s["solid_mass_initial_kg"].get<double>(), 1.0, 1e-9);
+  // most of it melts (granules held by the melt's drag touch the hot walls less), and what the
+  // particles' books melted went to the melt field
+  const double molten = s["molten_mass_percent"].get<double>() / 100 * s["solid_mass_initial_kg"].get<double>();
+  EXPECT_GT(molten, 0.5 * s["solid_mass_initial_kg"].get<double>());
+  EXPECT_NEAR(f["melted_in_kg"].get<double>() / molten, 1.0, 1e-9);
   EXPECT_LT(f["melt_balance_relative_error"].get<double>(), 1e-10);
   EXPECT_GT(f["melt_out_kg"].get<double>(), 0.0);
   EXPECT_LT(f["melt_out_kg"].get<double>(), f["melted_in_kg"].get<double>());
@@ -308,6 +310,72 @@ TEST(FluidRun, MeltBooksCloseOverAWholeMeltingRun) {
   }
   H5Fclose(h5);
   EXPECT_EQ(datasets, 8 * 7);  // 7 snapshots, particles (4) and fluid (4) each
+}
+
+// Gidaspow's drag against its formulas written out here, and its limits.
+TEST(Drag, GidaspowFollowsErgunAndWenYu) {
+  const auto drag = fluid::make_drag_model("gidaspow");
+  const double d = 3.5e-3, rho = 753, mu = 1000, vp = std::numbers::pi / 6 * d * d * d;
+  // Ergun at eps = 0.5, u = 0.01 m/s
+  const double ergun = 150 * 0.25 * mu / (0.5 * d * d) + 1.75 * 0.5 * rho * 0.01 / d;
+  EXPECT_NEAR(drag->beta({0.5, rho, mu, d, 0.01}) / ergun, 1.0, 1e-12);
+  // Stokes: 3 pi mu d eps^-2.65 as Re -> 0
+  EXPECT_NEAR(drag->coefficient({0.95, rho, mu, d, 1e-9}) / (3 * std::numbers::pi * mu * d * std::pow(0.95, -2.65)), 1.0, 1e-6);
+  // Wen-Yu at Re = 100 (air, fast): Cd = 24 / Re (1 + 0.15 Re^0.687)
+  const double rho_a = 1.2, mu_a = 1.8e-5, eps = 0.9, u = 100 * mu_a / (eps * rho_a * d);
+  const double cd = 24.0 / 100 * (1 + 0.15 * std::pow(100.0, 0.687));
+  EXPECT_NEAR(drag->beta({eps, rho_a, mu_a, d, u}) / (0.75 * cd * eps * (1 - eps) * rho_a * u / d * std::pow(eps, -2.65)), 1.0, 1e-12);
+  // Re above 1000: Cd = 0.44
+  const double u2 = 5000 * mu_a / (eps * rho_a * d);
+  EXPECT_NEAR(drag->coefficient({eps, rho_a, mu_a, d, u2}) / (vp * 0.75 * 0.44 * eps * rho_a * u2 / d * std::pow(eps, -2.65)), 1.0, 1e-12);
+  EXPECT_EQ(fluid::make_drag_model("none")->coefficient({0.5, rho, mu, d, 1}), 0.0);
+  try {
+    fluid::make_drag_model("stokes");
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_STREQ(e.what(), "Unknown drag model 'stokes'. Valid: gidaspow, none");
+  }
+}
+
+// A granule in melt at rest sinks at the Stokes velocity with Gidaspow's void fraction correction:
+// v = (rho_p - rho_l) g d^2 / (18 mu) eps^2.65, eps = 1 - V_p / V_cell (one particle at the centre
+// of an 8 mm cell, Wen-Yu branch, Re ~ 1e-8). The drag is integrated implicitly: its relaxation
+// time (0.6 us) is far below the time step.
+TEST(FluidRun, ASphereSinksInMeltAtTheStokesVelocity) {
+  const double d = 3.5e-3, rho_p = 900, rho_l = 753, mu = 1000, g = 9.81, h = 8e-3;
+  const double vp = std::numbers::pi / 6 * d * d * d, eps = 1 - vp / (h * h * h);
+  const double v_stokes = (rho_p - rho_l) * g * d * d / (18 * mu), expected = v_stokes * std::pow(eps, 2.65);
+  const auto scene = scene_file("stokes.json", R"({
+    "geometry": {"kind": "box", "size": ["24 mm", "24 mm", "48 mm"]},
+    "particles": {"list": [{"position": ["12 mm", "12 mm", "20 mm"]}], "diameter": "3.5 mm", "temperature": "20 degC"},
+    "physics": {"heat": false, "melting": {"enabled": false},
+                "fluid": {"mode": "static", "cell_size": "8 mm", "initial": [{"box": [[0, 0, 0], ["24 mm", "24 mm", "32 mm"]]}]}},
+    "numerics": {"end_time": "0.002 s", "coupling_interval": 10},
+    "output": {"interval": "0.001 s", "vtk": false}
+  })");
+  const fs::path out = fs::temp_directory_path() / "meltsim_stokes_run";
+  const auto r = meltsim::test::run("run " + scene.string() + " --out " + out.string() + " --quiet --threads 1");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const std::string csv = slurp(out / "particles_final.csv");
+  std::stringstream ss(csv.substr(csv.find('\n') + 1));
+  std::vector<double> v;
+  for (std::string x; std::getline(ss, x, ',');) v.push_back(std::stod(x));
+  const double vz = v[6];
+  std::printf("sinking in melt: vz = %.6g m/s, Stokes x eps^2.65 = %.6g m/s (Stokes %.6g, eps %.4f): %+.2e\n", vz, -expected,
+              -v_stokes, eps, -vz / expected - 1);
+  EXPECT_NEAR(-vz / expected, 1.0, 0.05);
+  // in air the same granule falls freely but for the air's buoyancy (0.09 %) and a little drag
+  const auto air = meltsim::test::run("run " + scene.string() + " --out " + out.string() +
+                                      " --quiet --threads 1 --set physics.fluid.initial=[]");
+  ASSERT_EQ(air.exit_code, 0) << air.output;
+  const std::string csv2 = slurp(out / "particles_final.csv");
+  std::stringstream s2(csv2.substr(csv2.find('\n') + 1));
+  v.clear();
+  for (std::string x; std::getline(s2, x, ',');) v.push_back(std::stod(x));
+  const double falling = -g * (1 - 0.8 / rho_p) * 0.002;
+  std::printf("falling in air: vz = %.6g m/s, g (1 - rho_air / rho_p) t = %.6g m/s\n", v[6], falling);
+  EXPECT_NEAR(v[6] / falling, 1.0, 5e-4);
+  EXPECT_GT(v[6], falling);  // the drag slows it
 }
 
 namespace {

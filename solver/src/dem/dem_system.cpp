@@ -151,20 +151,47 @@ void DemSystem::advance(bool integrate) {
       double *__restrict pwx = p_.pwx.data(), *__restrict pwy = p_.pwy.data(), *__restrict pwz = p_.pwz.data();
       const double *__restrict im = p_.inv_mass.data(), *__restrict ii = p_.inv_inertia.data(),
                                 *__restrict ms = p_.mass.data();
-      double work = 0;
+      double work = 0, drag = 0;
+      if (!fluid_forces_) {
 #pragma omp simd reduction(+ : work)
-      for (std::size_t i = lo; i < hi; ++i) {
-        const double ax = half * fx[i] * im[i], ay = half * fy[i] * im[i], az = half * fz[i] * im[i];
-        const double bx = half * tx[i] * ii[i], by = half * ty[i] * ii[i], bz = half * tz[i] * ii[i];
-        vx[i] += ax, vy[i] += ay, vz[i] += az, wx[i] += bx, wy[i] += by, wz[i] += bz;
-        pvx[i] = vx[i] + ax, pvy[i] = vy[i] + ay, pvz[i] = vz[i] + az;
-        pwx[i] = wx[i] + bx, pwy[i] = wy[i] + by, pwz[i] = wz[i] + bz;
-        const double dx = dt * vx[i], dy = dt * vy[i], dz = dt * vz[i];
-        x[i] += dx, y[i] += dy, z[i] += dz;
-        work += ms[i] * (g.x() * dx + g.y() * dy + g.z() * dz);
-        fx[i] = ms[i] * g.x(), fy[i] = ms[i] * g.y(), fz[i] = ms[i] * g.z();
-        tx[i] = 0, ty[i] = 0, tz[i] = 0;
+        for (std::size_t i = lo; i < hi; ++i) {
+          const double ax = half * fx[i] * im[i], ay = half * fy[i] * im[i], az = half * fz[i] * im[i];
+          const double bx = half * tx[i] * ii[i], by = half * ty[i] * ii[i], bz = half * tz[i] * ii[i];
+          vx[i] += ax, vy[i] += ay, vz[i] += az, wx[i] += bx, wy[i] += by, wz[i] += bz;
+          pvx[i] = vx[i] + ax, pvy[i] = vy[i] + ay, pvz[i] = vz[i] + az;
+          pwx[i] = wx[i] + bx, pwy[i] = wy[i] + by, pwz[i] = wz[i] + bz;
+          const double dx = dt * vx[i], dy = dt * vy[i], dz = dt * vz[i];
+          x[i] += dx, y[i] += dy, z[i] += dz;
+          work += ms[i] * (g.x() * dx + g.y() * dy + g.z() * dz);
+          fx[i] = ms[i] * g.x(), fy[i] = ms[i] * g.y(), fz[i] = ms[i] * g.z();
+          tx[i] = 0, ty[i] = 0, tz[i] = 0;
+        }
+      } else {
+        // The same with the fluid: the drag implicit in each half kick, v = (v + h a) / (1 + h r),
+        // which holds the terminal velocity a / r exactly however stiff the drag; the kinetic
+        // energy it takes is booked. Buoyancy joins the weight.
+        const double *__restrict rate = p_.drag_rate.data(), *__restrict ex = p_.fext_x.data(),
+                                 *__restrict ey = p_.fext_y.data(), *__restrict ez = p_.fext_z.data();
+#pragma omp simd reduction(+ : work, drag)
+        for (std::size_t i = lo; i < hi; ++i) {
+          const double ax = half * fx[i] * im[i], ay = half * fy[i] * im[i], az = half * fz[i] * im[i];
+          const double bx = half * tx[i] * ii[i], by = half * ty[i] * ii[i], bz = half * tz[i] * ii[i];
+          const double keep = 1.0 / (1.0 + half * rate[i]);
+          const double ux = vx[i] + ax, uy = vy[i] + ay, uz = vz[i] + az;  // without the drag
+          vx[i] = ux * keep, vy[i] = uy * keep, vz[i] = uz * keep;
+          drag += 0.5 * ms[i] * (keep * keep - 1) * (ux * ux + uy * uy + uz * uz);
+          wx[i] += bx, wy[i] += by, wz[i] += bz;
+          pvx[i] = (vx[i] + ax) * keep, pvy[i] = (vy[i] + ay) * keep, pvz[i] = (vz[i] + az) * keep;
+          pwx[i] = wx[i] + bx, pwy[i] = wy[i] + by, pwz[i] = wz[i] + bz;
+          const double dx = dt * vx[i], dy = dt * vy[i], dz = dt * vz[i];
+          x[i] += dx, y[i] += dy, z[i] += dz;
+          const double Fx = ms[i] * g.x() + ex[i], Fy = ms[i] * g.y() + ey[i], Fz = ms[i] * g.z() + ez[i];
+          work += Fx * dx + Fy * dy + Fz * dz;
+          fx[i] = Fx, fy[i] = Fy, fz[i] = Fz;
+          tx[i] = 0, ty[i] = 0, tz[i] = 0;
+        }
       }
+      ts.drag = drag;
       ts.work = work;
       ts.worst = rebuild ? 0.0 : list_.max_displacement2(p_, lo, hi);
     }
@@ -220,10 +247,24 @@ void DemSystem::advance(bool integrate) {
       const double *__restrict fx = p_.fx.data(), *__restrict fy = p_.fy.data(), *__restrict fz = p_.fz.data();
       const double *__restrict tx = p_.tx.data(), *__restrict ty = p_.ty.data(), *__restrict tz = p_.tz.data();
       const double *__restrict im = p_.inv_mass.data(), *__restrict ii = p_.inv_inertia.data();
+      if (!fluid_forces_) {
 #pragma omp simd
-      for (std::size_t i = lo; i < hi; ++i) {
-        vx[i] += half * fx[i] * im[i], vy[i] += half * fy[i] * im[i], vz[i] += half * fz[i] * im[i];
-        wx[i] += half * tx[i] * ii[i], wy[i] += half * ty[i] * ii[i], wz[i] += half * tz[i] * ii[i];
+        for (std::size_t i = lo; i < hi; ++i) {
+          vx[i] += half * fx[i] * im[i], vy[i] += half * fy[i] * im[i], vz[i] += half * fz[i] * im[i];
+          wx[i] += half * tx[i] * ii[i], wy[i] += half * ty[i] * ii[i], wz[i] += half * tz[i] * ii[i];
+        }
+      } else {
+        const double *__restrict rate = p_.drag_rate.data(), *__restrict ms = p_.mass.data();
+        double drag = 0;
+#pragma omp simd reduction(+ : drag)
+        for (std::size_t i = lo; i < hi; ++i) {
+          const double keep = 1.0 / (1.0 + half * rate[i]);
+          const double ux = vx[i] + half * fx[i] * im[i], uy = vy[i] + half * fy[i] * im[i], uz = vz[i] + half * fz[i] * im[i];
+          vx[i] = ux * keep, vy[i] = uy * keep, vz[i] = uz * keep;
+          drag += 0.5 * ms[i] * (keep * keep - 1) * (ux * ux + uy * uy + uz * uz);
+          wx[i] += half * tx[i] * ii[i], wy[i] += half * ty[i] * ii[i], wz[i] += half * tz[i] * ii[i];
+        }
+        ts.drag += drag;
       }
     }
   }
@@ -239,6 +280,7 @@ void DemSystem::advance(bool integrate) {
   }
   if (!integrate) return;
   dissipated_ += power.dissipated * dt;
+  for (const auto& ts : threads_) drag_work_ += ts.drag;
   heat_walls_ += power.wall_conduction * dt;
   friction_particles_ += power.friction_particles * dt;
   friction_walls_ += power.friction_walls * dt;

@@ -2,6 +2,8 @@
 #include <meltsim/solver/fluid/void_fraction.hpp>
 
 #include <algorithm>
+#include <cmath>
+#include <numbers>
 #include <stdexcept>
 
 namespace meltsim::solver::fluid {
@@ -20,7 +22,8 @@ std::array<Vec3, 8> corners(const geometry::Aabb& b) {
 FluidSystem::FluidSystem(FluidSettings settings, std::vector<FluidSolid> solids)
     : settings_(std::move(settings)), solids_(std::move(solids)),
       melt_(settings_.grid, settings_.properties.melt_density, settings_.gravity),
-      energy_(settings_.grid, settings_.properties, settings_.initial_temperature, settings_.reference_temperature) {
+      energy_(settings_.grid, settings_.properties, settings_.initial_temperature, settings_.reference_temperature),
+      drag_(make_drag_model(settings_.drag)) {
   const Grid& g = settings_.grid;
   open_.assign(g.cells(), 1.0f);
   eps_.assign(g.cells(), 1.0);
@@ -184,6 +187,22 @@ void FluidSystem::add_heat(const Vec3& where, double joules) {
                              std::to_string(where.x()) + ", " + std::to_string(where.y()) + ", " +
                              std::to_string(where.z()) + " m)");
   energy_.add_heat(c, joules);
+}
+
+void FluidSystem::particle_forces(dem::Particles& p) const {
+  const auto& fp = settings_.properties;
+  const Vec3 g = settings_.gravity;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const std::size_t c = cell_at(Vec3(p.x[i], p.y[i], p.z[i]));
+    const double a = melt_.alpha(c);
+    const double rho = a * fp.melt_density + (1 - a) * fp.gas_density;
+    const double mu = a * fp.melt_viscosity + (1 - a) * fp.gas_viscosity;
+    const double d = 2 * p.radius[i];
+    const double slip = std::sqrt(p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i]);
+    p.drag_rate[i] = drag_->coefficient({eps_[c], rho, mu, d, slip}) * p.inv_mass[i];
+    const double buoyancy = -rho * std::numbers::pi / 6 * d * d * d;
+    p.fext_x[i] = buoyancy * g.x(), p.fext_y[i] = buoyancy * g.y(), p.fext_z[i] = buoyancy * g.z();
+  }
 }
 
 double FluidSystem::temperature_at(const Vec3& where) const { return energy_.temperature(fluid_cell_near(where)); }

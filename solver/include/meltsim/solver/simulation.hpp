@@ -31,6 +31,7 @@ struct TimeseriesRow {
   double dissipated_J = 0;  // contact dissipation so far (mechanical energy book)
   double sensible_heat_J = 0;        // raised the particles' temperatures (melt counted up to Tm)
   double heat_friction_walls_J = 0;  // frictional heat into the walls (their share of wall contacts)
+  double drag_work_J = 0;            // work of the fluid's drag on the particles so far (<= 0 in fluid at rest)
   double energy_balance_relative_error = 0;  // as in summary.json, at this row
   static std::vector<std::string> columns();
   std::vector<double> values() const;

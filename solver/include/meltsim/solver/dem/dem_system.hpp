@@ -35,6 +35,8 @@ class DemSystem {
     settings_.heat.conduction = conduction && kernel_->heat();
     settings_.heat.friction = friction && kernel_->heat();
   }
+  // The fluid's forces on the particles (Particles::drag_rate, fext_*) on or off.
+  void set_fluid_forces(bool on) { fluid_forces_ = on; }
   // Removes the flagged particles (melted away: not lost); returns how many.
   std::size_t remove(const std::vector<std::uint8_t>& flags);
 
@@ -58,7 +60,8 @@ class DemSystem {
   const LostParticle& fastest_lost() const { return fastest_lost_; }
   double dissipated() const { return dissipated_; }     // J, contacts so far
   double kinetic_energy() const;                        // J, translation + rotation
-  double gravity_work() const { return gravity_work_; } // J, by gravity so far (energy book)
+  double gravity_work() const { return gravity_work_; } // J, by gravity (and buoyancy) so far (energy book)
+  double drag_work() const { return drag_work_; }       // J, by the fluid's drag so far (<= 0 in fluid at rest)
   // Heat books (J so far): conducted from walls into particles, frictional heat into particles and
   // into walls. Particle-particle conduction moves heat between particles and sums to zero.
   double heat_from_walls() const { return heat_walls_; }
@@ -73,7 +76,7 @@ class DemSystem {
   void balance(int threads);
 
   struct ThreadState {  // what one thread accumulates in a step; padded against false sharing
-    alignas(64) double worst = 0, work = 0;
+    alignas(64) double worst = 0, work = 0, drag = 0;
     ContactPower power;
     double busy = 0;  // s in the force loops since the last balance
     std::vector<WallContact> contacts;
@@ -93,9 +96,10 @@ class DemSystem {
   std::vector<double> balance_weight_;
   std::vector<std::uint8_t> flags_;
   bool walls_moving_ = true;
+  bool fluid_forces_ = false;
   double time_ = 0;
   std::size_t steps_ = 0, lost_ = 0;
-  double lost_mass_ = 0, dissipated_ = 0, gravity_work_ = 0;
+  double lost_mass_ = 0, dissipated_ = 0, gravity_work_ = 0, drag_work_ = 0;
   double heat_walls_ = 0, friction_particles_ = 0, friction_walls_ = 0;
   std::vector<double> wall_temperature_;
   LostParticle fastest_lost_;

@@ -31,6 +31,10 @@ struct Particles {
   // Heat: the surface temperature contacts see (K, set by the thermal model at each thermal update)
   // and the heat the contacts put in since then (J, the thermal model consumes it).
   std::vector<double> temperature, heat;
+  // The fluid's pull (set at each coupling, 0 without a fluid): the drag as a relaxation rate of the
+  // velocity towards the fluid's (at rest: towards 0), c / m in 1/s, integrated implicitly (melt
+  // makes it far faster than a time step), and other fluid forces (buoyancy), N.
+  std::vector<double> drag_rate, fext_x, fext_y, fext_z;
   std::vector<std::uint32_t> id;   // stable through re-sorting and removal
   double density = 0;              // kg/m^3, one material per scene
 

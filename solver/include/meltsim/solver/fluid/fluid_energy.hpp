@@ -18,6 +18,7 @@ struct FluidProperties {
   double gas_density = 0, gas_heat_capacity = 0, gas_conductivity = 0;      // SI
   double melt_density = 0, melt_heat_capacity = 0, melt_conductivity = 0;   // SI
   double melt_temperature = 0;  // K: melt arrives at it
+  double gas_viscosity = 0, melt_viscosity = 0;  // Pa s (drag)
 };
 
 struct FluidEnergyBooks {

@@ -5,6 +5,7 @@
 #include <meltsim/geometry/surface_query.hpp>
 #include <meltsim/solver/dem/motion.hpp>
 #include <meltsim/solver/dem/particles.hpp>
+#include <meltsim/solver/fluid/drag.hpp>
 #include <meltsim/solver/fluid/fluid_energy.hpp>
 #include <meltsim/solver/fluid/grid.hpp>
 #include <meltsim/solver/fluid/melt_field.hpp>
@@ -27,6 +28,7 @@ struct FluidSettings {
   };
   std::vector<Box> initial_melt;         // melt there at the start (alpha_melt of the open room)
   std::vector<geometry::Aabb> outlets;   // cells whose centre lies in one remove the melt reaching them
+  std::string drag = "gidaspow";         // physics.fluid.drag
 };
 
 // A wall part as the fluid sees it: its closed mesh (body frame), the motion that places it, and
@@ -54,6 +56,10 @@ class FluidSystem {
   // Heat (J) a particle at `where` gave to the fluid (convection), and the fluid temperature there.
   void add_heat(const geometry::Vec3& where, double joules);
   double temperature_at(const geometry::Vec3& where) const;
+  // The fluid's forces on the particles until the next coupling (fluid at rest): the drag rate
+  // c / m of each particle from its cell's mixture and void fraction, and buoyancy (the hydrostatic
+  // pressure gradient of the cell's mixture, -rho_f V_p g).
+  void particle_forces(dem::Particles& p) const;
 
   const Grid& grid() const { return settings_.grid; }
   const std::vector<float>& open_fraction() const { return open_; }
@@ -82,6 +88,7 @@ class FluidSystem {
   std::vector<double> room_;             // scratch: open x eps x cell volume
   MeltField melt_;
   FluidEnergy energy_;
+  std::unique_ptr<DragModel> drag_;
   // Per moving solid, where a few of its body points were when the open fraction was last computed.
   std::vector<std::array<geometry::Vec3, 8>> placed_;
   // Where a moved part can have changed cells: a box (old and new bounds), or for a rotating part
