@@ -600,6 +600,7 @@ RunSummary Simulation::run(RunObserver& observer) {
         if (gone) dem_->remove(molten_);
       }
       if (fluid_ && (k % coupling_interval_ == 0 || k == steps_total)) {
+        const double fluid_from = elapsed();
         try {
           const std::size_t since = k % coupling_interval_ == 0 ? coupling_interval_ : k % coupling_interval_;
           fluid_->couple(dem_->particles(), since * dt_);
@@ -608,6 +609,7 @@ RunSummary Simulation::run(RunObserver& observer) {
         } catch (const std::runtime_error& e) {
           throw RunFailure(std::string("fluid: ") + e.what() + fmt(" at t = %.6g s", dem_->time() - time0_));
         }
+        fluid_seconds_ += elapsed() - fluid_from;
       }
       const double t = dem_->time() - time0_;
       if (k % report_every == 0) {
@@ -665,6 +667,8 @@ RunSummary Simulation::run(RunObserver& observer) {
       t_mean += w * e.temperature(c), v += w;
     }
     sum.fluid["temperature_mean_K"] = v > 0 ? t_mean / v : 0.0;
+    sum.fluid["wall_time_s"] = fluid_seconds_;  // the couplings: open fraction, void fraction, melt, heat, drag
+    sum.fluid["wall_time_share"] = sum.wall_time_s > 0 ? fluid_seconds_ / sum.wall_time_s : 0.0;
     sum.fluid["energy"] = {{"stored_J", e.stored()}, {"from_walls_J", e.books().walls},
                            {"from_particles_J", e.books().particles}, {"melt_in_J", e.books().melt_in},
                            {"melt_out_J", e.books().melt_out}, {"displaced_J", e.books().displaced},

@@ -112,7 +112,8 @@ class Simulation {
   std::vector<geometry::SurfaceQuery> solids_;    // the wall parts' inside tests, for the fluid's open cells
   std::unique_ptr<fluid::FluidSystem> fluid_;     // null when physics.fluid is off
   int coupling_interval_ = 1;
-  double max_alpha_ = 0;                          // the largest alpha_melt after any coupling
+  double max_alpha_ = 0;
+  double fluid_seconds_ = 0;                      // wall time in the couplings                          // the largest alpha_melt after any coupling
   std::vector<double> melted_, convective_;       // per particle in the last thermal update: kg melted, J from the gas
   std::vector<double> gas_temperature_;           // K, the fluid around each particle
   bool conduction_ = false, friction_heating_ = false;
