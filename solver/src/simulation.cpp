@@ -586,12 +586,13 @@ RunSummary Simulation::run(RunObserver& observer) {
         }
         const std::size_t gone = thermal_->update(dem_->particles(), since, molten_, exchange);
         if (fluid_) {  // the melt goes to the cell holding the particle (Eq. 15's source), the gas gives the heat
-          const auto& q = dem_->particles();
+          auto& q = dem_->particles();
           try {
             for (std::size_t i = 0; i < q.size(); ++i) {
               const Vec3 x(q.x[i], q.y[i], q.z[i]);
               if (melted_[i] > 0) fluid_->add_melt(x, melted_[i]);
               if (convective_[i] != 0) fluid_->add_heat(x, -convective_[i]);
+              if (molten_[i]) fluid_->collect_drag_heat(dem_->particles(), i);
             }
           } catch (const std::runtime_error& e) {
             throw RunFailure(std::string("fluid: ") + e.what() + fmt(" at t = %.6g s", dem_->time() - time0_));
@@ -672,6 +673,7 @@ RunSummary Simulation::run(RunObserver& observer) {
     sum.fluid["energy"] = {{"stored_J", e.stored()}, {"from_walls_J", e.books().walls},
                            {"from_particles_J", e.books().particles}, {"melt_in_J", e.books().melt_in},
                            {"melt_out_J", e.books().melt_out}, {"displaced_J", e.books().displaced},
+                           {"drag_heat_J", e.books().drag},
                            {"balance_relative_error", e.balance_error()}};
   }
   if (dem_->lost()) {

@@ -283,6 +283,10 @@ TEST(FluidRun, MeltBooksCloseOverAWholeMeltingRun) {
   for (std::string x; std::getline(ss, x, ',');) v.push_back(std::stod(x));
   EXPECT_NEAR(v[16], f["melt_out_kg"].get<double>(), 1e-12);
   EXPECT_NEAR(v[15] * 753, f["melt_mass_kg"].get<double>(), 1e-9);
+  // the kinetic energy the drag took (timeseries drag_work_J) is the fluid's drag heat
+  std::printf("drag: work on the granules %.4g J, heat in the fluid %.4g J\n", v[21], f["energy"]["drag_heat_J"].get<double>());
+  EXPECT_LT(v[21], 0.0);
+  EXPECT_NEAR(f["energy"]["drag_heat_J"].get<double>() / -v[21], 1.0, 1e-9);
 
   // run.h5 + run.xmf: every dataset the XDMF file names exists in run.h5 with the dimensions it states
   ASSERT_TRUE(fs::exists(out / "run.h5"));

@@ -172,6 +172,7 @@ void DemSystem::advance(bool integrate) {
         // energy it takes is booked. Buoyancy joins the weight.
         const double *__restrict rate = p_.drag_rate.data(), *__restrict ex = p_.fext_x.data(),
                                  *__restrict ey = p_.fext_y.data(), *__restrict ez = p_.fext_z.data();
+        double* __restrict loss = p_.drag_loss.data();
 #pragma omp simd reduction(+ : work, drag)
         for (std::size_t i = lo; i < hi; ++i) {
           const double ax = half * fx[i] * im[i], ay = half * fy[i] * im[i], az = half * fz[i] * im[i];
@@ -179,7 +180,8 @@ void DemSystem::advance(bool integrate) {
           const double keep = 1.0 / (1.0 + half * rate[i]);
           const double ux = vx[i] + ax, uy = vy[i] + ay, uz = vz[i] + az;  // without the drag
           vx[i] = ux * keep, vy[i] = uy * keep, vz[i] = uz * keep;
-          drag += 0.5 * ms[i] * (keep * keep - 1) * (ux * ux + uy * uy + uz * uz);
+          const double taken = 0.5 * ms[i] * (1 - keep * keep) * (ux * ux + uy * uy + uz * uz);
+          drag -= taken, loss[i] += taken;
           wx[i] += bx, wy[i] += by, wz[i] += bz;
           pvx[i] = (vx[i] + ax) * keep, pvy[i] = (vy[i] + ay) * keep, pvz[i] = (vz[i] + az) * keep;
           pwx[i] = wx[i] + bx, pwy[i] = wy[i] + by, pwz[i] = wz[i] + bz;
@@ -255,13 +257,15 @@ void DemSystem::advance(bool integrate) {
         }
       } else {
         const double *__restrict rate = p_.drag_rate.data(), *__restrict ms = p_.mass.data();
+        double* __restrict loss = p_.drag_loss.data();
         double drag = 0;
 #pragma omp simd reduction(+ : drag)
         for (std::size_t i = lo; i < hi; ++i) {
           const double keep = 1.0 / (1.0 + half * rate[i]);
           const double ux = vx[i] + half * fx[i] * im[i], uy = vy[i] + half * fy[i] * im[i], uz = vz[i] + half * fz[i] * im[i];
           vx[i] = ux * keep, vy[i] = uy * keep, vz[i] = uz * keep;
-          drag += 0.5 * ms[i] * (keep * keep - 1) * (ux * ux + uy * uy + uz * uz);
+          const double taken = 0.5 * ms[i] * (1 - keep * keep) * (ux * ux + uy * uy + uz * uz);
+          drag -= taken, loss[i] += taken;
           wx[i] += half * tx[i] * ii[i], wy[i] += half * ty[i] * ii[i], wz[i] += half * tz[i] * ii[i];
         }
         ts.drag += drag;

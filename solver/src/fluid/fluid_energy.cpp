@@ -22,9 +22,9 @@ double FluidEnergy::stored() const {
 
 double FluidEnergy::balance_error() const {
   const auto& b = books_;
-  const double in = initial_ + b.walls + b.particles + b.melt_in - b.melt_out + b.displaced;
-  const double scale = std::abs(initial_) + std::abs(b.walls) + std::abs(b.particles) + std::abs(b.melt_in) +
-                       std::abs(b.melt_out) + std::abs(b.displaced);
+  const double in = initial_ + b.walls + b.particles + b.drag + b.melt_in - b.melt_out + b.displaced;
+  const double scale = std::abs(initial_) + std::abs(b.walls) + std::abs(b.particles) + std::abs(b.drag) +
+                       std::abs(b.melt_in) + std::abs(b.melt_out) + std::abs(b.displaced);
   return std::abs(stored() - in) / std::max(scale, 1e-300);
 }
 
@@ -71,6 +71,13 @@ void FluidEnergy::add_heat(std::size_t c, double joules) {
   const double C = capacity(c);
   if (!(C > 0)) return;  // a cell without fluid: the caller puts particles' heat only where there is some
   books_.particles += joules;
+  T_[c] += joules / C;
+}
+
+void FluidEnergy::add_drag_heat(std::size_t c, double joules) {
+  const double C = capacity(c);
+  if (!(C > 0)) return;
+  books_.drag += joules;
   T_[c] += joules / C;
 }
 

@@ -189,10 +189,11 @@ void FluidSystem::add_heat(const Vec3& where, double joules) {
   energy_.add_heat(c, joules);
 }
 
-void FluidSystem::particle_forces(dem::Particles& p) const {
+void FluidSystem::particle_forces(dem::Particles& p) {
   const auto& fp = settings_.properties;
   const Vec3 g = settings_.gravity;
   for (std::size_t i = 0; i < p.size(); ++i) {
+    collect_drag_heat(p, i);
     const std::size_t c = cell_at(Vec3(p.x[i], p.y[i], p.z[i]));
     const double a = melt_.alpha(c);
     const double rho = a * fp.melt_density + (1 - a) * fp.gas_density;
@@ -203,6 +204,12 @@ void FluidSystem::particle_forces(dem::Particles& p) const {
     const double buoyancy = -rho * std::numbers::pi / 6 * d * d * d;
     p.fext_x[i] = buoyancy * g.x(), p.fext_y[i] = buoyancy * g.y(), p.fext_z[i] = buoyancy * g.z();
   }
+}
+
+void FluidSystem::collect_drag_heat(dem::Particles& p, std::size_t i) {
+  // the kinetic energy the drag took since the last collection heats the fluid around the particle
+  if (p.drag_loss[i] > 0) energy_.add_drag_heat(fluid_cell_near(Vec3(p.x[i], p.y[i], p.z[i])), p.drag_loss[i]);
+  p.drag_loss[i] = 0;
 }
 
 double FluidSystem::temperature_at(const Vec3& where) const { return energy_.temperature(fluid_cell_near(where)); }

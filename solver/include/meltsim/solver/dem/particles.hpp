@@ -35,6 +35,7 @@ struct Particles {
   // velocity towards the fluid's (at rest: towards 0), c / m in 1/s, integrated implicitly (melt
   // makes it far faster than a time step), and other fluid forces (buoyancy), N.
   std::vector<double> drag_rate, fext_x, fext_y, fext_z;
+  std::vector<double> drag_loss;  // J of kinetic energy the drag took since the fluid last collected it (its heat)
   std::vector<std::uint32_t> id;   // stable through re-sorting and removal
   double density = 0;              // kg/m^3, one material per scene
 

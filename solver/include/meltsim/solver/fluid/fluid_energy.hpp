@@ -3,7 +3,7 @@
 // explicit conduction between cells and to the walls they touch, heat exchanged with the particles
 // (convection, computed on the particles' side), melt that arrives at the melting temperature and
 // carries its heat when it spills or leaves. The books (J, relative to T_ref): stored = initial +
-// walls + particles + melt in - melt out + displaced (the gas a cell gains or loses when particles
+// walls + particles + drag + melt in - melt out + displaced (the gas a cell gains or loses when particles
 // or melt take its room, at the cell's temperature: air at rest is pushed aside, not heated).
 #include <meltsim/solver/fluid/grid.hpp>
 
@@ -27,6 +27,7 @@ struct FluidEnergyBooks {
   double melt_in = 0;     // sensible heat of the melt that formed (c (Tm - T_ref) per kg)
   double melt_out = 0;    // carried out through outlets
   double displaced = 0;   // gas that came or went with the room (see above)
+  double drag = 0;        // the particles' kinetic energy the drag took (viscous heating)
 };
 
 class FluidEnergy {
@@ -40,6 +41,7 @@ class FluidEnergy {
   void move_melt(std::size_t from, std::size_t to, double volume);     // spilled, at T_from
   void remove_melt(std::size_t cell, double volume);                   // out through an outlet
   void add_heat(std::size_t cell, double joules);                      // from a particle (none in a closed cell)
+  void add_drag_heat(std::size_t cell, double joules);                 // viscous heating by a particle's drag
   bool holds_fluid(std::size_t cell) const { return capacity(cell) > 0; }
   // Conduction over dt between open cells and from walls: `wall_of[c]` the wall of a closed cell
   // (-1: none), `wall_temperature[w]` (NaN: adiabatic), `boundary_wall[face]` the wall beyond each

@@ -58,8 +58,11 @@ class FluidSystem {
   double temperature_at(const geometry::Vec3& where) const;
   // The fluid's forces on the particles until the next coupling (fluid at rest): the drag rate
   // c / m of each particle from its cell's mixture and void fraction, and buoyancy (the hydrostatic
-  // pressure gradient of the cell's mixture, -rho_f V_p g).
-  void particle_forces(dem::Particles& p) const;
+  // pressure gradient of the cell's mixture, -rho_f V_p g). Collects the heat of the drag since the
+  // last call (Particles::drag_loss) into the fluid.
+  void particle_forces(dem::Particles& p);
+  // The drag heat of particle i now (before it melts away).
+  void collect_drag_heat(dem::Particles& p, std::size_t i);
 
   const Grid& grid() const { return settings_.grid; }
   const std::vector<float>& open_fraction() const { return open_; }
