@@ -17,6 +17,11 @@ add_library(meltsim_solver
   src/heat/convection.cpp
   src/heat/thermal_system.cpp
   src/fluid/grid.cpp
+  src/fluid/void_fraction.cpp
+  src/fluid/melt_field.cpp
+  src/fluid/fluid_energy.cpp
+  src/fluid/drag.cpp
+  src/fluid/fluid_system.cpp
   src/fluid/flow_topology.cpp
   src/fluid/stencil_solver.cpp
   src/fluid/vof_transport.cpp

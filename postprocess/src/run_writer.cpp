@@ -17,6 +17,7 @@ std::string number(double v) {
 RunWriter::RunWriter(const std::filesystem::path& out_dir, const solver::Scene& scene) : dir_(out_dir) {
   vtk_ = scene.resolved["output"]["vtk"];
   if (vtk_) std::filesystem::create_directories(dir_ / "vtk");
+  if (vtk_) h5_ = std::make_unique<RunH5>(dir_);
   write_text_atomically(dir_ / "scene.resolved.json", scene.resolved.dump(2) + "\n");
   const auto cols = solver::TimeseriesRow::columns();
   for (std::size_t c = 0; c < cols.size(); ++c) csv_ += (c ? "," : "") + cols[c];
@@ -30,21 +31,33 @@ void RunWriter::row(const solver::TimeseriesRow& row) {
   write_text_atomically(dir_ / "timeseries.csv", csv_);
 }
 
+void RunWriter::write_collection(const std::string& name, const std::vector<std::pair<double, std::string>>& files) {
+  std::ostringstream pvd;
+  pvd << "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\">\n  <Collection>\n";
+  for (const auto& [t, f] : files)
+    pvd << "    <DataSet timestep=\"" << number(t) << "\" part=\"0\" file=\"" << f << "\"/>\n";
+  pvd << "  </Collection>\n</VTKFile>\n";
+  write_text_atomically(dir_ / "vtk" / name, pvd.str());
+}
+
 void RunWriter::snapshot(const solver::Snapshot& s) {
   if (!vtk_) return;
   char name[64];
   std::snprintf(name, sizeof name, "particles_%05d.vtp", s.index);
   write_particles_vtp(dir_ / "vtk" / name, s);
   snapshots_.emplace_back(s.time_s, name);
-  std::ostringstream pvd;
-  pvd << "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\">\n  <Collection>\n";
-  for (const auto& [t, f] : snapshots_)
-    pvd << "    <DataSet timestep=\"" << number(t) << "\" part=\"0\" file=\"" << f << "\"/>\n";
-  pvd << "  </Collection>\n</VTKFile>\n";
-  write_text_atomically(dir_ / "vtk" / "particles.pvd", pvd.str());
+  write_collection("particles.pvd", snapshots_);
+  h5_->snapshot(s);
+  if (s.fluid) {
+    std::snprintf(name, sizeof name, "fluid_%05d.vti", s.index);
+    write_fluid_vti(dir_ / "vtk" / name, *s.fluid);
+    fluid_snapshots_.emplace_back(s.time_s, name);
+    write_collection("fluid.pvd", fluid_snapshots_);
+  }
 }
 
 void RunWriter::finish(const solver::RunSummary& summary, const solver::Snapshot& s, const nlohmann::json& extra) {
+  if (h5_) h5_->finish();
   std::string csv = "id,x,y,z,vx,vy,vz,diameter,mass,temperature_mean_K,temperature_surface_K,temperature_center_K,shells\n";
   const auto& p = *s.particles;
   for (std::size_t i = 0; i < p.size(); ++i) {

@@ -25,6 +25,10 @@ meltsim_add_test(NAME verification_shell_model LABEL verification
 meltsim_add_test(NAME verification_heat_contacts LABEL verification
   SOURCES test_heat_contacts.cpp
   LIBS meltsim::solver)
+meltsim_add_test(NAME verification_fluid_coupling LABEL verification
+  SOURCES test_fluid_coupling.cpp
+  LIBS meltsim::solver nlohmann_json::nlohmann_json ${HDF5_C_LIBRARIES})
+target_include_directories(verification_fluid_coupling PRIVATE ${HDF5_C_INCLUDE_DIRS})
 meltsim_add_test(NAME verification_fluid_flow LABEL verification
   SOURCES test_fluid_flow.cpp
   LIBS meltsim::solver)

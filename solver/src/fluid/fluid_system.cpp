@@ -1,0 +1,227 @@
+#include <meltsim/solver/fluid/fluid_system.hpp>
+#include <meltsim/solver/fluid/void_fraction.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <stdexcept>
+
+namespace meltsim::solver::fluid {
+
+using geometry::Vec3;
+
+namespace {
+std::array<Vec3, 8> corners(const geometry::Aabb& b) {
+  std::array<Vec3, 8> c;
+  for (int k = 0; k < 8; ++k)
+    c[k] = Vec3(k & 1 ? b.hi.x() : b.lo.x(), k & 2 ? b.hi.y() : b.lo.y(), k & 4 ? b.hi.z() : b.lo.z());
+  return c;
+}
+}  // namespace
+
+FluidSystem::FluidSystem(FluidSettings settings, std::vector<FluidSolid> solids)
+    : settings_(std::move(settings)), solids_(std::move(solids)),
+      melt_(settings_.grid, settings_.properties.melt_density, settings_.gravity),
+      energy_(settings_.grid, settings_.properties, settings_.initial_temperature, settings_.reference_temperature),
+      drag_(make_drag_model(settings_.drag)) {
+  const Grid& g = settings_.grid;
+  open_.assign(g.cells(), 1.0f);
+  eps_.assign(g.cells(), 1.0);
+  outlet_.assign(g.cells(), 0);
+  wall_of_.assign(g.cells(), -1);
+  placed_.resize(solids_.size());
+  for (const auto& s : solids_) wall_temperature_.push_back(s.temperature);
+  // A plane at (or inside) a face of the grid is the wall beyond that face.
+  for (std::size_t w = 0; w < solids_.size(); ++w) {
+    const auto& s = solids_[w];
+    if (s.axis < 0) continue;
+    const int n[3] = {g.nx, g.ny, g.nz};
+    const double lo = g.origin[s.axis], hi = lo + n[s.axis] * g.h, tol = 1e-9 * g.h;
+    if (s.sign > 0 && s.position >= lo - tol) boundary_wall_[2 * s.axis] = int(w);
+    if (s.sign < 0 && s.position <= hi + tol) boundary_wall_[2 * s.axis + 1] = int(w);
+  }
+  update_open_fraction(true);
+  for (int k = 0; k < g.nz; ++k)
+    for (int j = 0; j < g.ny; ++j)
+      for (int i = 0; i < g.nx; ++i) {
+        const Vec3 c = g.center(i, j, k);
+        const auto in = [&](const geometry::Aabb& b) { return (c.array() >= b.lo.array()).all() && (c.array() <= b.hi.array()).all(); };
+        for (const auto& o : settings_.outlets) outlet_[g.index(i, j, k)] |= in(o);
+        for (const auto& m : settings_.initial_melt)
+          if (in(m.box)) melt_.set_initial(g.index(i, j, k), m.alpha * open_[g.index(i, j, k)] * g.cell_volume());
+      }
+}
+
+int FluidSystem::solid_at(const Vec3& x) const {
+  for (std::size_t w = 0; w < solids_.size(); ++w) {
+    const auto& s = solids_[w];
+    if (s.axis >= 0) {
+      if (s.sign * (x[s.axis] - s.position) < 0) return int(w);
+      continue;
+    }
+    const Vec3 b = s.motion ? s.motion->to_body(x) : x;
+    if ((b.array() < s.body_box.lo.array()).any() || (b.array() > s.body_box.hi.array()).any()) continue;
+    if (s.query->inside(b)) return int(w);
+  }
+  return -1;
+}
+
+bool FluidSystem::Region::covers(const Vec3& lo, double h) const {
+  if (!cylinder) return (lo.array() <= box.hi.array()).all() && ((lo.array() + h) >= box.lo.array()).all();
+  const Vec3 d = lo + Vec3::Constant(0.5 * h) - origin;
+  const double t = d.dot(axis), half = 0.8660254037844386 * h;  // the cell's half diagonal
+  return t >= t0 - half && t <= t1 + half && (d - t * axis).norm() <= radius + half;
+}
+
+void FluidSystem::update_open_fraction(bool all) {
+  const Grid& g = settings_.grid;
+  // The cells to recompute: all, or those a moved part covers now or covered before.
+  std::vector<Region>& regions = regions_;
+  regions.clear();
+  placed_angle_.resize(solids_.size(), 0.0);
+  for (std::size_t s = 0; s < solids_.size(); ++s) {
+    const auto& solid = solids_[s];
+    if (solid.axis >= 0) continue;  // planes do not move
+    if (!all && (!solid.motion || !solid.motion->moving())) continue;
+    const auto body = corners(solid.body_box);
+    std::array<Vec3, 8> now = body;
+    for (auto& c : now) c = solid.motion ? solid.motion->to_world(c) : c;
+    Region region;
+    if (solid.motion && solid.motion->kind() == dem::RigidMotion::Kind::rotate) {
+      // a rotating part stays inside the cylinder its body bounds sweep: only the rim moves by R dphi
+      region.cylinder = true;
+      region.origin = solid.motion->origin(), region.axis = solid.motion->axis().normalized();
+      region.t0 = 1e300, region.t1 = -1e300;
+      for (const auto& c : body) {
+        const Vec3 d = c - region.origin;
+        const double t = d.dot(region.axis);
+        region.t0 = std::min(region.t0, t), region.t1 = std::max(region.t1, t);
+        region.radius = std::max(region.radius, (d - t * region.axis).norm());
+      }
+      const double moved = std::abs(solid.motion->angle() - placed_angle_[s]) * region.radius;
+      if (!all && moved < 0.25 * g.h) continue;  // a quarter cell: the open fraction barely changes
+      placed_angle_[s] = solid.motion->angle();
+    } else {
+      double moved = 0;
+      for (int k = 0; k < 8; ++k) moved = std::max(moved, (now[k] - placed_[s][k]).norm());
+      if (!all && moved < 0.25 * g.h) continue;
+      for (int k = 0; k < 8; ++k) region.box.expand(now[k]);
+      if (!all)
+        for (int k = 0; k < 8; ++k) region.box.expand(placed_[s][k]);
+    }
+    placed_[s] = now;
+    regions.push_back(region);
+  }
+  if (!all && regions.empty()) return;
+  ++mask_updates_;
+  const int n = std::max(1, settings_.subsamples);
+  const double step = g.h / n;
+#pragma omp parallel for schedule(dynamic, 4)
+  for (int k = 0; k < g.nz; ++k)
+    for (int j = 0; j < g.ny; ++j)
+      for (int i = 0; i < g.nx; ++i) {
+        const Vec3 lo = g.origin + g.h * Vec3(i, j, k);
+        if (!all) {
+          bool touched = false;
+          for (const auto& r : regions) touched = touched || r.covers(lo, g.h);
+          if (!touched) continue;
+        }
+        int open = 0, first = -1;
+        for (int c = 0; c < n; ++c)
+          for (int b = 0; b < n; ++b)
+            for (int a = 0; a < n; ++a) {
+              const int w = solid_at(lo + step * Vec3(a + 0.5, b + 0.5, c + 0.5));
+              open += w < 0;
+              if (first < 0) first = w;
+            }
+        open_[g.index(i, j, k)] = float(open) / float(n * n * n);
+        wall_of_[g.index(i, j, k)] = first;
+      }
+}
+
+void FluidSystem::couple(const dem::Particles& p, double dt) {
+  const Grid& g = settings_.grid;
+  update_open_fraction(false);
+  DividedVoidFraction::solid_volume(p, g, solid_volume_);
+  DividedVoidFraction::void_fraction(solid_volume_, open_, g, eps_);
+  room_.resize(g.cells());
+  for (std::size_t c = 0; c < room_.size(); ++c) room_[c] = open_[c] * eps_[c] * g.cell_volume();
+  energy_.set_contents(room_, melt_.volume());
+  melt_.settle(open_, eps_, outlet_);
+  for (const auto& t : melt_.transfers())  // the spilled melt carries its heat
+    if (t.to == MeltField::kOut) energy_.remove_melt(t.from, t.volume);
+    else energy_.move_melt(t.from, t.to, t.volume);
+  if (dt > 0) energy_.conduct(dt, wall_of_, wall_temperature_, boundary_wall_);
+}
+
+std::size_t FluidSystem::cell_at(const Vec3& x) const {
+  const Grid& g = settings_.grid;
+  const auto cell = [&](double v, double lo, int n) { return std::clamp(int(std::floor((v - lo) / g.h)), 0, n - 1); };
+  return g.index(cell(x.x(), g.origin.x(), g.nx), cell(x.y(), g.origin.y(), g.ny), cell(x.z(), g.origin.z(), g.nz));
+}
+
+std::size_t FluidSystem::fluid_cell_near(const Vec3& x) const {
+  const std::size_t c = cell_at(x);
+  if (energy_.holds_fluid(c)) return c;
+  const Grid& g = settings_.grid;
+  for (int r = 1; r <= 2; ++r)  // a particle's centre in a closed cell: a neighbour with fluid
+    for (int dz = -r; dz <= r; ++dz)
+      for (int dy = -r; dy <= r; ++dy)
+        for (int dx = -r; dx <= r; ++dx) {
+          const std::size_t n = cell_at(x + g.h * Vec3(dx, dy, dz));
+          if (energy_.holds_fluid(n)) return n;
+        }
+  return c;
+}
+
+void FluidSystem::add_melt(const Vec3& where, double kg) {
+  const std::size_t c = cell_at(where);
+  melt_.add(c, kg);
+  energy_.add_melt(c, kg / settings_.properties.melt_density);
+}
+
+void FluidSystem::add_heat(const Vec3& where, double joules) {
+  const std::size_t c = fluid_cell_near(where);
+  if (!energy_.holds_fluid(c))
+    throw std::runtime_error("a particle exchanges heat with the gas far from any open fluid cell (at " +
+                             std::to_string(where.x()) + ", " + std::to_string(where.y()) + ", " +
+                             std::to_string(where.z()) + " m)");
+  energy_.add_heat(c, joules);
+}
+
+void FluidSystem::particle_forces(dem::Particles& p) {
+  const auto& fp = settings_.properties;
+  const Vec3 g = settings_.gravity;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    collect_drag_heat(p, i);
+    const std::size_t c = cell_at(Vec3(p.x[i], p.y[i], p.z[i]));
+    const double a = melt_.alpha(c);
+    const double rho = a * fp.melt_density + (1 - a) * fp.gas_density;
+    const double mu = a * fp.melt_viscosity + (1 - a) * fp.gas_viscosity;
+    const double d = 2 * p.radius[i];
+    const double slip = std::sqrt(p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i]);
+    p.drag_rate[i] = drag_->coefficient({eps_[c], rho, mu, d, slip}) * p.inv_mass[i];
+    const double buoyancy = -rho * std::numbers::pi / 6 * d * d * d;
+    p.fext_x[i] = buoyancy * g.x(), p.fext_y[i] = buoyancy * g.y(), p.fext_z[i] = buoyancy * g.z();
+  }
+}
+
+void FluidSystem::collect_drag_heat(dem::Particles& p, std::size_t i) {
+  // the kinetic energy the drag took since the last collection heats the fluid around the particle
+  if (p.drag_loss[i] > 0) energy_.add_drag_heat(fluid_cell_near(Vec3(p.x[i], p.y[i], p.z[i])), p.drag_loss[i]);
+  p.drag_loss[i] = 0;
+}
+
+double FluidSystem::temperature_at(const Vec3& where) const { return energy_.temperature(fluid_cell_near(where)); }
+
+std::size_t FluidSystem::open_cells() const {
+  return std::size_t(std::count_if(open_.begin(), open_.end(), [](float f) { return f >= 0.5f; }));
+}
+
+double FluidSystem::open_volume() const {
+  double v = 0;
+  for (float f : open_) v += f;
+  return v * settings_.grid.cell_volume();
+}
+
+}  // namespace meltsim::solver::fluid

@@ -1,0 +1,427 @@
+// The fluid grid's coupling to the particles and the melt (physics.fluid, mode static): the divided
+// void fraction against the analytic volume of a sphere cut by a cell face, the melt pool and its
+// books, a whole melting run through the program, and bad fluid input.
+#include "../support/run_command.hpp"
+
+#include <meltsim/geometry/surface_query.hpp>
+#include <meltsim/solver/fluid/fluid_system.hpp>
+#include <meltsim/solver/fluid/melt_field.hpp>
+#include <meltsim/solver/fluid/void_fraction.hpp>
+
+#include <hdf5.h>
+#include <nlohmann/json.hpp>
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <numbers>
+#include <random>
+#include <sstream>
+
+using namespace meltsim::solver;
+using meltsim::geometry::Vec3;
+namespace fs = std::filesystem;
+
+namespace {
+fluid::Grid grid(int nx, int ny, int nz, double h) {
+  fluid::Grid g;
+  g.h = h, g.nx = nx, g.ny = ny, g.nz = nz;
+  return g;
+}
+double sphere_volume(double r) { return 4.0 / 3.0 * std::numbers::pi * r * r * r; }
+
+std::string slurp(const fs::path& f) {
+  std::ifstream in(f);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+fs::path scene_file(const std::string& name, const std::string& text) {
+  const fs::path dir = fs::temp_directory_path() / "meltsim_fluid_test";
+  fs::create_directories(dir);
+  std::ofstream(dir / name) << text;
+  return dir / name;
+}
+}  // namespace
+
+// Every sub-point lands in some cell (outside the grid: the nearest), so the grid holds exactly the
+// particles' volume.
+TEST(DividedVoidFraction, TheGridHoldsExactlyTheParticlesVolume) {
+  const auto g = grid(6, 5, 4, 4e-3);
+  dem::Particles p;
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> pos(-2e-3, 26e-3), rad(0.5e-3, 2e-3);
+  double total = 0;
+  for (int k = 0; k < 300; ++k) {
+    const double r = rad(rng);
+    p.add(pos(rng), pos(rng) * 0.8, pos(rng) * 0.66, r);
+    total += sphere_volume(r);
+  }
+  std::vector<double> solid;
+  fluid::DividedVoidFraction::solid_volume(p, g, solid);
+  double sum = 0;
+  for (double v : solid) sum += v;
+  EXPECT_NEAR(sum / total, 1.0, 1e-12);
+}
+
+// A sphere across a cell face: the share in the far cell against the analytic cap volume
+// pi c^2 (3 r - c) / 3 (c = r - s, s the centre's distance from the face), over s in [-r, r].
+// The centre model is off by up to 0.5 of the sphere here; the divided model must do far better.
+TEST(DividedVoidFraction, ASphereAcrossACellFaceIsSharedAsTheSphericalCap) {
+  const double h = 4e-3, r = 1.75e-3;
+  const auto g = grid(2, 1, 1, h);
+  double worst = 0, worst_centre = 0, sum_err = 0;
+  int n = 0;
+  for (double s = -r; s <= r + 1e-12; s += r / 50, ++n) {
+    dem::Particles p;
+    p.add(h - s, 0.5 * h, 0.5 * h, r);  // the face at x = h; the centre s before it
+    std::vector<double> solid;
+    fluid::DividedVoidFraction::solid_volume(p, g, solid);
+    const double c = r - s, cap = std::numbers::pi * c * c * (3 * r - c) / 3 / sphere_volume(r);
+    const double share = solid[1] / sphere_volume(r);
+    worst = std::max(worst, std::abs(share - cap));
+    sum_err += std::abs(share - cap);
+    worst_centre = std::max(worst_centre, std::abs((s < 0 ? 1.0 : 0.0) - cap));
+  }
+  std::printf("divided void fraction vs the spherical cap: worst %.4f, mean %.4f of the sphere (centre model: worst %.3f)\n",
+              worst, sum_err / n, worst_centre);
+  EXPECT_LT(worst, 0.08);
+  EXPECT_LT(sum_err / n, 0.025);
+  EXPECT_LT(worst, worst_centre / 6);
+}
+
+TEST(DividedVoidFraction, VoidFractionIsBoundedAndFollowsTheOpenRoom) {
+  const auto g = grid(1, 1, 1, 4e-3);
+  std::vector<double> eps;
+  fluid::DividedVoidFraction::void_fraction({0.25 * g.cell_volume()}, {1.0f}, g, eps);
+  EXPECT_NEAR(eps[0], 0.75, 1e-14);
+  fluid::DividedVoidFraction::void_fraction({0.25 * g.cell_volume()}, {0.5f}, g, eps);
+  EXPECT_NEAR(eps[0], 0.5, 1e-14);  // the particle fills half of the open half
+  fluid::DividedVoidFraction::void_fraction({2.0 * g.cell_volume()}, {1.0f}, g, eps);
+  EXPECT_EQ(eps[0], fluid::DividedVoidFraction::kMinimum);
+}
+
+// Melt formed in one top cell of a closed 4 x 4 x 6 box: the cell keeps what fits (static mode: melt
+// stays where it forms), the surplus fills a pool from the bottom. With 2.5 layers of melt: the
+// source cell full, layers 0 and 1 full, 7 of the 16 cells of layer 2, and not a bit lost.
+TEST(MeltField, SurplusFillsAPoolFromTheBottom) {
+  const auto g = grid(4, 4, 6, 1e-3);
+  fluid::MeltField melt(g, 750, Vec3(0, 0, -9.81));
+  const std::vector<float> open(g.cells(), 1.0f);
+  const std::vector<double> eps(g.cells(), 1.0);
+  const std::vector<std::uint8_t> outlet(g.cells(), 0);
+  const double layer = 16 * g.cell_volume();
+  melt.add(g.index(1, 2, 5), 2.5 * layer * 750);
+  melt.settle(open, eps, outlet);
+  for (int k = 0; k < g.nz; ++k) {
+    double a = 0;
+    for (int j = 0; j < g.ny; ++j)
+      for (int i = 0; i < g.nx; ++i) a += melt.alpha(g.index(i, j, k)) / 16;
+    EXPECT_NEAR(a, k < 2 ? 1.0 : k == 2 ? 7.0 / 16 : k == 5 ? 1.0 / 16 : 0.0, 1e-12) << "layer " << k;
+  }
+  EXPECT_LE(melt.max_alpha(), 1 + 1e-12);
+  EXPECT_NEAR(melt.alpha(g.index(1, 2, 5)), 1.0, 1e-12);
+  EXPECT_LT(melt.balance_error(), 1e-14);
+}
+
+// Particles moving into melt push it out: the surplus of a cell whose void fraction drops goes
+// elsewhere, and melt that reaches an outlet leaves the books as melt_out.
+TEST(MeltField, AnOutletTakesWhatReachesIt) {
+  const auto g = grid(3, 1, 3, 1e-3);
+  fluid::MeltField melt(g, 750, Vec3(0, 0, -9.81));
+  const std::vector<float> open(g.cells(), 1.0f);
+  std::vector<double> eps(g.cells(), 1.0);
+  std::vector<std::uint8_t> outlet(g.cells(), 0);
+  outlet[g.index(2, 0, 0)] = 1;  // the bottom right cell
+  const double kg = 750 * g.cell_volume();
+  for (int i = 0; i < 2; ++i) melt.add(g.index(i, 0, 0), 0.9 * kg);  // the bottom left cells nearly full
+  melt.settle(open, eps, outlet);
+  EXPECT_NEAR(melt.out(), 0.0, 1e-20);
+  eps[g.index(0, 0, 0)] = 0.4;  // particles pack into the first cell: 0.5 of a cell must go
+  melt.settle(open, eps, outlet);
+  EXPECT_NEAR(melt.alpha(g.index(0, 0, 0)), 1.0, 1e-12);
+  EXPECT_NEAR(melt.out(), 0.4 * kg, 1e-12 * kg);  // the neighbour had room for 0.1, the outlet took the rest
+  EXPECT_NEAR(melt.alpha(g.index(1, 0, 0)), 1.0, 1e-12);
+  EXPECT_LT(melt.balance_error(), 1e-14);
+}
+
+TEST(MeltField, NoRoomLeftStopsWithAMessage) {
+  const auto g = grid(2, 1, 1, 1e-3);
+  fluid::MeltField melt(g, 750, Vec3(0, 0, -9.81));
+  melt.add(0, 750 * 3 * g.cell_volume());
+  EXPECT_THROW(melt.settle({1.0f, 1.0f}, {1.0, 1.0}, {0, 0}), std::runtime_error);
+}
+
+namespace {
+meltsim::geometry::TriangleMesh cube(const Vec3& lo, const Vec3& hi) {
+  meltsim::geometry::TriangleMesh m;
+  for (int k = 0; k < 8; ++k) m.vertices.emplace_back(k & 1 ? hi.x() : lo.x(), k & 2 ? hi.y() : lo.y(), k & 4 ? hi.z() : lo.z());
+  // outward: -z, +z, -y, +y, -x, +x
+  m.triangles = {{0, 2, 1}, {1, 2, 3}, {4, 5, 6}, {5, 7, 6}, {0, 1, 4}, {1, 5, 4},
+                 {2, 6, 3}, {3, 6, 7}, {0, 4, 2}, {2, 4, 6}, {1, 3, 5}, {3, 7, 5}};
+  return m;
+}
+}  // namespace
+
+// The open fraction follows moving parts: after the part turned (or moved) the cells it swept are
+// classified again, and the result equals a fresh classification in the new pose, cell for cell.
+TEST(FluidSystem, OpenFractionFollowsMovingParts) {
+  const auto mesh = cube(Vec3(0.012, -0.004, 0.004), Vec3(0.02, 0.004, 0.012));
+  ASSERT_GT(mesh.signed_volume(), 0);
+  const meltsim::geometry::SurfaceQuery query(mesh);
+  for (const bool rotating : {true, false}) {
+    dem::RigidMotion motion = rotating ? dem::RigidMotion::rotate(Vec3::UnitZ(), Vec3::Zero(), 60.0)
+                                       : dem::RigidMotion::translate(Vec3(0, 0.1, 0));
+    fluid::FluidSettings fs;
+    meltsim::geometry::Aabb box;
+    box.expand(Vec3(-0.03, -0.03, 0));
+    box.expand(Vec3(0.03, 0.03, 0.016));
+    fs.grid = fluid::Grid::covering(box, 2e-3);
+    fs.properties = {1.0, 1000.0, 0.03, 750, 2000, 0.2, 418.15};
+    fluid::FluidSolid solid;
+    solid.query = &query, solid.motion = &motion, solid.body_box = mesh.bounds();
+    fluid::FluidSystem moving(fs, {solid});
+    const dem::Particles none;
+    const double before = moving.open_volume();
+    for (int k = 0; k < 20; ++k) {
+      motion.advance(0.0025, Vec3::Zero());  // 20 x 2.5 ms: 0.31 rad, or 5 mm
+      moving.couple(none, 0.0025);
+    }
+    fluid::FluidSystem fresh(fs, {solid});  // built in the final pose
+    int differ = 0;
+    for (std::size_t c = 0; c < fresh.grid().cells(); ++c) differ += moving.open_fraction()[c] != fresh.open_fraction()[c];
+    std::printf("%s part: %zu re-classifications, %d cells differ from a fresh classification, open volume %.4g -> %.4g cm3\n",
+                rotating ? "rotating" : "translating", moving.mask_updates(), differ, before * 1e6, moving.open_volume() * 1e6);
+    EXPECT_EQ(differ, 0);
+    EXPECT_GT(moving.mask_updates(), 2u);
+    // a rigid part keeps its volume: the sampled volume changes only by the sampling error (1 mm sub-points)
+    EXPECT_NEAR(moving.open_volume(), before, 0.1 * mesh.signed_volume());
+  }
+}
+
+// Gas between a hot and a cold wall (the grid's -x and +x faces) reaches the linear profile of
+// steady conduction, T = T1 + (T2 - T1) x / L at the cell centres, and carries k A (T1 - T2) / L.
+TEST(FluidEnergy, SteadyConductionBetweenTwoWallsIsLinear) {
+  const auto g = grid(10, 2, 2, 2e-3);
+  fluid::FluidProperties props{1.0, 1000.0, 0.03, 750, 2000, 0.2, 418.15};
+  fluid::FluidEnergy e(g, props, 300.0, 293.15);
+  e.set_contents(std::vector<double>(g.cells(), g.cell_volume()), std::vector<double>(g.cells(), 0.0));
+  const double T1 = 400, T2 = 300, L = 10 * g.h;
+  const std::vector<int> wall_of(g.cells(), -1);
+  const std::vector<double> wall_T = {T1, T2};
+  const std::array<int, 6> faces{0, 1, -1, -1, -1, -1};  // -x: wall 0, +x: wall 1, the others adiabatic
+  for (int s = 0; s < 400; ++s) e.conduct(0.1, wall_of, wall_T, faces);  // 40 s >> L^2 / alpha = 13 s
+  double worst = 0;
+  for (int i = 0; i < g.nx; ++i) {
+    const double x = (i + 0.5) * g.h, exact = T1 + (T2 - T1) * x / L;
+    worst = std::max(worst, std::abs(e.temperature(g.index(i, 1, 1)) - exact) / (T1 - T2));
+  }
+  // the heat through the middle face against k A (T1 - T2) / L
+  const double A = 4 * g.h * g.h, q = props.gas_conductivity * A * (e.temperature(g.index(4, 1, 1)) - e.temperature(g.index(5, 1, 1))) / g.h;
+  const double q_exact = props.gas_conductivity * A * (T1 - T2) / L;
+  std::printf("steady conduction: worst deviation from the linear profile %.2e of T1 - T2, flux %.6g W (exact %.6g W)\n",
+              worst, q, q_exact);
+  EXPECT_LT(worst, 1e-6);
+  EXPECT_NEAR(q / q_exact, 1.0, 1e-6);
+  EXPECT_LT(e.balance_error(), 1e-10);
+}
+
+// A whole run: 60 granules just below the melting temperature in hot gas, on hot walls, melt
+// (a small latent heat, so it happens in 3 s); the melt goes to the grid and out through an outlet
+// at the bottom; the books close: in the grid + out = melted, and the fluid's energy balances.
+TEST(FluidRun, MeltBooksCloseOverAWholeMeltingRun) {
+  const auto scene = scene_file("melt.json", R"({
+    "geometry": {"kind": "box", "size": ["20 mm", "20 mm", "20 mm"], "walls": {"temperature": "200 degC"}},
+    "particles": {"fill": {"count": 60}, "diameter": "3.5 mm", "temperature": "144.9 degC", "seed": 3},
+    "material": {"base": "pp-moplen-rp210g", "latent_heat": "500 J/kg"},
+    "physics": {"contact": {"youngs_modulus": "1e7 Pa"},
+                "heat": {"convection": {"model": "fixed", "h": 400, "fluid_temperature": "250 degC"}},
+                "melting": {"shells": 5, "r_min": 0.3},
+                "fluid": {"mode": "static", "cell_size": "4 mm",
+                          "outlets": [{"name": "drain", "box": [[0, 0, 0], ["4 mm", "20 mm", "4 mm"]]}]}},
+    "numerics": {"settle_time": "0.05 s", "end_time": "3 s", "thermal_interval": 10, "coupling_interval": 20},
+    "output": {"interval": "0.5 s"}
+  })");
+  const fs::path out = fs::temp_directory_path() / "meltsim_fluid_run";
+  fs::remove_all(out);
+  const auto r = meltsim::test::run("run " + scene.string() + " --out " + out.string() + " --quiet --threads 1");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto s = nlohmann::json::parse(slurp(out / "summary.json"));
+  const auto& f = s["fluid"];
+  std::printf("fluid run: melted %.6g g, in the grid %.6g g, out %.6g g, melt books %.2e, alpha max %.12f\n",
+              f["melted_in_kg"].get<double>() * 1e3, f["melt_mass_kg"].get<double>() * 1e3,
+              f["melt_out_kg"].get<double>() * 1e3, f["melt_balance_relative_error"].get<double>(),
+              f["alpha_melt_max"].get<double>());
+  // most of it melts (granules held by the melt's drag touch the hot walls less), and what the
+  // particles' books melted went to the melt field
+  const double molten = s["molten_mass_percent"].get<double>() / 100 * s["solid_mass_initial_kg"].get<double>();
+  EXPECT_GT(molten, 0.5 * s["solid_mass_initial_kg"].get<double>());
+  EXPECT_NEAR(f["melted_in_kg"].get<double>() / molten, 1.0, 1e-9);
+  EXPECT_LT(f["melt_balance_relative_error"].get<double>(), 1e-10);
+  EXPECT_GT(f["melt_out_kg"].get<double>(), 0.0);
+  EXPECT_LT(f["melt_out_kg"].get<double>(), f["melted_in_kg"].get<double>());
+  EXPECT_LE(f["alpha_melt_max"].get<double>(), 1 + 1e-8);
+  std::printf("fluid energy: walls %.4g J, to the particles %.4g J, balance %.2e; gas at %.2f K on average\n",
+              f["energy"]["from_walls_J"].get<double>(), -f["energy"]["from_particles_J"].get<double>(),
+              f["energy"]["balance_relative_error"].get<double>(), f["temperature_mean_K"].get<double>());
+  EXPECT_LT(f["energy"]["balance_relative_error"].get<double>(), 1e-9);
+  EXPECT_LT(s["energy_balance_relative_error"].get<double>(), 1e-9);
+  // the gas lies between the coldest (the granules at Tm) and the hottest (250 degC at the start) temperature
+  EXPECT_GT(f["temperature_mean_K"].get<double>(), 418.0);
+  EXPECT_LT(f["temperature_mean_K"].get<double>(), 523.15);
+  EXPECT_TRUE(std::find(s["modules"].begin(), s["modules"].end(), "fluid") != s["modules"].end());
+  EXPECT_TRUE(fs::exists(out / "vtk" / "fluid.pvd"));
+  EXPECT_TRUE(fs::exists(out / "vtk" / "fluid_00000.vti"));
+  // timeseries.csv: melt_out_kg and melt_volume_m3 come from the field
+  const std::string csv = slurp(out / "timeseries.csv");
+  const auto last = csv.substr(csv.rfind('\n', csv.size() - 2) + 1);
+  std::vector<double> v;
+  std::stringstream ss(last);
+  for (std::string x; std::getline(ss, x, ',');) v.push_back(std::stod(x));
+  EXPECT_NEAR(v[16], f["melt_out_kg"].get<double>(), 1e-12);
+  EXPECT_NEAR(v[15] * 753, f["melt_mass_kg"].get<double>(), 1e-9);
+  // the kinetic energy the drag took (timeseries drag_work_J) is the fluid's drag heat
+  std::printf("drag: work on the granules %.4g J, heat in the fluid %.4g J\n", v[21], f["energy"]["drag_heat_J"].get<double>());
+  EXPECT_LT(v[21], 0.0);
+  EXPECT_NEAR(f["energy"]["drag_heat_J"].get<double>() / -v[21], 1.0, 1e-9);
+
+  // run.h5 + run.xmf: every dataset the XDMF file names exists in run.h5 with the dimensions it states
+  ASSERT_TRUE(fs::exists(out / "run.h5"));
+  EXPECT_FALSE(fs::exists(out / "run.h5.part"));
+  const std::string xmf = slurp(out / "run.xmf");
+  const hid_t h5 = H5Fopen((out / "run.h5").string().c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  ASSERT_GE(h5, 0);
+  int datasets = 0;
+  for (std::size_t at = 0; (at = xmf.find("<DataItem Dimensions=\"", at)) != std::string::npos; ++at) {
+    const std::size_t d0 = at + 22, d1 = xmf.find('"', d0);
+    const std::size_t body = xmf.find('>', d1) + 1, end = xmf.find("</DataItem>", body);
+    const std::string dims = xmf.substr(d0, d1 - d0), text = xmf.substr(body, end - body);
+    if (text.rfind("run.h5:", 0) != 0) continue;
+    const hid_t set = H5Dopen2(h5, text.substr(7).c_str(), H5P_DEFAULT);
+    ASSERT_GE(set, 0) << text;
+    const hid_t space = H5Dget_space(set);
+    hsize_t shape[3] = {0, 0, 0};
+    const int rank = H5Sget_simple_extent_dims(space, shape, nullptr);
+    std::string got;
+    for (int r = 0; r < rank; ++r) got += (r ? " " : "") + std::to_string(shape[r]);
+    EXPECT_EQ(got, dims) << text;
+    H5Sclose(space);
+    H5Dclose(set);
+    ++datasets;
+  }
+  H5Fclose(h5);
+  EXPECT_EQ(datasets, 8 * 7);  // 7 snapshots, particles (4) and fluid (4) each
+}
+
+// Gidaspow's drag against its formulas written out here, and its limits.
+TEST(Drag, GidaspowFollowsErgunAndWenYu) {
+  const auto drag = fluid::make_drag_model("gidaspow");
+  const double d = 3.5e-3, rho = 753, mu = 1000, vp = std::numbers::pi / 6 * d * d * d;
+  // Ergun at eps = 0.5, u = 0.01 m/s
+  const double ergun = 150 * 0.25 * mu / (0.5 * d * d) + 1.75 * 0.5 * rho * 0.01 / d;
+  EXPECT_NEAR(drag->beta({0.5, rho, mu, d, 0.01}) / ergun, 1.0, 1e-12);
+  // Stokes: 3 pi mu d eps^-2.65 as Re -> 0
+  EXPECT_NEAR(drag->coefficient({0.95, rho, mu, d, 1e-9}) / (3 * std::numbers::pi * mu * d * std::pow(0.95, -2.65)), 1.0, 1e-6);
+  // Wen-Yu at Re = 100 (air, fast): Cd = 24 / Re (1 + 0.15 Re^0.687)
+  const double rho_a = 1.2, mu_a = 1.8e-5, eps = 0.9, u = 100 * mu_a / (eps * rho_a * d);
+  const double cd = 24.0 / 100 * (1 + 0.15 * std::pow(100.0, 0.687));
+  EXPECT_NEAR(drag->beta({eps, rho_a, mu_a, d, u}) / (0.75 * cd * eps * (1 - eps) * rho_a * u / d * std::pow(eps, -2.65)), 1.0, 1e-12);
+  // Re above 1000: Cd = 0.44
+  const double u2 = 5000 * mu_a / (eps * rho_a * d);
+  EXPECT_NEAR(drag->coefficient({eps, rho_a, mu_a, d, u2}) / (vp * 0.75 * 0.44 * eps * rho_a * u2 / d * std::pow(eps, -2.65)), 1.0, 1e-12);
+  EXPECT_EQ(fluid::make_drag_model("none")->coefficient({0.5, rho, mu, d, 1}), 0.0);
+  try {
+    fluid::make_drag_model("stokes");
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_STREQ(e.what(), "Unknown drag model 'stokes'. Valid: gidaspow, none");
+  }
+}
+
+// A granule in melt at rest sinks at the Stokes velocity with Gidaspow's void fraction correction:
+// v = (rho_p - rho_l) g d^2 / (18 mu) eps^2.65, eps = 1 - V_p / V_cell (one particle at the centre
+// of an 8 mm cell, Wen-Yu branch, Re ~ 1e-8). The drag is integrated implicitly: its relaxation
+// time (0.6 us) is far below the time step.
+TEST(FluidRun, ASphereSinksInMeltAtTheStokesVelocity) {
+  const double d = 3.5e-3, rho_p = 900, rho_l = 753, mu = 1000, g = 9.81, h = 8e-3;
+  const double vp = std::numbers::pi / 6 * d * d * d, eps = 1 - vp / (h * h * h);
+  const double v_stokes = (rho_p - rho_l) * g * d * d / (18 * mu), expected = v_stokes * std::pow(eps, 2.65);
+  const auto scene = scene_file("stokes.json", R"({
+    "geometry": {"kind": "box", "size": ["24 mm", "24 mm", "48 mm"]},
+    "particles": {"list": [{"position": ["12 mm", "12 mm", "20 mm"]}], "diameter": "3.5 mm", "temperature": "20 degC"},
+    "physics": {"heat": false, "melting": {"enabled": false},
+                "fluid": {"mode": "static", "cell_size": "8 mm", "initial": [{"box": [[0, 0, 0], ["24 mm", "24 mm", "32 mm"]]}]}},
+    "numerics": {"end_time": "0.002 s", "coupling_interval": 10},
+    "output": {"interval": "0.001 s", "vtk": false}
+  })");
+  const fs::path out = fs::temp_directory_path() / "meltsim_stokes_run";
+  const auto r = meltsim::test::run("run " + scene.string() + " --out " + out.string() + " --quiet --threads 1");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const std::string csv = slurp(out / "particles_final.csv");
+  std::stringstream ss(csv.substr(csv.find('\n') + 1));
+  std::vector<double> v;
+  for (std::string x; std::getline(ss, x, ',');) v.push_back(std::stod(x));
+  const double vz = v[6];
+  std::printf("sinking in melt: vz = %.6g m/s, Stokes x eps^2.65 = %.6g m/s (Stokes %.6g, eps %.4f): %+.2e\n", vz, -expected,
+              -v_stokes, eps, -vz / expected - 1);
+  EXPECT_NEAR(-vz / expected, 1.0, 0.05);
+  // in air the same granule falls freely but for the air's buoyancy (0.09 %) and a little drag
+  const auto air = meltsim::test::run("run " + scene.string() + " --out " + out.string() +
+                                      " --quiet --threads 1 --set physics.fluid.initial=[]");
+  ASSERT_EQ(air.exit_code, 0) << air.output;
+  const std::string csv2 = slurp(out / "particles_final.csv");
+  std::stringstream s2(csv2.substr(csv2.find('\n') + 1));
+  v.clear();
+  for (std::string x; std::getline(s2, x, ',');) v.push_back(std::stod(x));
+  const double falling = -g * (1 - 0.8 / rho_p) * 0.002;
+  std::printf("falling in air: vz = %.6g m/s, g (1 - rho_air / rho_p) t = %.6g m/s\n", v[6], falling);
+  EXPECT_NEAR(v[6] / falling, 1.0, 5e-4);
+  EXPECT_GT(v[6], falling);  // the drag slows it
+}
+
+namespace {
+void expect_bad_input(const std::string& args, const std::string& key) {
+  const auto r = meltsim::test::run(args);
+  EXPECT_EQ(r.exit_code, 2) << args << "\n" << r.output;
+  EXPECT_EQ(r.lines(), 1) << r.output;
+  EXPECT_NE(r.output.find(key), std::string::npos) << "expected '" << key << "' in: " << r.output;
+}
+}  // namespace
+
+TEST(FluidRun, BadFluidInput) {
+  const auto scene = scene_file("bad.json", R"({
+    "geometry": {"kind": "box", "size": ["20 mm", "20 mm", "20 mm"]},
+    "particles": {"fill": {"count": 10}, "diameter": "3.5 mm"},
+    "physics": {"fluid": {"mode": "static", "cell_size": "4 mm"}}
+  })");
+  const std::string run = "run " + scene.string() + " --out /tmp/meltsim_fluid_bad ";
+  expect_bad_input(run + "--set physics.fluid.cell_size=0.003", "physics.fluid.cell_size");
+  const fs::path outlet = scene_file("outlet.json", R"({
+    "geometry": {"kind": "box", "size": ["20 mm", "20 mm", "20 mm"]},
+    "particles": {"fill": {"count": 10}, "diameter": "3.5 mm"},
+    "physics": {"fluid": {"mode": "static", "outlets": [{"box": [[0.1, 0.1, 0.1], [0.2, 0.2, 0.2]]}]}}
+  })");
+  expect_bad_input("run " + outlet.string() + " --out /tmp/meltsim_fluid_bad", "physics.fluid.outlets[0].box");
+  // a part that fills the domain but for a slab thinner than half a cell leaves no open cell
+  std::ofstream(fs::temp_directory_path() / "meltsim_fluid_test" / "block.stl") << [] {
+    std::string s = "solid b\n";
+    const double v[8][3] = {{-1, -1, -1}, {1, -1, -1}, {1, 1, -1}, {-1, 1, -1}, {-1, -1, 0.48}, {1, -1, 0.48}, {1, 1, 0.48}, {-1, 1, 0.48}};
+    const int t[12][3] = {{0, 2, 1}, {0, 3, 2}, {4, 5, 6}, {4, 6, 7}, {0, 1, 5}, {0, 5, 4},
+                          {1, 2, 6}, {1, 6, 5}, {2, 3, 7}, {2, 7, 6}, {3, 0, 4}, {3, 4, 7}};
+    for (const auto& f : t) {
+      s += "facet normal 0 0 0\nouter loop\n";
+      for (int k : f) s += "vertex " + std::to_string(v[k][0]) + " " + std::to_string(v[k][1]) + " " + std::to_string(v[k][2]) + "\n";
+      s += "endloop\nendfacet\n";
+    }
+    return s + "endsolid b\n";
+  }();
+  const fs::path blocked = scene_file("blocked.json", R"({
+    "geometry": {"kind": "stl", "parts": [{"file": "block.stl"}], "domain": {"box": [[-0.5, -0.5, -0.5], [0.5, 0.5, 0.5]]}},
+    "particles": {"list": [{"position": [0, 0, 0.49]}], "diameter": "3.5 mm"},
+    "physics": {"fluid": {"mode": "static", "cell_size": "0.1 m"}}
+  })");
+  expect_bad_input("run " + blocked.string() + " --out /tmp/meltsim_fluid_bad", "physics.fluid");
+}
