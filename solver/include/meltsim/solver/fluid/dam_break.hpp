@@ -16,7 +16,7 @@ struct DamBreakSettings {
   double end_tau = 3.0;                        // last sample, in tau = t sqrt(2 g / a)
   double sample_tau = 0.1;                     // sampling interval in tau
   // water and air as in OpenFOAM's damBreak tutorial
-  FluidProperties fluid{1000, 1e-3, 1, 1.48e-5, 0.07};
+  FlowProperties fluid{1000, 1e-3, 1, 1.48e-5, 0.07};
   double gravity = 9.81;
   VofSettings vof;
   double courant = 0.5;

@@ -30,7 +30,8 @@
 
 namespace meltsim::solver::fluid {
 
-struct FluidProperties {
+// The two phases of the flow (FluidEnergy has its own FluidProperties with the thermal ones).
+struct FlowProperties {
   double melt_density = 900;      // kg/m^3
   double melt_viscosity = 1e3;    // Pa s
   double air_density = 1.2;       // kg/m^3
@@ -39,7 +40,7 @@ struct FluidProperties {
 };
 
 struct FlowSettings {
-  FluidProperties fluid;
+  FlowProperties fluid;
   geometry::Vec3 gravity{0, 0, -9.81};  // m/s^2 (also a uniform body force, e.g. a pressure gradient / rho)
   DomainBoundary boundary;              // default: six no-slip walls at rest
   VofSettings vof;
