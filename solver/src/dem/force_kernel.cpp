@@ -1,6 +1,9 @@
 #include <meltsim/solver/dem/force_kernel.hpp>
 
 #include <stdexcept>
+#include <type_traits>
+
+#include "simd_hertz_history.hpp"
 
 namespace meltsim::solver::dem {
 
@@ -33,6 +36,10 @@ class Kernel final : public ForceKernel {
 
   ContactPower pairs(Particles& p, NeighborList& list, const MaterialPair& m, const ContactHeat& heat, double dt,
                      std::size_t lo, std::size_t hi, double* ghost) const override {
+#ifdef MELTSIM_SIMD_HERTZ_HISTORY
+    if constexpr (std::is_same_v<I, Interaction<HertzNormal, HistoryTangential, NoRolling>>)
+      return simd_hertz_history_pairs<Heat>(p, list, m, heat, dt, lo, hi, ghost);
+#endif
     const std::size_t n = p.size();
     double* const fx = p.fx.data();
     double *const fy = p.fy.data(), *const fz = p.fz.data(), *const tx = p.tx.data(), *const ty = p.ty.data(),

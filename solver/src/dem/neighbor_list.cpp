@@ -105,6 +105,8 @@ void NeighborList::build(const Particles& p) {
     std::sort(j.begin() + start[i], j.end());
     start[i + 1] = std::uint32_t(j.size());
   }
+  first.resize(j.size());
+  for (std::size_t i = 0; i < n; ++i) std::fill(first.begin() + start[i], first.begin() + start[i + 1], std::uint32_t(i));
 }
 
 void NeighborList::save_history(const Particles& p) {

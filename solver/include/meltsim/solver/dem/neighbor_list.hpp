@@ -31,6 +31,7 @@ class NeighborList {
 
   // CSR half list: the neighbours of i are j[start[i] .. start[i+1]), all with index > i.
   std::vector<std::uint32_t> start, j;
+  std::vector<std::uint32_t> first;  // i of each pair: loops over all pairs need no inner loop per i
   std::vector<double> history;  // history_per_pair values per pair, oriented from i to j
   int history_per_pair() const { return stride_; }
   double skin() const { return skin_; }
