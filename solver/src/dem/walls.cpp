@@ -45,14 +45,17 @@ void Walls::refresh(const Particles& p) {
   has_planes_ = has_meshes_ = false;
   for (const auto& w : parts_) (w.is_plane() ? has_planes_ : has_meshes_) = true;
   near_plane_.assign(p.size(), 0);
+  near_planes_.clear();
   if (!has_planes_) return;
   // Planes do not move: a particle farther than r + skin stays out of reach until the next rebuild
   // (it moves at most skin / 2 before one).
   for (std::size_t i = 0; i < p.size(); ++i)
-    for (const auto& w : parts_) {
-      if (!w.is_plane()) continue;
-      const double c = w.axis == 0 ? p.x[i] : w.axis == 1 ? p.y[i] : p.z[i];
-      if (w.sign * (c - w.position) < p.radius[i] + skin_) near_plane_[i] = 1;
+    for (std::size_t w = 0; w < parts_.size(); ++w) {
+      const WallPart& part = parts_[w];
+      if (!part.is_plane()) continue;
+      const double c = part.axis == 0 ? p.x[i] : part.axis == 1 ? p.y[i] : p.z[i];
+      if (part.sign * (c - part.position) < p.radius[i] + skin_)
+        near_plane_[i] = 1, near_planes_.push_back({std::uint32_t(i), std::uint32_t(w)});
     }
 }
 
@@ -94,34 +97,36 @@ void Walls::begin_step(const Particles& p, int threads) {
   for (auto& s : thread_scratch_) s.assign(std::max(history_, 1), 0.0);
 }
 
+void Walls::plane_contact(const Particles& p, std::size_t i, std::size_t w, std::vector<WallContact>& out) const {
+  const WallPart& part = parts_[w];
+  const double c = part.axis == 0 ? p.x[i] : part.axis == 1 ? p.y[i] : p.z[i];
+  const double overlap = p.radius[i] - part.sign * (c - part.position);
+  if (overlap <= 0) return;
+  double nrm[3] = {0, 0, 0};
+  nrm[part.axis] = part.sign;
+  out.push_back({std::uint32_t(i), std::uint32_t(w), 0, nrm[0], nrm[1], nrm[2], overlap, 0, 0, 0, 0, 0, 0, nullptr});
+}
+
 void Walls::contacts(const Particles& p, std::size_t lo, std::size_t hi, int thread, std::vector<WallContact>& out) {
   out.clear();
-  for (std::size_t i = lo; i < hi; ++i) {
-    if (!has_meshes_ && !near_plane_[i]) continue;
-    const std::size_t first = out.size();
-    for (std::size_t w = 0; w < parts_.size(); ++w) {
-      const WallPart& part = parts_[w];
-      if (part.is_plane()) {
-        if (!near_plane_[i]) continue;
-        const double c = part.axis == 0 ? p.x[i] : part.axis == 1 ? p.y[i] : p.z[i];
-        const double overlap = p.radius[i] - part.sign * (c - part.position);
-        if (overlap <= 0) continue;
-        double nrm[3] = {0, 0, 0};
-        nrm[part.axis] = part.sign;
-        out.push_back({std::uint32_t(i), std::uint32_t(w), 0, nrm[0], nrm[1], nrm[2], overlap, 0, 0, 0, 0, 0, 0, nullptr});
-      } else {
-        mesh_contacts(w, p, i, out, thread_found_[thread]);
+  if (!has_meshes_) {  // planes only: just the particles near one, from the list made at the refresh
+    auto near = std::lower_bound(near_planes_.begin(), near_planes_.end(), lo,
+                                 [](const NearPlane& n, std::size_t i) { return n.particle < i; });
+    for (; near != near_planes_.end() && near->particle < hi; ++near) plane_contact(p, near->particle, near->wall, out);
+  } else {
+    for (std::size_t i = lo; i < hi; ++i)
+      for (std::size_t w = 0; w < parts_.size(); ++w) {
+        if (!parts_[w].is_plane()) mesh_contacts(w, p, i, out, thread_found_[thread]);
+        else if (near_plane_[i]) plane_contact(p, i, w, out);
       }
-    }
-    for (std::size_t k = first; k < out.size(); ++k) {
-      WallContact& c = out[k];
-      // keyed by wall and feature (the triangle of a mesh); exact in a double below 2^53
-      c.history = slot_for(i, double(c.wall) * 4294967296.0 + double(c.feature));
-      if (!c.history) {  // more simultaneous wall contacts than slots: this one keeps no history
-        auto& scratch = thread_scratch_[thread];
-        std::fill(scratch.begin(), scratch.end(), 0.0);
-        c.history = scratch.data();
-      }
+  }
+  for (WallContact& c : out) {
+    // keyed by wall and feature (the triangle of a mesh); exact in a double below 2^53
+    c.history = slot_for(c.particle, double(c.wall) * 4294967296.0 + double(c.feature));
+    if (!c.history) {  // more simultaneous wall contacts than slots: this one keeps no history
+      auto& scratch = thread_scratch_[thread];
+      std::fill(scratch.begin(), scratch.end(), 0.0);
+      c.history = scratch.data();
     }
   }
 }

@@ -52,6 +52,8 @@ class Walls {
 
  private:
   double* slot_for(std::size_t particle, double key);
+  // Adds the contact of particle i with plane part w, if they touch.
+  void plane_contact(const Particles& p, std::size_t i, std::size_t w, std::vector<WallContact>& out) const;
   void mesh_contacts(std::size_t part, const Particles& p, std::size_t i, std::vector<WallContact>& out,
                      std::vector<MeshContact>& found);
 
@@ -72,6 +74,10 @@ class Walls {
   };
   std::vector<std::vector<Candidates>> candidates_;  // [part][particle id]
   std::vector<std::uint8_t> near_plane_;  // per particle: within r + skin of a plane at the last refresh
+  struct NearPlane {
+    std::uint32_t particle, wall;
+  };
+  std::vector<NearPlane> near_planes_;  // the same as pairs, in particle order: only these are tested
   bool has_planes_ = false, has_meshes_ = false;
   std::vector<std::vector<MeshContact>> thread_found_;
   std::vector<std::vector<double>> thread_scratch_;  // history of a contact that found no free slot
