@@ -133,8 +133,9 @@ void DemSystem::advance(bool integrate) {
     }
   }
 
-#pragma omp parallel num_threads(threads)
-  {
+  // One step's work per thread; the barriers and the single inside are orphaned, so they bind to
+  // the calling team (none for one thread).
+  const auto region = [&] {
     const int t = omp_get_thread_num();
     ThreadState& ts = threads_[t];
     if (integrate) {
@@ -226,6 +227,12 @@ void DemSystem::advance(bool integrate) {
         wx[i] += half * tx[i] * ii[i], wy[i] += half * ty[i] * ii[i], wz[i] += half * tz[i] * ii[i];
       }
     }
+  };
+  if (threads == 1) {
+    region();  // without a team: in a team of one each barrier still makes a futex syscall
+  } else {
+#pragma omp parallel num_threads(threads)
+    region();
   }
 
   std::fill(loads_.begin(), loads_.end(), WallLoad{});
