@@ -127,6 +127,7 @@ void NeighborList::save_history(const Particles& p) {
 
 void NeighborList::restore_history(const Particles& p) {
   history.assign(j.size() * std::size_t(stride_), 0.0);
+  live.assign(j.size(), 0);
   if (saved_.empty()) return;
   for (std::size_t i = 0; i < p.size(); ++i)
     for (std::uint32_t k = start[i]; k < start[i + 1]; ++k) {
@@ -136,6 +137,7 @@ void NeighborList::restore_history(const Particles& p) {
       if (it == saved_.end() || it->key != key) continue;
       const double sign = a < b ? 1.0 : -1.0;
       for (int s = 0; s < stride_; ++s) history[std::size_t(k) * stride_ + s] = sign * saved_history_[it->offset + s];
+      live[k] = 1;
     }
 }
 

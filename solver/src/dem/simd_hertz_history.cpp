@@ -79,6 +79,7 @@ ContactPower simd_hertz_history_pairs(Particles& p, NeighborList& list, const Ma
   const std::uint32_t* start = list.start.data();
   const std::uint32_t* js = list.j.data();
   double* hist = list.history.data();
+  std::uint8_t* live = list.live.data();
 
   // 1. The pairs in contact, without a branch per pair (whether a pair touches is not predictable).
   // NaN distances count as touching, as in the scalar loop.
@@ -102,11 +103,17 @@ ContactPower simd_hertz_history_pairs(Particles& p, NeighborList& list, const Ma
             dz = sub(gather(z, I), gather(z, J)), rs = add(gather(r, I), gather(r, J));
     const M apart = _mm512_mask_cmp_pd_mask(valid, dot(dx, dy, dz, dx, dy, dz), mul(rs, rs), _CMP_GE_OQ);
     const M touching = valid & ~apart;
-    // a contact ended: forget its history (3 values a pair, so each mask bit spreads to 3)
-    const std::uint32_t spread = _pdep_u32(apart, 0x249249) * 7;
-    double* h = hist + 3 * std::size_t(k);
-    _mm512_mask_storeu_pd(h, M(spread), zero), _mm512_mask_storeu_pd(h + 8, M(spread >> 8), zero);
-    _mm512_mask_storeu_pd(h + 16, M(spread >> 16), zero);
+    // A contact ended: forget its history (3 values a pair, so each mask bit spreads to 3). Rare, so
+    // this branch predicts well, and the history of pairs that stay apart is not touched.
+    const __m128i was = _mm_maskz_loadu_epi8(valid, live + k);
+    const M ended = apart & M(_mm_test_epi8_mask(was, was));
+    if (ended) [[unlikely]] {
+      const std::uint32_t spread = _pdep_u32(ended, 0x249249) * 7;
+      double* h = hist + 3 * std::size_t(k);
+      _mm512_mask_storeu_pd(h, M(spread), zero), _mm512_mask_storeu_pd(h + 8, M(spread >> 8), zero);
+      _mm512_mask_storeu_pd(h + 16, M(spread >> 16), zero);
+    }
+    _mm_mask_storeu_epi8(live + k, valid, _mm_maskz_set1_epi8(touching, 1));
     const __m256i vi = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(I)),
                   vj = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(J));
     _mm256_storeu_si256(reinterpret_cast<__m256i*>(ci + count), _mm256_maskz_compress_epi32(touching, vi));

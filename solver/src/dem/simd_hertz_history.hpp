@@ -1,13 +1,13 @@
 #pragma once
 // The pair loop of Hertz + history tangential (no rolling) with AVX-512: the hot case of every bed.
 // Same formulas as HertzNormal and HistoryTangential (contact_models.hpp); only the order of the
-// force sums differs (round-off). Built only where the compiler targets AVX-512 (F, DQ, VL) and BMI2;
+// force sums differs (round-off). Built only where the compiler targets AVX-512 (F, DQ, VL, BW) and BMI2;
 // elsewhere the scalar Kernel::pairs runs.
 #include <meltsim/solver/dem/force_kernel.hpp>
 
 namespace meltsim::solver::dem {
 
-#if defined(__AVX512F__) && defined(__AVX512DQ__) && defined(__AVX512VL__) && defined(__BMI2__)
+#if defined(__AVX512F__) && defined(__AVX512DQ__) && defined(__AVX512VL__) && defined(__AVX512BW__) && defined(__BMI2__)
 #define MELTSIM_SIMD_HERTZ_HISTORY 1
 // As ForceKernel::pairs, for Interaction<HertzNormal, HistoryTangential, NoRolling>.
 template <bool Heat>
