@@ -15,7 +15,8 @@ namespace {
 using V = __m512d;
 using M = __mmask8;
 
-// The contacts of this thread's range this step (i, j, pair index), padded to a multiple of 8.
+// The contacts of this thread's range this step (i, j, pair index), then 8 copies of the last one
+// (the lanes past the end of the last group of 8).
 // Per thread and only ever grown: no allocation once the bed has settled in.
 struct ContactScratch {
   std::vector<std::uint32_t> i, j, k;
@@ -88,7 +89,7 @@ ContactPower simd_hertz_history_pairs(Particles& p, NeighborList& list, const Ma
   std::uint32_t *ci = s.i.data(), *cj = s.j.data(), *ck = s.k.data();
   std::size_t count = 0;
   const V zero = _mm512_setzero_pd();
-  // Flat over the pairs, 8 at a time (a loop over each i's few neighbours would mispredict its exit).
+  // Flat over the pairs, 8 at a time (measured a little faster than a scalar loop per i).
   const std::uint32_t *is = list.first.data(), k_end = start[hi];
   const __m256i lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
   for (std::uint32_t k = start[lo]; k < k_end; k += 8) {
