@@ -55,7 +55,7 @@ Ours run_ours(const bench::DemBenchCase& c, int threads) {
   for (const auto& x : bench::initial_positions(c)) p.add(x[0], x[1], x[2], c.diameter / 2);
   DemSystem dem(std::move(p), box_walls(c, 293.15, 293.15), settings(c));
   const auto t0 = std::chrono::steady_clock::now();
-  for (int k = 0; k < c.steps; ++k) dem.step();
+  dem.run(std::size_t(c.steps));
   const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   Ours o;
   o.rate = double(c.particles) * c.steps / secs;
@@ -75,6 +75,12 @@ Ours run_ours(const bench::DemBenchCase& c, int threads) {
         if (dx * dx + dy * dy + dz * dz < (q.radius[i] + q.radius[j]) * (q.radius[i] + q.radius[j])) ++contacts;
       }
     std::printf("pairs %zu contacts %zu rebuilds %zu\n", L.pairs(), contacts, L.rebuilds());
+    const auto phases = dem.phase_times();
+    for (std::size_t t = 0; t < phases.size(); ++t) {
+      const auto& f = phases[t];
+      std::printf("thread %zu of %.3f s: kick %.3f, serial %.3f, forces %.3f, wait %.3f, finish %.3f\n", t, secs,
+                  f.kick, f.serial, f.forces, f.wait, f.finish);
+    }
   }
   for (std::size_t i = 0; i < q.size(); ++i) {
     o.mean_z += q.z[i] / q.size();

@@ -550,9 +550,17 @@ RunSummary Simulation::run(RunObserver& observer) {
     // Settling: walls at rest, no heat, time does not count yet.
     dem_->set_walls_moving(false);
     dem_->set_heat(false, false);
+    // The DEM runs in chunks up to the next step where something else happens (one parallel
+    // region per chunk, not per step).
+    const auto next_multiple = [](std::size_t k, std::size_t m) { return (k / m + 1) * m; };
+    const auto run_dem = [&](std::size_t steps) {
+      const std::size_t before = dem_->particle_steps();
+      dem_->run(steps);
+      particle_steps += dem_->particle_steps() - before;
+    };
     while (dem_->time() < settle_ - 0.5 * dt_) {
-      dem_->step();
-      particle_steps += dem_->particles().size();
+      const auto left = std::size_t(std::max(1.0, std::ceil((settle_ - 0.5 * dt_ - dem_->time()) / dt_)));
+      run_dem(std::min(left, next_multiple(dem_->steps(), report_every) - dem_->steps()));
       if (dem_->steps() % report_every == 0) {
         check_health();
         observer.progress("settling", dem_->time(), settle_, particle_steps / std::max(elapsed(), 1e-9));
@@ -572,9 +580,14 @@ RunSummary Simulation::run(RunObserver& observer) {
     observer.snapshot(make_snapshot(snapshot++));
     double next_output = interval_;
     const std::size_t steps_total = std::size_t(std::llround(end_ / dt_));
-    for (std::size_t k = 1; k <= steps_total; ++k) {
-      dem_->step();
-      particle_steps += dem_->particles().size();
+    for (std::size_t k = 0; k < steps_total;) {
+      std::size_t to = std::min(steps_total, next_multiple(k, report_every));
+      if (thermal_) to = std::min(to, next_multiple(k, thermal_interval_));
+      if (fluid_) to = std::min(to, next_multiple(k, coupling_interval_));
+      const double output_step = std::ceil((next_output - 0.5 * dt_) / dt_);  // where t first reaches it
+      to = std::min(to, output_step > double(k) ? std::size_t(output_step) : k + 1);
+      run_dem(to - k);
+      k = to;
       if (thermal_ && (k % thermal_interval_ == 0 || k == steps_total)) {
         const double since = (k % thermal_interval_ == 0 ? thermal_interval_ : k % thermal_interval_) * dt_;
         heat::FluidExchange exchange;

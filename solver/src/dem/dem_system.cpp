@@ -31,7 +31,7 @@ DemSystem::DemSystem(Particles particles, Walls walls, const DemSettings& settin
   loads_.resize(walls_.size());
   for (std::size_t w = 0; w < walls_.size(); ++w) wall_temperature_.push_back(walls_.part(w).temperature);
   p_.pvx = p_.vx, p_.pvy = p_.vy, p_.pvz = p_.vz, p_.pwx = p_.wx, p_.pwy = p_.wy, p_.pwz = p_.wz;
-  advance(false);
+  advance(false, 1);
 }
 
 double DemSystem::kinetic_energy() const {
@@ -70,7 +70,7 @@ void DemSystem::balance(int threads) {
     return;
   }
   const auto cost = [&](std::size_t i) {
-    double c = 2.0;
+    double c = 6.0;  // the integration passes and the wall test, measured as about 4 pairs
     for (std::uint32_t k = list_.start[i]; k < list_.start[i + 1]; ++k) {
       const std::size_t j = list_.j[k];
       const double dx = p_.x[i] - p_.x[j], dy = p_.y[i] - p_.y[j], dz = p_.z[i] - p_.z[j];
@@ -110,9 +110,8 @@ void DemSystem::balance(int threads) {
         ghost_end_[t] = std::max<std::size_t>(ghost_end_[t], list_.j[list_.start[i + 1] - 1] + 1);
 }
 
-void DemSystem::advance(bool integrate) {
-  const double dt = settings_.dt, half = 0.5 * dt;
-  const Vec3 g = settings_.gravity;
+void DemSystem::advance(bool integrate, std::size_t steps) {
+  const double step_dt = settings_.dt;
   // The initial forces put no heat in: heat counts from the first step on.
   const ContactHeat heat = integrate ? settings_.heat : ContactHeat{};
   const int threads = p_.size() > kParallelMin ? omp_get_max_threads() : 1;
@@ -122,9 +121,9 @@ void DemSystem::advance(bool integrate) {
     ranges_.clear();
   }
   for (auto& ts : threads_) ts.loads.resize(walls_.size());
-  bool rebuild = !integrate || !list_.built_for(p_);
+  const bool first_rebuild = !integrate || !list_.built_for(p_);
   if (ranges_.size() != std::size_t(threads) + 1 || ranges_.back() != p_.size()) {
-    if (rebuild) {  // no list for these particles yet: an even split until the rebuild below
+    if (first_rebuild) {  // no list for these particles yet: an even split until the rebuild below
       ranges_.resize(std::size_t(threads) + 1);
       for (int t = 0; t <= threads; ++t) ranges_[t] = p_.size() * t / threads;
       ghost_end_.assign(std::size_t(threads), p_.size());
@@ -133,11 +132,23 @@ void DemSystem::advance(bool integrate) {
     }
   }
 
-  // One step's work per thread; the barriers and the single inside are orphaned, so they bind to
-  // the calling team (none for one thread).
+  // The walls of the first step (their motion depends only on the last step's loads).
+  if (integrate && walls_moving_) walls_.move(step_dt, loads_);
+  walls_.begin_step(p_, threads);
+  for (auto& ts : threads_) ts.work = ts.drag = 0, ts.power = ContactPower{};
+
+  // `steps` steps in one parallel region, two barriers a step (and the one-thread section only
+  // when the list is rebuilt). The barriers and singles are orphaned, so they bind to the calling
+  // team (none for one thread).
   const auto region = [&] {
+    // Locals, not captures: through the closure GCC reloads them in every iteration and leaves the
+    // first pass scalar (they might alias the arrays).
+    const double dt = step_dt, half = 0.5 * dt;
+    const Vec3 g = settings_.gravity;
     const int t = omp_get_thread_num();
     ThreadState& ts = threads_[t];
+    for (std::size_t step = 0; step < steps; ++step) {
+    const double t0 = omp_get_wtime();
     if (integrate) {
       // First half kick, drift, the predicted end-of-step velocity, and the forces reset to the
       // weight (they have been used): one pass over the particle arrays.
@@ -194,20 +205,19 @@ void DemSystem::advance(bool integrate) {
           tx[i] = 0, ty[i] = 0, tz[i] = 0;
         }
       }
-      ts.drag = drag;
-      ts.work = work;
-      ts.worst = rebuild ? 0.0 : list_.max_displacement2(p_, lo, hi);
+      ts.drag += drag;
+      ts.work += work;
+      ts.worst = step == 0 && first_rebuild ? 0.0 : list_.max_displacement2(p_, lo, hi);
     }
+    const double t1 = omp_get_wtime();
 #pragma omp barrier
+    // Every thread takes the same decision from the same numbers.
+    bool rebuild = step == 0 && first_rebuild;
+    if (integrate)
+      for (const auto& s : threads_) rebuild = rebuild || s.worst > list_.rebuild_limit2();
+    if (rebuild) {
 #pragma omp single
-    {
-      if (integrate) {
-        double worst = 0;
-        for (const auto& s : threads_) gravity_work_ += s.work, worst = std::max(worst, s.worst);
-        rebuild = rebuild || worst > list_.rebuild_limit2();
-        if (walls_moving_) walls_.move(dt, loads_);
-      }
-      if (rebuild) {
+      {
         // Lost particles are looked for when the list is rebuilt: between rebuilds none moves more
         // than half a skin, and the domain has a margin.
         remove_lost();
@@ -220,29 +230,33 @@ void DemSystem::advance(bool integrate) {
             p_.tx[i] = p_.ty[i] = p_.tz[i] = 0;
           }
         }
+        for (int k = 0; k + 1 < threads; ++k)
+          if (threads_[k].ghost.size() != 7 * p_.size()) threads_[k].ghost.assign(7 * p_.size(), 0.0);
       }
-      walls_.begin_step(p_, threads);
-      for (int k = 0; k + 1 < threads; ++k)
-        if (threads_[k].ghost.size() != 7 * p_.size()) threads_[k].ghost.assign(7 * p_.size(), 0.0);
     }
     // Forces: this thread's pairs and wall contacts, then the ghost parts other threads left for it.
     const std::size_t n = p_.size(), lo = ranges_[t], hi = ranges_[t + 1];
     const double busy_from = omp_get_wtime();
-    ts.power = kernel_->pairs(p_, list_, settings_.particle_particle, heat, dt, lo, hi,
-                              t + 1 < threads ? ts.ghost.data() : nullptr);
+    ts.power += kernel_->pairs(p_, list_, settings_.particle_particle, heat, dt, lo, hi,
+                               t + 1 < threads ? ts.ghost.data() : nullptr);
     walls_.contacts(p_, lo, hi, t, ts.contacts);
     std::fill(ts.loads.begin(), ts.loads.end(), WallLoad{});
     ts.power += kernel_->walls(p_, ts.contacts.data(), ts.contacts.size(), settings_.particle_wall, heat,
                                wall_temperature_.data(), dt, ts.loads.data());
-    ts.busy += omp_get_wtime() - busy_from;
+    const double t3 = omp_get_wtime();
+    ts.busy += t3 - busy_from;
 #pragma omp barrier
-    for (int k = 0; k < t; ++k) {  // only the part of my range thread k's pairs reach
+    const double t4 = omp_get_wtime();
+    // The ghost forces thread k's pairs left on my range (they reach [ranges_[k + 1],
+    // ghost_end_[k]); zeroed after use), then the second half kick.
+    const std::size_t elo = lo, ehi = hi;
+    for (int k = 0; k < t; ++k) {
       double* gh = threads_[k].ghost.data();
       double* f[7] = {p_.fx.data(), p_.fy.data(), p_.fz.data(), p_.tx.data(),
                       p_.ty.data(), p_.tz.data(), p_.heat.data()};
-      const std::size_t end = std::min(hi, ghost_end_[k]);
+      const std::size_t from = std::max(elo, ranges_[k + 1]), end = std::min(ehi, ghost_end_[k]);
       for (int c = 0; c < (kernel_->heat() ? 7 : 6); ++c)
-        for (std::size_t i = lo; i < end; ++i) f[c][i] += gh[c * n + i], gh[c * n + i] = 0;
+        for (std::size_t i = from; i < end; ++i) f[c][i] += gh[c * n + i], gh[c * n + i] = 0;
     }
     if (integrate) {  // second half kick
       double *__restrict vx = p_.vx.data(), *__restrict vy = p_.vy.data(), *__restrict vz = p_.vz.data();
@@ -252,7 +266,7 @@ void DemSystem::advance(bool integrate) {
       const double *__restrict im = p_.inv_mass.data(), *__restrict ii = p_.inv_inertia.data();
       if (!fluid_forces_) {
 #pragma omp simd
-        for (std::size_t i = lo; i < hi; ++i) {
+        for (std::size_t i = elo; i < ehi; ++i) {
           vx[i] += half * fx[i] * im[i], vy[i] += half * fy[i] * im[i], vz[i] += half * fz[i] * im[i];
           wx[i] += half * tx[i] * ii[i], wy[i] += half * ty[i] * ii[i], wz[i] += half * tz[i] * ii[i];
         }
@@ -261,7 +275,7 @@ void DemSystem::advance(bool integrate) {
         double* __restrict loss = p_.drag_loss.data();
         double drag = 0;
 #pragma omp simd reduction(+ : drag)
-        for (std::size_t i = lo; i < hi; ++i) {
+        for (std::size_t i = elo; i < ehi; ++i) {
           const double keep = 1.0 / (1.0 + half * rate[i]);
           const double ux = vx[i] + half * fx[i] * im[i], uy = vy[i] + half * fy[i] * im[i], uz = vz[i] + half * fz[i] * im[i];
           vx[i] = ux * keep, vy[i] = uy * keep, vz[i] = uz * keep;
@@ -272,6 +286,25 @@ void DemSystem::advance(bool integrate) {
         ts.drag += drag;
       }
     }
+    // The next step's walls, from this step's loads (complete after the barrier; no thread writes
+    // them before the next barrier). The others go on with their kick meanwhile.
+    if (t == 0 && integrate) {
+      if (step + 1 < steps) {
+        if (walls_moving_) {
+          sum_loads();
+          walls_.move(dt, loads_);
+        }
+        walls_.begin_step(p_, threads);
+      }
+      time_ += dt;
+      ++steps_;
+      particle_steps_ += p_.size();
+    }
+    const double t5 = omp_get_wtime();
+    ts.busy += t1 - t0 + t5 - t4;  // the balance weighs the integration passes too
+    ts.phase.kick += t1 - t0, ts.phase.serial += busy_from - t1, ts.phase.forces += t3 - busy_from;
+    ts.phase.wait += t4 - t3, ts.phase.finish += t5 - t4;
+    }
   };
   if (threads == 1) {
     region();  // without a team: in a team of one each barrier still makes a futex syscall
@@ -280,26 +313,37 @@ void DemSystem::advance(bool integrate) {
     region();
   }
 
-  std::fill(loads_.begin(), loads_.end(), WallLoad{});
+  sum_loads();
+  if (!integrate) return;
+  // Each thread's sums over the steps (the sum of the powers times the constant step)
   ContactPower power;
-  for (const auto& ts : threads_) {
-    power += ts.power;
+  for (const auto& ts : threads_) power += ts.power, gravity_work_ += ts.work, drag_work_ += ts.drag;
+  dissipated_ += power.dissipated * step_dt;
+  heat_walls_ += power.wall_conduction * step_dt;
+  friction_particles_ += power.friction_particles * step_dt;
+  friction_walls_ += power.friction_walls * step_dt;
+}
+
+void DemSystem::sum_loads() {
+  std::fill(loads_.begin(), loads_.end(), WallLoad{});
+  for (const auto& ts : threads_)
     for (std::size_t w = 0; w < loads_.size(); ++w) {
       loads_[w].fx += ts.loads[w].fx, loads_[w].fy += ts.loads[w].fy, loads_[w].fz += ts.loads[w].fz;
       loads_[w].dissipation += ts.loads[w].dissipation, loads_[w].heat += ts.loads[w].heat;
     }
-  }
-  if (!integrate) return;
-  dissipated_ += power.dissipated * dt;
-  for (const auto& ts : threads_) drag_work_ += ts.drag;
-  heat_walls_ += power.wall_conduction * dt;
-  friction_particles_ += power.friction_particles * dt;
-  friction_walls_ += power.friction_walls * dt;
-  time_ += dt;
-  ++steps_;
 }
 
-void DemSystem::step() { advance(true); }
+void DemSystem::step() { advance(true, 1); }
+
+void DemSystem::run(std::size_t steps) {
+  if (steps > 0) advance(true, steps);
+}
+
+std::vector<DemSystem::PhaseTimes> DemSystem::phase_times() const {
+  std::vector<PhaseTimes> out;
+  for (const auto& ts : threads_) out.push_back(ts.phase);
+  return out;
+}
 
 std::size_t DemSystem::remove(const std::vector<std::uint8_t>& flags) {
   if (std::none_of(flags.begin(), flags.end(), [](std::uint8_t f) { return f != 0; })) return 0;

@@ -29,6 +29,8 @@ class DemSystem {
   DemSystem(Particles particles, Walls walls, const DemSettings& settings);
 
   void step();                        // one time step
+  // `steps` time steps, as many calls of step() but in one parallel region (cheaper on threads).
+  void run(std::size_t steps);
   void set_walls_moving(bool moving) { walls_moving_ = moving; }  // off while a fill settles
   // Contact heat on or off (off while a fill settles; needs the kernel compiled with heat).
   void set_heat(bool conduction, bool friction) {
@@ -42,6 +44,7 @@ class DemSystem {
 
   double time() const { return time_; }
   std::size_t steps() const { return steps_; }
+  std::size_t particle_steps() const { return particle_steps_; }  // sum of the particle count over the steps
   double dt() const { return settings_.dt; }
   Particles& particles() { return p_; }
   const Particles& particles() const { return p_; }
@@ -67,18 +70,27 @@ class DemSystem {
   double heat_from_walls() const { return heat_walls_; }
   double friction_heat_particles() const { return friction_particles_; }
   double friction_heat_walls() const { return friction_walls_; }
+  // Where each thread's time went so far (s), for performance work: the first half kick, the
+  // barrier and the one-thread section (neighbour list, walls), the forces, the wait for the other
+  // threads' forces, the ghost sums and the second half kick.
+  struct PhaseTimes {
+    double kick = 0, serial = 0, forces = 0, wait = 0, finish = 0;
+  };
+  std::vector<PhaseTimes> phase_times() const;
 
  private:
   // One step (or, with integrate = false, only the forces of the current state) in one parallel
   // region: each thread owns a contiguous range of particles, balanced by neighbour count.
-  void advance(bool integrate);
+  void advance(bool integrate, std::size_t steps);
+  void sum_loads();  // the threads' wall loads of the last step into loads_
   void remove_lost();
   void balance(int threads);
 
   struct ThreadState {  // what one thread accumulates in a step; padded against false sharing
     alignas(64) double worst = 0, work = 0, drag = 0;
     ContactPower power;
-    double busy = 0;  // s in the force loops since the last balance
+    double busy = 0;  // s working (forces and integration) since the last balance
+    PhaseTimes phase;
     std::vector<WallContact> contacts;
     std::vector<WallLoad> loads;
     std::vector<double> ghost;  // 7 n: forces and heat on particles of later threads' ranges
@@ -98,7 +110,7 @@ class DemSystem {
   bool walls_moving_ = true;
   bool fluid_forces_ = false;
   double time_ = 0;
-  std::size_t steps_ = 0, lost_ = 0;
+  std::size_t steps_ = 0, lost_ = 0, particle_steps_ = 0;
   double lost_mass_ = 0, dissipated_ = 0, gravity_work_ = 0, drag_work_ = 0;
   double heat_walls_ = 0, friction_particles_ = 0, friction_walls_ = 0;
   std::vector<double> wall_temperature_;
