@@ -25,6 +25,7 @@ add_library(meltsim_solver
   src/fluid/fluid_system.cpp
   src/fluid/flow_topology.cpp
   src/fluid/stencil_solver.cpp
+  src/fluid/stencil_multigrid.cpp
   src/fluid/vof_transport.cpp
   src/fluid/flow_solver.cpp
   src/fluid/flow_momentum.cpp

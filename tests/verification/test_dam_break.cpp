@@ -1,7 +1,7 @@
 // The dam break of Martin & Moyce (1952) (shared/reference/benchmarks.md, "Flow") on the flow solver
 // at the 2.5 mm cells of OpenFOAM's damBreak tutorial: the surge front Z = x / a against the
 // measured one. The experiment's gate needs time to open, so only tau >= 1.4 is compared; the
-// bound (12 %) is what this VOF resolves at 2.5 mm (measured: within 8 %). Slow (~30 s).
+// bound (12 %) is what this VOF resolves at 2.5 mm (measured: within 8 %). Slow (~15 s).
 #include <meltsim/solver/fluid/dam_break.hpp>
 
 #include <gtest/gtest.h>

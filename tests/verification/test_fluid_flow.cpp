@@ -2,13 +2,15 @@
 // plane Couette (domain wall, start-up, moving solid cells, 3D) and Poiseuille flow of the melt, Zalesak's
 // slotted disk and LeVeque's single vortex (shape error, boundedness, conservation), a melt pool at
 // rest (2D, 3D, from p = 0), the Laplace pressure of a drop, drag relaxation, and the melt books
-// with a melt source and moving void fraction. docs/fluid.md lists the measured figures.
+// with a melt source and moving void fraction; the multigrid preconditioner against IC(0).
+// docs/fluid.md lists the measured figures.
 #include <meltsim/solver/fluid/flow_solver.hpp>
 #include <meltsim/solver/fluid/vof_transport.hpp>
 
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <functional>
@@ -506,4 +508,60 @@ TEST(FluidFlow, BadSettingsAreRejected) {
   f.inputs.eps[3] = 1;
   f.inputs.drag.resize(2);
   EXPECT_THROW(f.step(1e-3), std::invalid_argument);
+}
+
+// The multigrid preconditioner against IC(0) on the projection's kind of system, div(grad p / rho)
+// for water under air with a wavy surface (rho 1000 and 1, face coefficient 1 / mean rho): odd
+// grid sizes (aggregates cut at the edges), a solid block (inactive rows), no Dirichlet row
+// (singular). Same solution, and far fewer iterations.
+TEST(FluidFlow, MultigridMatchesIncompleteCholesky) {
+  const int nx = 65, ny = 33, nz = 5;
+  StencilMatrix a;
+  a.resize(std::size_t(nx) * ny * nz);
+  a.dims = {nx, ny, nz};
+  auto index = [&](int i, int j, int k) { return (k * ny + j) * nx + i; };
+  auto solid = [](int i, int j, int) { return i >= 10 && i < 15 && j >= 5 && j < 9; };
+  auto rho = [&](int r) {
+    const int i = r % nx, j = (r / nx) % ny, k = r / (nx * ny);
+    return j + 0.5 < 7 + 3 * std::sin(0.4 * i) * std::cos(0.9 * k) ? 1000.0 : 1.0;
+  };
+  auto coefficient = [&](int r, int s) { return 2 / (rho(r) + rho(s)); };
+  std::vector<double> b(a.diag.size(), 0.0);
+  for (int k = 0; k < nz; ++k)
+    for (int j = 0; j < ny; ++j)
+      for (int i = 0; i < nx; ++i) {
+        if (solid(i, j, k)) continue;
+        const int r = index(i, j, k);
+        a.active.push_back(r);
+        a.diag[r] = 0;
+        const std::array<int, 3> c{i, j, k}, n{nx, ny, nz};
+        for (int m = 0; m < 6; ++m) {
+          std::array<int, 3> q = c;
+          q[m / 2] += m % 2 ? 1 : -1;
+          if (q[m / 2] < 0 || q[m / 2] >= n[m / 2] || solid(q[0], q[1], q[2])) continue;
+          const int s = index(q[0], q[1], q[2]);
+          a.nbr[r][m] = s;
+          a.off[r][m] = -coefficient(r, s);
+          a.diag[r] += coefficient(r, s);
+        }
+        b[r] = std::sin(0.3 * i) * std::cos(0.5 * j) + 0.1 * k;  // the solver removes its mean
+      }
+  std::vector<double> x_ic(b.size(), 0.0), x_mg(b.size(), 0.0);
+  ConjugateGradient cg(b.size());
+  cg.tolerance = 1e-12;
+  const SolveReport ic = cg.solve(a, b, x_ic, true);
+  cg.preconditioner = Preconditioner::multigrid;
+  const SolveReport mg = cg.solve(a, b, x_mg, true);
+  double mean = 0, scale = 0, diff = 0;
+  for (int r : a.active) mean += (x_mg[r] - x_ic[r]) / double(a.active.size());
+  for (int r : a.active) {
+    scale = std::max(scale, std::abs(x_ic[r]));
+    diff = std::max(diff, std::abs(x_mg[r] - x_ic[r] - mean));
+  }
+  std::printf("multigrid: %d iterations, IC(0) %d; max difference %.2e of max |x|\n", mg.iterations, ic.iterations,
+              diff / scale);
+  ASSERT_TRUE(ic.converged);
+  ASSERT_TRUE(mg.converged);
+  EXPECT_LT(diff / scale, 1e-9);
+  EXPECT_LT(mg.iterations, ic.iterations / 3);
 }

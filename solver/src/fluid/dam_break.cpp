@@ -7,27 +7,44 @@
 namespace meltsim::solver::fluid {
 
 namespace {
-// The front on the floor row: the last cell with alpha >= 1/2, interpolated towards the next one.
 double floor_front(const FlowSolver& f) {
   const Grid& g = f.topology().grid();
-  const auto& alpha = f.state.alpha;
-  int last = -1;
-  for (int i = 0; i < g.nx; ++i)
-    if (alpha[g.index(i, 0, 0)] >= 0.5) last = i;
-  if (last < 0) return 0;
-  const double a0 = alpha[g.index(last, 0, 0)];
-  const double a1 = last + 1 < g.nx ? alpha[g.index(last + 1, 0, 0)] : a0;
-  const double frac = a0 > a1 ? (a0 - 0.5) / (a0 - a1) : 0.5;
-  return (last + 0.5 + frac) * g.h;
+  return row_front(std::span(f.state.alpha).subspan(g.index(0, 0, 0), g.nx), g.h);
 }
 }  // namespace
+
+double row_front(std::span<const double> alpha, double cell) {
+  int last = -1;
+  for (std::size_t i = 0; i < alpha.size(); ++i)
+    if (alpha[i] >= 0.5) last = int(i);
+  if (last < 0) return 0;
+  const double a0 = alpha[last];
+  const double a1 = std::size_t(last + 1) < alpha.size() ? alpha[last + 1] : a0;
+  const double frac = a0 > a1 ? (a0 - 0.5) / (a0 - a1) : 0.5;
+  return (last + 0.5 + frac) * cell;
+}
+
+std::vector<double> dam_break_initial_alpha(const DamBreakSettings& s) {
+  const int nx = int(std::lround(s.tank_width / s.cell)), ny = int(std::lround(s.tank_height / s.cell));
+  const double a = s.column_width, h = s.cell;
+  std::vector<double> alpha(std::size_t(nx) * ny);
+  // cell fractions by 4 x 4 sub-samples (the column's edges need not fall on faces)
+  for (int j = 0; j < ny; ++j)
+    for (int i = 0; i < nx; ++i) {
+      int in = 0;
+      for (int q = 0; q < 4; ++q)
+        for (int p = 0; p < 4; ++p) in += ((i + (p + 0.5) / 4) * h < a) && ((j + (q + 0.5) / 4) * h < 2 * a);
+      alpha[std::size_t(j) * nx + i] = in / 16.0;
+    }
+  return alpha;
+}
 
 std::vector<FrontSample> dam_break_front(const DamBreakSettings& s) {
   const double a = s.column_width;
   if (!(a > 0 && a < s.tank_width && 2 * a <= s.tank_height && s.cell > 0 && s.cell < a))
     throw std::invalid_argument("dam break: the column (a wide, 2a high) must fit the tank and hold cells");
-  if (!(s.end_tau > 0 && s.sample_tau > 0))
-    throw std::invalid_argument("dam break: end_tau and sample_tau must be > 0");
+  if (!(s.end_tau > 0 && s.sample_tau >= 0))
+    throw std::invalid_argument("dam break: end_tau must be > 0 and sample_tau >= 0");
   Grid g;
   g.h = s.cell;
   g.nx = int(std::lround(s.tank_width / s.cell));
@@ -39,37 +56,37 @@ std::vector<FrontSample> dam_break_front(const DamBreakSettings& s) {
   fs.boundary.sides[4].kind = fs.boundary.sides[5].kind = SideKind::slip;
   fs.vof = s.vof;
   fs.courant = s.courant;
+  fs.advection = s.advection;
+  fs.static_pressure = s.static_pressure;
+  fs.tolerance = s.tolerance;
   FlowSolver f(g, fs);
-  // the column, cell fractions by 4 x 4 sub-samples (edges need not fall on faces)
-  for (int j = 0; j < g.ny; ++j)
-    for (int i = 0; i < g.nx; ++i) {
-      int in = 0;
-      for (int q = 0; q < 4; ++q)
-        for (int p = 0; p < 4; ++p)
-          in += ((i + (p + 0.5) / 4) * g.h < a) && ((j + (q + 0.5) / 4) * g.h < 2 * a);
-      f.state.alpha[g.index(i, j, 0)] = in / 16.0;
-    }
+  f.state.alpha = dam_break_initial_alpha(s);
   f.initialize_pressure();
 
   const double time_scale = std::sqrt(a / (2 * s.gravity));  // t = tau * time_scale
   std::vector<FrontSample> out;
+  const double end = s.end_tau * time_scale;
+  auto sample = [&](double t, long steps) {
+    FrontSample fr;
+    fr.t = t;
+    fr.tau = t / time_scale;
+    fr.front = floor_front(f);
+    fr.z = fr.front / a;
+    fr.volume = f.melt_volume();
+    fr.steps = steps;
+    out.push_back(fr);
+  };
+  // sample_tau > 0: land on the sampling times exactly; 0: the solver's own steps, each sampled
   double t = 0, next = 0;
-  while (true) {
-    if (t >= next * time_scale - 1e-12) {
-      FrontSample fr;
-      fr.t = t;
-      fr.tau = t / time_scale;
-      fr.front = floor_front(f);
-      fr.z = fr.front / a;
-      fr.volume = f.melt_volume();
-      out.push_back(fr);
-      next += s.sample_tau;
-      if (next > s.end_tau + 1e-9) break;
-    }
-    // land on the sampling times exactly
-    const double dt = std::min(f.max_time_step(), next * time_scale - t);
+  long steps = 0;
+  sample(0, 0);
+  while (t < end * (1 - 1e-12)) {
+    next = s.sample_tau > 0 ? std::min(end, (std::floor(t / time_scale / s.sample_tau + 1e-9) + 1) * s.sample_tau * time_scale) : end;
+    const double dt = std::min(f.max_time_step(), next - t);
     f.step(dt);
-    t += dt;
+    t = dt < next - t ? t + dt : next;
+    ++steps;
+    if (s.sample_tau == 0 || t >= next) sample(t, steps);
   }
   return out;
 }

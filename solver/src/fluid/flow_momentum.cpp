@@ -9,6 +9,11 @@
 
 namespace meltsim::solver::fluid {
 
+namespace {
+// van Leer's limited slope from the differences on either side: their harmonic mean, 0 at an extremum.
+double van_leer(double a, double b) { return a * b > 0 ? 2 * a * b / (a + b) : 0.0; }
+}  // namespace
+
 FlowSolver::Tangential FlowSolver::tangential(int d, const std::array<int, 3>& ijk, int e, int s) const {
   Tangential t;
   const long fn = topo_.face_neighbor(d, ijk, e, s);
@@ -69,7 +74,22 @@ void FlowSolver::predict_momentum(int d, double dt) {
 
     double diag = eps_f * rho_f / dt + k_f;
     double rhs = eps_f * rho_f * uP / dt + k_f * up_f;
-    double advection = 0;  // u . grad u_d, first-order upwind
+    double advection = 0;  // u . grad u_d (FlowSettings::advection)
+    // u_d one step along e (side s) beyond the open face `face`, by the same rules as the first
+    // neighbours (closed d-face: 0; wall: ghost; slip: zero gradient); false: none (periodic self)
+    auto far_value = [&](int e, long face, int s, double& v) {
+      const auto fijk = topo_.face_ijk(d, face);
+      if (e == d) {
+        const long fn = topo_.face_neighbor(d, fijk, d, s);
+        if (fn < 0 || fn == face) return false;
+        v = topo_.open(d, fn) ? u[d][fn] : 0.0;
+        return true;
+      }
+      const Tangential t = tangential(d, fijk, e, s);
+      if (t.face == face) return false;
+      v = t.face >= 0 ? u[d][t.face] : (t.wall ? 2 * t.value - u[d][face] : u[d][face]);
+      return true;
+    };
     a.nbr[f] = {-1, -1, -1, -1, -1, -1};
     a.off[f] = {0, 0, 0, 0, 0, 0};
     for (int e = 0; e < 3; ++e) {
@@ -84,6 +104,8 @@ void FlowSolver::predict_momentum(int d, double dt) {
                      u[e][topo_.cell_face(e, ch[0], ch[1], ch[2], -1)] +
                      u[e][topo_.cell_face(e, ch[0], ch[1], ch[2], +1)]);
       }
+      std::array<double, 2> value{uP, uP};  // u_d one step along e, low and high side
+      std::array<long, 2> open_nb{-1, -1};  // the open face there, else -1
       for (int s = -1; s <= 1; s += 2) {
         const int m = 2 * e + (s > 0 ? 1 : 0);
         double nb_value, coef;
@@ -126,9 +148,25 @@ void FlowSolver::predict_momentum(int d, double dt) {
             rhs += coef * nb_value;
           }
         }
-        if ((s < 0 && ue > 0) || (s > 0 && ue < 0))
-          advection += ue * (s < 0 ? uP - nb_value : nb_value - uP) / h;
+        value[s > 0] = nb_value;
+        open_nb[s > 0] = nb_face;
       }
+      if (ue == 0) continue;
+      const double lo_v = value[0], hi_v = value[1];
+      if (settings_.advection == MomentumAdvection::upwind) {
+        advection += ue * (ue > 0 ? uP - lo_v : hi_v - uP) / h;
+        continue;
+      }
+      // TVD (van Leer): the difference between the values half a step either side of the face,
+      // each reconstructed from its upwind side with a limited slope. The upwind neighbour's slope
+      // needs the face beyond it: first order when the neighbour is a wall or slip ghost.
+      const double slope = van_leer(uP - lo_v, hi_v - uP);
+      const int up = ue > 0 ? 0 : 1;
+      double far = 0, slope_up = 0;
+      if (open_nb[up] >= 0 && far_value(e, open_nb[up], ue > 0 ? -1 : 1, far))
+        slope_up = ue > 0 ? van_leer(lo_v - far, uP - lo_v) : van_leer(hi_v - uP, far - hi_v);
+      advection += ue * (ue > 0 ? (uP + 0.5 * slope) - (lo_v + 0.5 * slope_up)
+                                : (hi_v - 0.5 * slope_up) - (uP - 0.5 * slope)) / h;
     }
     const double force = body_force(d, lo, hi) - rho_f * advection;
     rhs += eps_f * force;

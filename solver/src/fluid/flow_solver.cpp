@@ -51,6 +51,7 @@ FlowSolver::FlowSolver(const Grid& grid, FlowSettings settings)
        {&rho_, &mu_eps_, &eps_, &eps_old_, &kappa_, &dp_, &p_static_, &rhs_cell_, &melt_volume_source_})
     v->assign(n, 0.0);
   poisson_.resize(n);
+  poisson_.dims = {grid.nx, grid.ny, grid.nz};  // cells: the multigrid preconditioner may coarsen it
   std::size_t most = n;
   for (int d = 0; d < 3; ++d) {
     const std::size_t nf = topo_.faces(d);
@@ -59,6 +60,7 @@ FlowSolver::FlowSolver(const Grid& grid, FlowSettings settings)
     for (auto* v : {&u_star_[d], &beta_[d], &phi_[d], &rhs_face_[d]}) v->assign(nf, 0.0);
     grad_alpha_[d].assign(n, 0.0);
     viscous_[d].resize(nf);
+    viscous_[d].dims = grid.face_counts(d);  // faces of direction d: a grid too
   }
   cg_.resize(most);
   cg_.tolerance = settings_.tolerance;

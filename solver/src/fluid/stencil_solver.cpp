@@ -1,5 +1,6 @@
 #include <meltsim/solver/fluid/stencil_solver.hpp>
 
+#include <algorithm>
 #include <cmath>
 
 namespace meltsim::solver::fluid {
@@ -55,6 +56,10 @@ void ConjugateGradient::precondition(const StencilMatrix& a, const std::vector<d
     for (long i = 0; i < n; ++i) z[rows[i]] = r[rows[i]] / a.diag[rows[i]];
     return;
   }
+  if (use_multigrid_) {
+    multigrid_.apply(a, r, z);
+    return;
+  }
   // (D + L) y = r, then (D + L^T) z = D y, in place in z
   for (long i = 0; i < n; ++i) {
     const int row = rows[i];
@@ -85,6 +90,18 @@ double dot(const std::vector<int>& rows, const std::vector<double>& a, const std
   return s;
 }
 
+// max over the rows of sum |off| / diag: 1 for a Laplacian, << 1 for a nearly diagonal system.
+double coupling(const StencilMatrix& a) {
+  double most = 0;
+  for (int r : a.active) {
+    double s = 0;
+    for (int m = 0; m < 6; ++m)
+      if (a.nbr[r][m] >= 0) s += std::abs(a.off[r][m]);
+    most = std::max(most, s / std::abs(a.diag[r]));
+  }
+  return most;
+}
+
 void remove_mean(const std::vector<int>& rows, std::vector<double>& v) {
   if (rows.empty()) return;
   double s = 0;
@@ -111,7 +128,10 @@ SolveReport ConjugateGradient::solve(const StencilMatrix& a, const std::vector<d
   a.multiply(x, q_);
   for (int r : rows) r_[r] = b_[r] - q_[r];
   if (singular) remove_mean(rows, r_);
-  if (preconditioner == Preconditioner::incomplete_cholesky) factorize(a);
+  // A nearly diagonal system (inertia over weak viscosity: water's momentum) takes IC(0) a few
+  // iterations at any size; a hierarchy would not pay there.
+  use_multigrid_ = preconditioner == Preconditioner::multigrid && coupling(a) > 0.5 && multigrid_.setup(a);
+  if (preconditioner != Preconditioner::jacobi && !use_multigrid_) factorize(a);
   precondition(a, r_, z_);
   for (int r : rows) p_[r] = z_[r];
   double rz = dot(rows, r_, z_);

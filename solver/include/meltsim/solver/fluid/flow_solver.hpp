@@ -7,7 +7,7 @@
 //   2. momentum predictor (Eq. 17 per cell volume, eps the fluid fraction):
 //      (eps rho / dt + K) u* - div(eps mu grad u*) = eps rho u / dt + K <u_p>
 //                                 + eps (-rho u.grad u + rho g - grad p + sigma kappa grad alpha),
-//      viscosity and the drag K implicit (melt is ~1e3 Pa s), advection explicit first-order upwind;
+//      viscosity and the drag K implicit (melt is ~1e3 Pa s), advection explicit (TVD or upwind);
 //   3. projection: a variable-coefficient Poisson equation for the (dynamic) pressure increment makes the
 //      fluid volume fluxes phi = eps u h^2 satisfy continuity, sum(phi) = s/rho_l - V d(eps)/dt;
 //   4. VOF transport of alpha with these fluxes (VofTransport).
@@ -39,15 +39,22 @@ struct FlowProperties {
   double surface_tension = 0;     // N/m (0: no CSF force)
 };
 
+// The advection term rho u.grad u of the momentum predictor (explicit, per face component).
+enum class MomentumAdvection {
+  upwind,  // first order: robust, but a numerical viscosity ~ |u| h / 2
+  tvd,     // second-order upwind with van Leer's limiter (first order next to walls)
+};
+
 struct FlowSettings {
   FlowProperties fluid;
   geometry::Vec3 gravity{0, 0, -9.81};  // m/s^2 (also a uniform body force, e.g. a pressure gradient / rho)
   DomainBoundary boundary;              // default: six no-slip walls at rest
   VofSettings vof;
+  MomentumAdvection advection = MomentumAdvection::tvd;
   double courant = 0.5;        // for max_time_step
   double tolerance = 1e-12;    // of the linear solves, relative residual
   int max_iterations = 10000;  // of each linear solve
-  Preconditioner preconditioner = Preconditioner::incomplete_cholesky;  // of the linear solves
+  Preconditioner preconditioner = Preconditioner::multigrid;  // of the linear solves (cells and faces)
   // Split p into a static part (balancing gravity and surface tension for the present alpha, one
   // more Poisson solve per step) and the dynamic part the projection steps: a viscous melt then
   // finds its hydrostatic pressure at once instead of over many steps.
