@@ -2,5 +2,8 @@
 add_executable(bench_geometry bench_geometry.cpp)
 target_link_libraries(bench_geometry PRIVATE meltsim::geometry)
 
-add_executable(bench_dem bench_dem.cpp liggghts_reference.cpp)
+add_executable(bench_dem bench_dem.cpp liggghts_reference.cpp process.cpp)
 target_link_libraries(bench_dem PRIVATE meltsim::solver)
+
+add_executable(bench_dam_break bench_dam_break.cpp interfoam_reference.cpp process.cpp)
+target_link_libraries(bench_dam_break PRIVATE meltsim::solver)

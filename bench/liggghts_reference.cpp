@@ -1,14 +1,11 @@
 #include "liggghts_reference.hpp"
 
-#include <fcntl.h>
-#include <sys/wait.h>
+#include "process.hpp"
+
 #include <unistd.h>
 
 #include <algorithm>
-#include <cerrno>
-#include <charconv>
 #include <cmath>
-#include <cstdlib>
 #include <fstream>
 #include <numbers>
 #include <optional>
@@ -23,58 +20,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-// Shortest text that reads back as the same double.
-std::string num(double v) {
-  char buf[32];
-  return std::string(buf, std::to_chars(buf, buf + sizeof buf, v).ptr);
-}
-
-std::optional<fs::path> find_on_path(std::initializer_list<const char*> names) {
-  const char* path = std::getenv("PATH");
-  if (!path) return std::nullopt;
-  for (const char* name : names) {
-    std::istringstream dirs(path);
-    for (std::string dir; std::getline(dirs, dir, ':');) {
-      const fs::path p = fs::path(dir.empty() ? "." : dir) / name;
-      std::error_code ec;
-      if (fs::is_regular_file(p, ec) && ::access(p.c_str(), X_OK) == 0) return p;
-    }
-  }
-  return std::nullopt;
-}
-
 std::optional<fs::path> liggghts_binary() { return find_on_path({"liggghts", "lmp_serial", "lmp"}); }
-
-// Runs argv in dir with stdin from /dev/null and stdout + stderr into `out`; returns the exit code
-// (-1 when killed by a signal or the program could not be started).
-int run_process(const std::vector<std::string>& argv, const fs::path& dir, const fs::path& out) {
-  std::vector<char*> args;
-  for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
-  args.push_back(nullptr);
-  const pid_t pid = ::fork();
-  if (pid < 0) return -1;
-  if (pid == 0) {  // only async-signal-safe calls from here on
-    const int in = ::open("/dev/null", O_RDONLY);
-    const int fd = ::open(out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    if (in < 0 || fd < 0 || ::chdir(dir.c_str()) != 0) ::_exit(127);
-    ::dup2(in, 0);
-    ::dup2(fd, 1);
-    ::dup2(fd, 2);
-    ::execv(args[0], args.data());
-    ::_exit(127);
-  }
-  int status = 0;
-  while (::waitpid(pid, &status, 0) < 0)
-    if (errno != EINTR) return -1;
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-}
-
-std::string read_text(const fs::path& p) {
-  std::ifstream f(p);
-  std::ostringstream s;
-  s << f.rdbuf();
-  return s.str();
-}
 
 // First LIGGGHTS "ERROR..." line in the text, or the empty string.
 std::string first_error_line(const std::string& text) {
