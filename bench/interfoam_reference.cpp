@@ -318,16 +318,14 @@ InterFoamResult run_interfoam(const InterFoamCase& c, const fs::path& dir) {
 
   // The last written time's full field, parsed: its floor row must give the last sample's front.
   double last = 0;
+  fs::path last_dir;
   for (const auto& d : fs::directory_iterator(dir, ec)) {
     const std::string name = d.path().filename().string();
     char* end = nullptr;
     const double t = std::strtod(name.c_str(), &end);
-    if (end && *end == 0 && !name.empty() && t > last) last = t;
+    if (!name.empty() && *end == 0 && t > last) last = t, last_dir = d.path();
   }
   std::vector<double> field;
-  fs::path last_dir;
-  for (const auto& d : fs::directory_iterator(dir, ec))
-    if (std::atof(d.path().filename().c_str()) == last) last_dir = d.path();
   if (last == 0 || !read_internal_field(last_dir / "alpha.water", field, std::size_t(r.cells)))
     return fail("cannot read alpha.water of the last time in " + dir.string());
   r.final_field_front = solver::fluid::row_front(std::span(field).first(m.nx), m.h);
