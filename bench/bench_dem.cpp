@@ -2,7 +2,8 @@
 // dt = 5e-6 s) settling in a box, in meltsim at 1 and 2 threads and in LIGGGHTS 3.8.0 on the same
 // initial positions, in the same run. Prints particle-steps per second, the ratios, and the state
 // both reach (mean height, kinetic energy) as a check that they computed the same thing.
-//   bench_dem [steps] [runs] [threads]   (with threads: only that meltsim run, for profiling)
+//   bench_dem [steps] [runs] [threads [heat]]   (with threads: only that meltsim run, and the heat
+//   case after it with `heat`, for profiling)
 #include "liggghts_reference.hpp"
 
 #include <meltsim/solver/dem/dem_system.hpp>
@@ -16,6 +17,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <limits>
+#include <string>
 
 using namespace meltsim;
 using solver::dem::DemSettings;
@@ -140,6 +142,10 @@ int main(int argc, char** argv) {
   if (argc > 3) {
     const Ours o = median(c, std::atoi(argv[3]), runs);
     std::printf("meltsim, %s threads: %.4g particle-steps/s\n", argv[3], o.rate);
+    if (argc > 4 && std::string(argv[4]) == "heat") {  // then the heat case on that bed, for profiling
+      const Ours h = run_ours_heat(c, o.bed, std::atoi(argv[3]));
+      std::printf("meltsim, heat, %s threads: %.4g particle-steps/s\n", argv[3], h.rate);
+    }
     return 0;
   }
   const Ours one = median(c, 1, runs), two = median(c, 2, runs);

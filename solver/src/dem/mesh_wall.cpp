@@ -176,16 +176,17 @@ void MeshWall::candidates(const Vec3& p, double reach, std::vector<std::uint32_t
   }
 }
 
-bool MeshWall::covered(std::uint32_t t, const Vec3& q, const Vec3& p,
-                       const std::vector<std::uint32_t>& candidates, double tol2) const {
+bool MeshWall::covered(std::uint32_t t, const Vec3& q, const Vec3& p, const std::uint32_t* list, const Vec3* at,
+                       std::size_t count, double tol2) const {
   const double tol = std::sqrt(tol2);
-  for (const std::uint32_t m : candidates) {
+  for (std::size_t e = 0; e < count; ++e) {
+    const std::uint32_t m = list[e];
     if (m == t) continue;
     const Box& b = box_[m];
     if ((q.array() < b.lo.array() - tol).any() || (q.array() > b.hi.array() + tol).any()) continue;
     const Tri& M = tri_[m];
     if (!(std::abs(M.n.dot(q - M.a)) <= tol)) continue;
-    if ((closest(M, p).q - q).squaredNorm() <= tol2) continue;  // shares this contact point
+    if (((at ? at[e] : closest(M, p).q) - q).squaredNorm() <= tol2) continue;  // shares this contact point
     if ((closest(M, q).q - q).squaredNorm() <= tol2) return true;  // q is on M, M is closer
   }
   return false;
@@ -205,6 +206,7 @@ std::size_t MeshWall::contacts(const Vec3& p, double r, const std::vector<std::u
   constexpr std::size_t kKeep = 24;
   std::array<std::uint32_t, kKeep> touching;
   std::array<Closest, kKeep> touching_at;
+  std::array<Vec3, kKeep> touching_q;
   std::size_t kept = 0;
   bool overflow = false;
   for (const std::uint32_t t : candidates) {
@@ -216,7 +218,7 @@ std::size_t MeshWall::contacts(const Vec3& p, double r, const std::vector<std::u
     const Closest c = closest(T, p);
     const double d2 = (p - c.q).squaredNorm();
     if (d2 >= r2) continue;
-    if (kept < kKeep) touching[kept] = t, touching_at[kept++] = c;
+    if (kept < kKeep) touching[kept] = t, touching_q[kept] = c.q, touching_at[kept++] = c;
     else overflow = true;
     if (found && (c.q - qn).squaredNorm() <= tol2) {
       pn += weight(T, c.region) * T.n;
@@ -252,7 +254,10 @@ std::size_t MeshWall::contacts(const Vec3& p, double r, const std::vector<std::u
     if (d2 >= r2) continue;
     MeshContact k{t, c.q, T.n, r - s};
     if (c.region != kFace) {
-      if (covered(t, c.q, p, candidates, tol2)) continue;
+      // A triangle that q lies on is within |p - q| < r of p, so it is one of the touching ones.
+      const bool on_another = overflow ? covered(t, c.q, p, candidates.data(), nullptr, candidates.size(), tol2)
+                                       : covered(t, c.q, p, touching.data(), touching_q.data(), kept, tol2);
+      if (on_another) continue;
       const double d = std::sqrt(d2);
       k.overlap = r - d;
       if (d > tol) k.normal = dp / d;  // else p is on the edge: keep the face normal

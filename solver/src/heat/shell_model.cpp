@@ -157,6 +157,22 @@ ShellStep ShellModel::advance(std::size_t i, double dt, double q_in, double h_co
   const double dr = r0_[i] / n_;
   double r = radius_[i];
 
+  if (n_ == 1) {  // lumped and still solid after the step (the common case): the same arithmetic
+    const double mc0 = four_thirds_pi_rho_ * shell_volume_factor(0.0, r) * c, b = h_conv * kFourPi * r * r;
+    const double flow_old = q_in + b * (t_fluid - t[0]);
+    const double d0 = dt * flow_old * (1.0 / (mc0 + dt * b));
+    if (t[0] + d0 <= tm) {
+      const double flux = flow_old - b * d0;
+      t[0] += d0;
+      surface_[i] = t[0];
+      out.convective = (flux - q_in) * dt;
+      out.heat_in = flux * dt;
+      out.sensible = mc0 * d0;
+      out.radius = r;
+      return out;
+    }
+  }
+
   // Geometry of the shells left: heat capacities and conductances. A conductance is the one that is
   // exact for a profile T = A + B r^2 between the shell means: G = 4 pi k 2 r_f^3 / (<r^2>_k+1 - <r^2>_k)
   // through the face r_f (the symmetric profile near the centre; far from it, the usual k A / distance).

@@ -1,6 +1,9 @@
 #include <meltsim/solver/heat/thermal_system.hpp>
 
+#include <omp.h>
+
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -40,10 +43,11 @@ std::size_t ThermalSystem::update(dem::Particles& p, double dt, std::vector<std:
   double* const melted_i = fluid.melted ? fluid.melted->data() : nullptr;
   double* const convective_i = fluid.convective ? fluid.convective->data() : nullptr;
   const double* const gas_i = fluid.gas_temperature ? fluid.gas_temperature->data() : nullptr;
-  double contact = 0, convection = 0, sensible = 0, latent = 0, removal = 0, melted = 0;
-  std::size_t count = 0;
-#pragma omp parallel for schedule(static) reduction(+ : contact, convection, sensible, latent, removal, melted, count) if (n > 256)
-  for (std::size_t i = 0; i < n; ++i) {
+  struct alignas(64) Sums {  // a cache line per thread
+    double contact = 0, convection = 0, sensible = 0, latent = 0, removal = 0, melted = 0;
+    std::size_t count = 0;
+  };
+  const auto one = [&](std::size_t i, Sums& sum) {
     const double q = p.heat[i];
     p.heat[i] = 0;
     double h = 0;
@@ -54,17 +58,38 @@ std::size_t ThermalSystem::update(dem::Particles& p, double dt, std::vector<std:
       h = s_.convection->h(in);
     }
     const ShellStep st = model_.advance(i, dt, q / dt, h, gas_i ? gas_i[i] : s_.gas_temperature);
-    contact += q, convection += st.convective, sensible += st.sensible, latent += st.latent;
-    removal += st.removal_heat, melted += st.melted_mass;
+    sum.contact += q, sum.convection += st.convective, sum.sensible += st.sensible, sum.latent += st.latent;
+    sum.removal += st.removal_heat, sum.melted += st.melted_mass;
     if (melted_i) melted_i[i] = st.melted_mass;
     if (convective_i) convective_i[i] = st.convective;
     p.temperature[i] = model_.surface_temperature(i);
     if (st.removed) {
-      molten[i] = 1, ++count;
+      molten[i] = 1, ++sum.count;
     } else if (st.radius != p.radius[i]) {
       p.set_radius(i, st.radius);  // mass and inertia follow; contacts see the smaller sphere
     }
+  };
+  // Per-thread sums added in thread order (reproducible books); one thread runs without a team.
+  constexpr int kMaxThreads = 64;
+  const int threads = n > 256 ? std::min(omp_get_max_threads(), kMaxThreads) : 1;
+  std::array<Sums, kMaxThreads> sums{};
+  if (threads == 1) {
+    for (std::size_t i = 0; i < n; ++i) one(i, sums[0]);
+  } else {
+#pragma omp parallel num_threads(threads)
+    {
+      Sums& mine = sums[std::size_t(omp_get_thread_num())];
+#pragma omp for schedule(static)
+      for (std::size_t i = 0; i < n; ++i) one(i, mine);
+    }
   }
+  Sums total;
+  for (int k = 0; k < threads; ++k) {
+    const Sums& t = sums[std::size_t(k)];
+    total.contact += t.contact, total.convection += t.convection, total.sensible += t.sensible;
+    total.latent += t.latent, total.removal += t.removal, total.melted += t.melted, total.count += t.count;
+  }
+  const auto [contact, convection, sensible, latent, removal, melted, count] = total;
   books_.contact_heat += contact, books_.convection += convection, books_.sensible += sensible;
   books_.latent += latent, books_.removal += removal, books_.melted_mass += melted;
   books_.melted_particles += count;

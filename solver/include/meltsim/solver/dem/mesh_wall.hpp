@@ -65,8 +65,10 @@ class MeshWall {
     geometry::Vec3 lo, hi;
   };
   static double box_distance2(const Box& b, const geometry::Vec3& p);  // 0 inside
-  bool covered(std::uint32_t t, const geometry::Vec3& q, const geometry::Vec3& p,
-               const std::vector<std::uint32_t>& candidates, double tol2) const;
+  // Whether q (on triangle t, closest to p) lies on another of the `count` triangles `list` whose
+  // closest point to p is elsewhere; at[e]: that closest point of list[e] if known (else null).
+  bool covered(std::uint32_t t, const geometry::Vec3& q, const geometry::Vec3& p, const std::uint32_t* list,
+               const geometry::Vec3* at, std::size_t count, double tol2) const;
 
   std::vector<Tri> tri_;
   std::vector<Box> box_;
