@@ -40,17 +40,7 @@ class Kernel final : public ForceKernel {
     if constexpr (std::is_same_v<I, Interaction<HertzNormal, HistoryTangential, NoRolling>>)
       return simd_hertz_history_pairs<Heat>(p, list, m, heat, dt, lo, hi, ghost);
 #endif
-    const std::size_t n = p.size();
-    double* const fx = p.fx.data();
-    double *const fy = p.fy.data(), *const fz = p.fz.data(), *const tx = p.tx.data(), *const ty = p.ty.data(),
-                  *const tz = p.tz.data();
-    // The j part of a pair goes to p.f* if j is in this thread's range, else to the ghost arrays.
-    double* const gfx = ghost ? ghost : fx;
-    double *const gfy = ghost ? ghost + n : fy, *const gfz = ghost ? ghost + 2 * n : fz;
-    double *const gtx = ghost ? ghost + 3 * n : tx, *const gty = ghost ? ghost + 4 * n : ty;
-    double* const gtz = ghost ? ghost + 5 * n : tz;
-    double* const q = p.heat.data();
-    double* const gq = ghost ? ghost + 6 * n : q;
+    const auto [fx, fy, fz, tx, ty, tz, q, gfx, gfy, gfz, gtx, gty, gtz, gq] = pair_targets(p, ghost);
     const double* temp = p.temperature.data();
     // the heat settings in registers (stores through double* could alias the struct's doubles)
     const bool conduction = heat.conduction, friction = heat.friction;

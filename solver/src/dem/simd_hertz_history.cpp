@@ -62,17 +62,7 @@ enum Out { Fx, Fy, Fz, Txi, Tyi, Tzi, Txj, Tyj, Tzj, H0, H1, H2, Qi, Qj, Outs };
 template <bool Heat>
 ContactPower simd_hertz_history_pairs(Particles& p, NeighborList& list, const MaterialPair& m, const ContactHeat& heat,
                                       double dt, std::size_t lo, std::size_t hi, double* ghost) {
-  const std::size_t n = p.size();
-  double* const fx = p.fx.data();
-  double *const fy = p.fy.data(), *const fz = p.fz.data(), *const tx = p.tx.data(), *const ty = p.ty.data(),
-                *const tz = p.tz.data();
-  // The j part of a pair goes to p.f* if j is in this thread's range, else to the ghost arrays.
-  double* const gfx = ghost ? ghost : fx;
-  double *const gfy = ghost ? ghost + n : fy, *const gfz = ghost ? ghost + 2 * n : fz;
-  double *const gtx = ghost ? ghost + 3 * n : tx, *const gty = ghost ? ghost + 4 * n : ty;
-  double* const gtz = ghost ? ghost + 5 * n : tz;
-  double* const q = p.heat.data();
-  double* const gq = ghost ? ghost + 6 * n : q;
+  const auto [fx, fy, fz, tx, ty, tz, q, gfx, gfy, gfz, gtx, gty, gtz, gq] = pair_targets(p, ghost);
   const double* temp = p.temperature.data();
   const double *x = p.x.data(), *y = p.y.data(), *z = p.z.data(), *r = p.radius.data(), *ms = p.mass.data();
   const double *pvx = p.pvx.data(), *pvy = p.pvy.data(), *pvz = p.pvz.data();

@@ -74,6 +74,21 @@ struct ContactPower {
   }
 };
 
+// Where a pair's forces, torques and heat go: i's to the particle arrays, and j's too when j is in
+// this thread's range (ghost == nullptr), else to the thread's ghost arrays (7 n doubles: f, t, heat)
+// that j's owner adds after the barrier.
+struct PairTargets {
+  double *fx, *fy, *fz, *tx, *ty, *tz, *q;
+  double *gfx, *gfy, *gfz, *gtx, *gty, *gtz, *gq;
+};
+inline PairTargets pair_targets(Particles& p, double* ghost) {
+  const std::size_t n = p.size();
+  double *fx = p.fx.data(), *fy = p.fy.data(), *fz = p.fz.data(), *tx = p.tx.data(), *ty = p.ty.data(),
+         *tz = p.tz.data(), *q = p.heat.data();
+  if (!ghost) return {fx, fy, fz, tx, ty, tz, q, fx, fy, fz, tx, ty, tz, q};
+  return {fx, fy, fz, tx, ty, tz, q, ghost, ghost + n, ghost + 2 * n, ghost + 3 * n, ghost + 4 * n, ghost + 5 * n, ghost + 6 * n};
+}
+
 class ForceKernel {
  public:
   virtual ~ForceKernel() = default;
