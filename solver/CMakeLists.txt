@@ -30,6 +30,7 @@ add_library(meltsim_solver
   src/fluid/flow_momentum.cpp
   src/fluid/flow_projection.cpp
   src/fluid/surface_tension.cpp
+  src/fluid/flow_coupling.cpp
   src/fluid/dam_break.cpp
   src/particle_fill.cpp
   src/simulation.cpp

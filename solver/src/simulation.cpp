@@ -213,6 +213,8 @@ std::unique_ptr<fluid::FluidSystem> make_fluid(const json& r, SceneWalls& s, dou
                    mat["heat_capacity"], mat["thermal_conductivity"], mat["melting_temperature"], air["viscosity"],
                    mat["melt_viscosity"]};
   fs.drag = f.value("drag", "gidaspow");
+  fs.mode = f.value("mode", "flow");
+  fs.surface_tension = mat.value("surface_tension", 0.0);
   fs.initial_temperature = heat_options(r["physics"]["heat"])["convection"]["fluid_temperature"];
   fs.reference_temperature = r["particles"]["temperature"];
   fs.gravity = vec(r["physics"]["gravity"]);
@@ -416,12 +418,6 @@ Simulation::Simulation(const Scene& scene, int threads) : scene_(scene), threads
     fluid_ = make_fluid(r, s, d_max, dem_->walls(), solids_);
     coupling_interval_ = num["coupling_interval"];
     modules_.push_back("fluid");
-    if (phys["fluid"]["mode"] == "flow") {
-      not_run_.push_back("physics.fluid.mode=flow");
-      warnings_.push_back("physics.fluid.mode = flow: this version of meltsim tracks the melt without a flow solve (as "
-                          "mode static: melt stays where it forms and overflowing cells spill into the lowest connected "
-                          "cells), and the gas stays at rest (its temperature is solved)");
-    }
   }
 }
 
@@ -564,7 +560,7 @@ RunSummary Simulation::run(RunObserver& observer) {
     if (fluid_) {
       fluid_->couple(dem_->particles(), 0.0);
       fluid_->particle_forces(dem_->particles());
-      dem_->set_fluid_forces(true);
+      dem_->set_fluid_forces(true, fluid_->flow() != nullptr);
     }
     int snapshot = 0;
     observer.row(make_row());
@@ -656,7 +652,7 @@ RunSummary Simulation::run(RunObserver& observer) {
   if (fluid_) {
     const auto& m = fluid_->melt();
     const auto& g = fluid_->grid();
-    sum.fluid = {{"mode", "static"}, {"cell_size_m", g.h}, {"cells", {g.nx, g.ny, g.nz}},
+    sum.fluid = {{"mode", fluid_->flow() ? "flow" : "static"}, {"cell_size_m", g.h}, {"cells", {g.nx, g.ny, g.nz}},
                  {"open_cells", fluid_->open_cells()}, {"open_volume_m3", fluid_->open_volume()},
                  {"melt_mass_kg", m.mass()}, {"melt_initial_kg", m.initial()}, {"melted_in_kg", m.melted_in()},
                  {"melt_out_kg", m.out()}, {"melt_balance_relative_error", m.balance_error()},
@@ -675,6 +671,20 @@ RunSummary Simulation::run(RunObserver& observer) {
                            {"melt_out_J", e.books().melt_out}, {"displaced_J", e.books().displaced},
                            {"drag_heat_J", e.books().drag},
                            {"balance_relative_error", e.balance_error()}};
+    if (const auto* flow = fluid_->flow()) {
+      // Newton's third law: the drag impulse the particles received against the momentum the flow's
+      // drag term K (<u_p> - u) gave the fluid (the particles relax towards the fluid velocity of
+      // the last coupling, the flow's drag term is implicit in its new velocity: they differ by that lag)
+      const auto& st = flow->stats();
+      const Vec3 jp = dem_->drag_impulse(), jf = st.drag_to_fluid, jw = st.drag_to_walls;
+      const double scale = std::max({jp.norm(), jf.norm(), 1e-300});
+      sum.fluid["flow"] = {{"steps", st.steps}, {"linear_iterations", st.linear_iterations},
+                           {"max_continuity_error", st.max_continuity_error}, {"solid_updates", st.solid_updates},
+                           {"drag_impulse_particles_Ns", {jp.x(), jp.y(), jp.z()}},
+                           {"drag_impulse_fluid_Ns", {jf.x(), jf.y(), jf.z()}},
+                           {"drag_impulse_walls_Ns", {jw.x(), jw.y(), jw.z()}},
+                           {"drag_impulse_relative_mismatch", (jp + jf + jw).norm() / scale}};
+    }
   }
   if (dem_->lost()) {
     const auto& f = dem_->fastest_lost();

@@ -167,6 +167,43 @@ void DemSystem::advance(bool integrate) {
           fx[i] = ms[i] * g.x(), fy[i] = ms[i] * g.y(), fz[i] = ms[i] * g.z();
           tx[i] = 0, ty[i] = 0, tz[i] = 0;
         }
+      } else if (fluid_moving_) {
+        // A flowing fluid: the drag relaxes towards the fluid velocity u_f of the particle's cell,
+        // v = (v + h a + h r u_f) / (1 + h r). Booked: the drag impulse m (v - v_without_drag) (the
+        // fluid gets its opposite), the kinetic energy change (drag work) and, as heat, the energy
+        // lost in the fluid's frame, 1/2 m (1 - keep^2) |v + h a - u_f|^2.
+        const double *__restrict rate = p_.drag_rate.data(), *__restrict ex = p_.fext_x.data(),
+                                 *__restrict ey = p_.fext_y.data(), *__restrict ez = p_.fext_z.data();
+        const double *__restrict ufx = p_.fluid_vx.data(), *__restrict ufy = p_.fluid_vy.data(),
+                                 *__restrict ufz = p_.fluid_vz.data();
+        double* __restrict loss = p_.drag_loss.data();
+        double *__restrict pjx = p_.drag_jx.data(), *__restrict pjy = p_.drag_jy.data(), *__restrict pjz = p_.drag_jz.data();
+        double jx = 0, jy = 0, jz = 0;
+#pragma omp simd reduction(+ : work, drag, jx, jy, jz)
+        for (std::size_t i = lo; i < hi; ++i) {
+          const double ax = half * fx[i] * im[i], ay = half * fy[i] * im[i], az = half * fz[i] * im[i];
+          const double bx = half * tx[i] * ii[i], by = half * ty[i] * ii[i], bz = half * tz[i] * ii[i];
+          const double hr = half * rate[i], keep = 1.0 / (1.0 + hr);
+          const double ux = vx[i] + ax, uy = vy[i] + ay, uz = vz[i] + az;  // without the drag
+          vx[i] = (ux + hr * ufx[i]) * keep, vy[i] = (uy + hr * ufy[i]) * keep, vz[i] = (uz + hr * ufz[i]) * keep;
+          const double wx_ = ux - ufx[i], wy_ = uy - ufy[i], wz_ = uz - ufz[i];
+          loss[i] += 0.5 * ms[i] * (1 - keep * keep) * (wx_ * wx_ + wy_ * wy_ + wz_ * wz_);
+          drag += 0.5 * ms[i] * (vx[i] * vx[i] + vy[i] * vy[i] + vz[i] * vz[i] - ux * ux - uy * uy - uz * uz);
+          const double ix = ms[i] * (vx[i] - ux), iy = ms[i] * (vy[i] - uy), iz = ms[i] * (vz[i] - uz);
+          pjx[i] += ix, pjy[i] += iy, pjz[i] += iz;
+          jx += ix, jy += iy, jz += iz;
+          wx[i] += bx, wy[i] += by, wz[i] += bz;
+          pvx[i] = (vx[i] + ax + hr * ufx[i]) * keep, pvy[i] = (vy[i] + ay + hr * ufy[i]) * keep;
+          pvz[i] = (vz[i] + az + hr * ufz[i]) * keep;
+          pwx[i] = wx[i] + bx, pwy[i] = wy[i] + by, pwz[i] = wz[i] + bz;
+          const double dx = dt * vx[i], dy = dt * vy[i], dz = dt * vz[i];
+          x[i] += dx, y[i] += dy, z[i] += dz;
+          const double Fx = ms[i] * g.x() + ex[i], Fy = ms[i] * g.y() + ey[i], Fz = ms[i] * g.z() + ez[i];
+          work += Fx * dx + Fy * dy + Fz * dz;
+          fx[i] = Fx, fy[i] = Fy, fz[i] = Fz;
+          tx[i] = 0, ty[i] = 0, tz[i] = 0;
+        }
+        ts.impulse[0] = jx, ts.impulse[1] = jy, ts.impulse[2] = jz;
       } else {
         // The same with the fluid: the drag implicit in each half kick, v = (v + h a) / (1 + h r),
         // which holds the terminal velocity a / r exactly however stiff the drag; the kinetic
@@ -256,6 +293,28 @@ void DemSystem::advance(bool integrate) {
           vx[i] += half * fx[i] * im[i], vy[i] += half * fy[i] * im[i], vz[i] += half * fz[i] * im[i];
           wx[i] += half * tx[i] * ii[i], wy[i] += half * ty[i] * ii[i], wz[i] += half * tz[i] * ii[i];
         }
+      } else if (fluid_moving_) {
+        const double *__restrict rate = p_.drag_rate.data(), *__restrict ms = p_.mass.data();
+        const double *__restrict ufx = p_.fluid_vx.data(), *__restrict ufy = p_.fluid_vy.data(),
+                                 *__restrict ufz = p_.fluid_vz.data();
+        double* __restrict loss = p_.drag_loss.data();
+        double *__restrict pjx = p_.drag_jx.data(), *__restrict pjy = p_.drag_jy.data(), *__restrict pjz = p_.drag_jz.data();
+        double drag = 0, jx = 0, jy = 0, jz = 0;
+#pragma omp simd reduction(+ : drag, jx, jy, jz)
+        for (std::size_t i = lo; i < hi; ++i) {
+          const double hr = half * rate[i], keep = 1.0 / (1.0 + hr);
+          const double ux = vx[i] + half * fx[i] * im[i], uy = vy[i] + half * fy[i] * im[i], uz = vz[i] + half * fz[i] * im[i];
+          vx[i] = (ux + hr * ufx[i]) * keep, vy[i] = (uy + hr * ufy[i]) * keep, vz[i] = (uz + hr * ufz[i]) * keep;
+          const double wx_ = ux - ufx[i], wy_ = uy - ufy[i], wz_ = uz - ufz[i];
+          loss[i] += 0.5 * ms[i] * (1 - keep * keep) * (wx_ * wx_ + wy_ * wy_ + wz_ * wz_);
+          drag += 0.5 * ms[i] * (vx[i] * vx[i] + vy[i] * vy[i] + vz[i] * vz[i] - ux * ux - uy * uy - uz * uz);
+          const double ix = ms[i] * (vx[i] - ux), iy = ms[i] * (vy[i] - uy), iz = ms[i] * (vz[i] - uz);
+          pjx[i] += ix, pjy[i] += iy, pjz[i] += iz;
+          jx += ix, jy += iy, jz += iz;
+          wx[i] += half * tx[i] * ii[i], wy[i] += half * ty[i] * ii[i], wz[i] += half * tz[i] * ii[i];
+        }
+        ts.drag += drag;
+        ts.impulse[0] += jx, ts.impulse[1] += jy, ts.impulse[2] += jz;
       } else {
         const double *__restrict rate = p_.drag_rate.data(), *__restrict ms = p_.mass.data();
         double* __restrict loss = p_.drag_loss.data();
@@ -292,6 +351,8 @@ void DemSystem::advance(bool integrate) {
   if (!integrate) return;
   dissipated_ += power.dissipated * dt;
   for (const auto& ts : threads_) drag_work_ += ts.drag;
+  if (fluid_moving_)
+    for (auto& ts : threads_) drag_impulse_ += Vec3(ts.impulse[0], ts.impulse[1], ts.impulse[2]), ts.impulse = {0, 0, 0};
   heat_walls_ += power.wall_conduction * dt;
   friction_particles_ += power.friction_particles * dt;
   friction_walls_ += power.friction_walls * dt;

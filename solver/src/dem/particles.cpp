@@ -29,7 +29,8 @@ std::size_t compact(std::vector<T>& v, const std::vector<std::uint8_t>& remove, 
 
 std::vector<std::vector<double>*> Particles::doubles() {
   return {&x, &y, &z, &vx, &vy, &vz, &wx, &wy, &wz, &fx, &fy, &fz, &tx, &ty, &tz, &pvx, &pvy, &pvz, &pwx, &pwy, &pwz,
-          &radius, &mass, &inv_mass, &inv_inertia, &temperature, &heat, &drag_rate, &fext_x, &fext_y, &fext_z, &drag_loss};
+          &radius, &mass, &inv_mass, &inv_inertia, &temperature, &heat, &drag_rate, &fext_x, &fext_y, &fext_z, &drag_loss,
+          &fluid_vx, &fluid_vy, &fluid_vz, &drag_jx, &drag_jy, &drag_jz};
 }
 
 void Particles::reserve(std::size_t n) {
@@ -47,6 +48,8 @@ std::size_t Particles::add(double px, double py, double pz, double r, double ux,
   radius.push_back(0), mass.push_back(0), inv_mass.push_back(0), inv_inertia.push_back(0);
   temperature.push_back(293.15), heat.push_back(0);
   drag_rate.push_back(0), fext_x.push_back(0), fext_y.push_back(0), fext_z.push_back(0), drag_loss.push_back(0);
+  fluid_vx.push_back(0), fluid_vy.push_back(0), fluid_vz.push_back(0);
+  drag_jx.push_back(0), drag_jy.push_back(0), drag_jz.push_back(0);
   set_radius(size() - 1, r);
   id.push_back(next_id_++);
   return size() - 1;

@@ -63,12 +63,15 @@ void FlowSolver::predict_momentum(int d, double dt) {
     const double eps_f = 0.5 * (eps_[lo] + eps_[hi]);
     const double rho_f = 0.5 * (rho_[lo] + rho_[hi]);
     const double k_f = 0.5 * (inputs.drag[lo] + inputs.drag[hi]);
-    const double up_f = 0.5 * (inputs.particle_velocity[lo][d] + inputs.particle_velocity[hi][d]);
+    // the face value of the product: each cell gives half its K <u_p> to each of its two faces (the
+    // product of two face means gives a lone particle's cell a quarter per face, half the force)
+    const double kup_f = 0.5 * (inputs.drag[lo] * inputs.particle_velocity[lo][d] +
+                                inputs.drag[hi] * inputs.particle_velocity[hi][d]);
     const double mu_face = 0.5 * (mu_eps_[lo] + mu_eps_[hi]);
     const double uP = u[d][f];
 
     double diag = eps_f * rho_f / dt + k_f;
-    double rhs = eps_f * rho_f * uP / dt + k_f * up_f;
+    double rhs = eps_f * rho_f * uP / dt + kup_f;
     double advection = 0;  // u . grad u_d, first-order upwind
     a.nbr[f] = {-1, -1, -1, -1, -1, -1};
     a.off[f] = {0, 0, 0, 0, 0, 0};

@@ -27,6 +27,16 @@ void FlowSolver::project(double dt) {
   a.active = topo_.fluid_cells();
   const auto& cells = a.active;
   const long nc = long(cells.size());
+  if (settings_.air_takes_net_source) {
+    // the domain's net volume source goes to the air, cell by cell in proportion to its air volume
+    double net = 0, air = 0;
+    for (int c : cells) {
+      net += melt_volume_source_[c] - vol * (eps_[c] - eps_old_[c]) / dt;
+      air += (1 - std::clamp(state.alpha[c], 0.0, 1.0)) * eps_[c];
+    }
+    const double per = air > 0 ? net / air : 0.0;
+    for (int c : cells) air_sink_[c] = per * (1 - std::clamp(state.alpha[c], 0.0, 1.0)) * eps_[c];
+  }
 #pragma omp parallel for schedule(static) if (nc > 16384)
   for (long q = 0; q < nc; ++q) {
     const int c = cells[q];
@@ -52,7 +62,7 @@ void FlowSolver::project(double dt) {
       }
     // a cell without open faces (enclosed by solids) has nothing to solve: dp = 0
     a.diag[c] = diag > 0 ? diag : 1.0;
-    const double source = melt_volume_source_[c] - vol * (eps_[c] - eps_old_[c]) / dt;
+    const double source = melt_volume_source_[c] - vol * (eps_[c] - eps_old_[c]) / dt - air_sink_[c];
     rhs_cell_[c] = diag > 0 ? source - outflow : 0.0;
     dp_[c] = 0;
   }
@@ -138,7 +148,7 @@ double FlowSolver::continuity_error(double dt) const {
     double net = 0;
     for (int d = 0; d < 3; ++d)
       net += phi_[d][topo_.cell_face(d, i, j, k, +1)] - phi_[d][topo_.cell_face(d, i, j, k, -1)];
-    const double source = melt_volume_source_[c] - vol * (eps_[c] - eps_old_[c]) / dt;
+    const double source = melt_volume_source_[c] - vol * (eps_[c] - eps_old_[c]) / dt - air_sink_[c];
     worst = std::max(worst, std::abs(net - source) * dt / (eps_[c] * vol));
   }
   return worst;

@@ -48,7 +48,7 @@ FlowSolver::FlowSolver(const Grid& grid, FlowSettings settings)
   inputs.particle_velocity.assign(n, geometry::Vec3::Zero());
   inputs.melt_source.assign(n, 0.0);
   for (auto* v :
-       {&rho_, &mu_eps_, &eps_, &eps_old_, &kappa_, &dp_, &p_static_, &rhs_cell_, &melt_volume_source_})
+       {&rho_, &mu_eps_, &eps_, &eps_old_, &kappa_, &dp_, &p_static_, &rhs_cell_, &melt_volume_source_, &air_sink_})
     v->assign(n, 0.0);
   poisson_.resize(n);
   std::size_t most = n;
@@ -87,7 +87,13 @@ void FlowSolver::check_inputs(double dt) {
     if (!(in.drag[c] >= 0)) throw std::invalid_argument("fluid step: drag coefficient K must be >= 0");
   }
   // A moved part changes the mask: re-mark open faces (no allocation, lists keep their capacity).
-  if (first_step_ || in.solid != topo_.solid_flags()) topo_.set_solid(in.solid);
+  if (first_step_ || in.solid != topo_.solid_flags()) {
+    // A cell that turned fluid brings its fluid along (no change of eps for the projection to fill).
+    if (!first_step_)
+      for (std::size_t c = 0; c < n; ++c)
+        if (topo_.solid(c) && !in.solid[c]) eps_old_[c] = in.eps[c];
+    topo_.set_solid(in.solid);
+  }
 }
 
 void FlowSolver::update_properties() {
@@ -122,7 +128,7 @@ void FlowSolver::step(double dt) {
   // Sub-steps keep the VOF Courant number at its setting while the flow step may be longer.
   const double dt_vof = vof_.max_time_step(phi_, eps_old_);
   const int substeps = dt_vof < dt ? int(std::ceil(dt / dt_vof)) : 1;
-  vof_.advance(state.alpha, phi_, eps_old_, melt_volume_source_, dt, substeps, eps_);
+  vof_.advance(state.alpha, phi_, eps_old_, melt_volume_source_, dt, substeps, eps_, air_sink_);
   report_.vof_substeps = substeps;
   eps_old_ = eps_;
 }

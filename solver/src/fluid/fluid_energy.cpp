@@ -14,6 +14,42 @@ FluidEnergy::FluidEnergy(const Grid& grid, const FluidProperties& props, double 
   dH_.assign(grid.cells(), 0.0);
 }
 
+void FluidEnergy::advect(const std::array<std::vector<double>, 3>& phi, const std::vector<double>& alpha, double dt) {
+  const Grid& g = grid_;
+  const double cl = props_.melt_density * props_.melt_heat_capacity, cg = props_.gas_density * props_.gas_heat_capacity;
+  dMelt_.assign(T_.size(), 0.0);
+  dRoom_.assign(T_.size(), 0.0);
+  std::fill(dH_.begin(), dH_.end(), 0.0);
+  for (int d = 0; d < 3; ++d) {
+    const auto n = g.face_counts(d);
+    for (int k = 0; k < n[2]; ++k)
+      for (int j = 0; j < n[1]; ++j)
+        for (int i = 0; i < n[0]; ++i) {
+          const int at[3] = {i, j, k};
+          if (at[d] == 0 || at[d] == n[d] - 1) continue;  // the grid's sides: no flow through them
+          const double F = phi[d][g.face_index(d, i, j, k)] * dt;
+          if (F == 0) continue;
+          int lo[3] = {i, j, k};
+          --lo[d];
+          const std::size_t a = g.index(lo[0], lo[1], lo[2]), b = g.index(i, j, k);
+          const std::size_t up = F > 0 ? a : b, down = F > 0 ? b : a;
+          const double v = std::abs(F), melt = v * std::clamp(alpha[up], 0.0, 1.0);
+          const double heat = (melt * cl + (v - melt) * cg) * (T_[up] - t_ref_);
+          dMelt_[up] -= melt, dMelt_[down] += melt;
+          dRoom_[up] -= v, dRoom_[down] += v;
+          dH_[up] -= heat, dH_[down] += heat;
+        }
+  }
+  for (std::size_t c = 0; c < T_.size(); ++c) {
+    if (dRoom_[c] == 0 && dH_[c] == 0) continue;
+    const double H = capacity(c) * (T_[c] - t_ref_) + dH_[c];
+    room_[c] += dRoom_[c];
+    melt_[c] = std::max(0.0, melt_[c] + dMelt_[c]);
+    const double C = capacity(c);
+    if (C > 0) T_[c] = t_ref_ + H / C;
+  }
+}
+
 double FluidEnergy::stored() const {
   double e = 0;
   for (std::size_t c = 0; c < T_.size(); ++c) e += capacity(c) * (T_[c] - t_ref_);

@@ -41,6 +41,21 @@ FluidSystem::FluidSystem(FluidSettings settings, std::vector<FluidSolid> solids)
     if (s.sign < 0 && s.position <= hi + tol) boundary_wall_[2 * s.axis + 1] = int(w);
   }
   update_open_fraction(true);
+  if (settings_.mode == "flow") {
+    const auto& fp = settings_.properties;
+    FlowSettings fs;
+    fs.fluid = {fp.melt_density, fp.melt_viscosity, fp.gas_density, fp.gas_viscosity, settings_.surface_tension};
+    fs.gravity = settings_.gravity;  // the grid's sides are walls at rest (a closed domain)
+    fs.air_takes_net_source = true;   // the melt expands (rho_l < rho_s): the air makes room
+    flow_ = std::make_unique<FlowCoupling>(g, fs);
+    flow_open_.assign(g.cells(), 1.0f);
+    flow_solid_.assign(g.cells(), 0);
+    wall_velocity_.assign(g.cells(), Vec3::Zero());
+    pending_kg_.assign(g.cells(), 0.0);
+    flow_melt_.assign(g.cells(), 0.0);
+  } else if (settings_.mode != "static") {
+    throw std::invalid_argument("physics.fluid.mode: unknown mode '" + settings_.mode + "' (static, flow)");
+  }
   for (int k = 0; k < g.nz; ++k)
     for (int j = 0; j < g.ny; ++j)
       for (int i = 0; i < g.nx; ++i) {
@@ -73,7 +88,7 @@ bool FluidSystem::Region::covers(const Vec3& lo, double h) const {
   return t >= t0 - half && t <= t1 + half && (d - t * axis).norm() <= radius + half;
 }
 
-void FluidSystem::update_open_fraction(bool all) {
+bool FluidSystem::update_open_fraction(bool all) {
   const Grid& g = settings_.grid;
   // The cells to recompute: all, or those a moved part covers now or covered before.
   std::vector<Region>& regions = regions_;
@@ -112,7 +127,7 @@ void FluidSystem::update_open_fraction(bool all) {
     placed_[s] = now;
     regions.push_back(region);
   }
-  if (!all && regions.empty()) return;
+  if (!all && regions.empty()) return false;
   ++mask_updates_;
   const int n = std::max(1, settings_.subsamples);
   const double step = g.h / n;
@@ -137,9 +152,11 @@ void FluidSystem::update_open_fraction(bool all) {
         open_[g.index(i, j, k)] = float(open) / float(n * n * n);
         wall_of_[g.index(i, j, k)] = first;
       }
+  return true;
 }
 
 void FluidSystem::couple(const dem::Particles& p, double dt) {
+  if (flow_) return couple_flow(p, dt);
   const Grid& g = settings_.grid;
   update_open_fraction(false);
   DividedVoidFraction::solid_volume(p, g, solid_volume_);
@@ -151,6 +168,57 @@ void FluidSystem::couple(const dem::Particles& p, double dt) {
   for (const auto& t : melt_.transfers())  // the spilled melt carries its heat
     if (t.to == MeltField::kOut) energy_.remove_melt(t.from, t.volume);
     else energy_.move_melt(t.from, t.to, t.volume);
+  if (dt > 0) energy_.conduct(dt, wall_of_, wall_temperature_, boundary_wall_);
+}
+
+void FluidSystem::settle_melt(const std::vector<float>& open, const std::vector<double>& eps) {
+  const double v = settings_.grid.cell_volume();
+  room_.resize(open.size());
+  for (std::size_t c = 0; c < room_.size(); ++c) room_[c] = open[c] * eps[c] * v;
+  energy_.set_contents(room_, melt_.volume());
+  melt_.settle(open, eps, outlet_);
+  for (const auto& t : melt_.transfers())  // the spilled melt carries its heat
+    if (t.to == MeltField::kOut) energy_.remove_melt(t.from, t.volume);
+    else energy_.move_melt(t.from, t.to, t.volume);
+}
+
+// Mode flow. The melt field keeps the books (melt volume per cell, melted in, out); the flow moves
+// the melt between couplings. Cells less than half open are the flow's solid cells.
+void FluidSystem::couple_flow(const dem::Particles& p, double dt) {
+  const Grid& g = settings_.grid;
+  const bool moved = update_open_fraction(false) || !flow_started_;
+  DividedVoidFraction::solid_volume(p, g, solid_volume_);
+  DividedVoidFraction::void_fraction(solid_volume_, open_, g, eps_);
+  if (!flow_started_) flow_->set_void_fraction(eps_);  // the particles are there from the start
+  if (moved) {
+    for (int k = 0; k < g.nz; ++k)
+      for (int j = 0; j < g.ny; ++j)
+        for (int i = 0; i < g.nx; ++i) {
+          const std::size_t c = g.index(i, j, k);
+          const bool solid = open_[c] < 0.5f;
+          flow_solid_[c] = solid, flow_open_[c] = solid ? 0.0f : 1.0f;
+          const int w = wall_of_[c];
+          const dem::RigidMotion* m = solid && w >= 0 ? solids_[std::size_t(w)].motion : nullptr;
+          wall_velocity_[c] = m ? m->velocity_at(g.center(i, j, k)) : Vec3::Zero();
+        }
+    flow_->set_solids(flow_solid_, wall_velocity_, eps_);
+    // Melt in cells that turned solid is pushed to connected cells with room (the flow's present
+    // eps); the melt formed since the last coupling joins the flow's alpha at once.
+    settle_melt(flow_open_, flow_->solver().inputs.eps);
+    flow_->set_melt(melt_.volume());
+    std::fill(pending_kg_.begin(), pending_kg_.end(), 0.0);
+  }
+  flow_started_ = true;
+  if (dt > 0) {
+    flow_->drag_inputs(p, dt);
+    flow_->advance(eps_, pending_kg_, dt, &energy_);
+    std::fill(pending_kg_.begin(), pending_kg_.end(), 0.0);
+    flow_->melt_volume(flow_melt_);
+    melt_.assign(flow_melt_);
+  }
+  // A cell fuller than its room by the solver's tolerance spills (alpha stays in [0, 1]); outlets drain.
+  settle_melt(flow_open_, flow_->solver().inputs.eps);
+  flow_->set_melt(melt_.volume());
   if (dt > 0) energy_.conduct(dt, wall_of_, wall_temperature_, boundary_wall_);
 }
 
@@ -175,7 +243,8 @@ std::size_t FluidSystem::fluid_cell_near(const Vec3& x) const {
 }
 
 void FluidSystem::add_melt(const Vec3& where, double kg) {
-  const std::size_t c = cell_at(where);
+  const std::size_t c = flow_ ? flow_->fluid_cell(where) : cell_at(where);
+  if (flow_) pending_kg_[c] += kg;  // the flow's melt source at the next coupling
   melt_.add(c, kg);
   energy_.add_melt(c, kg / settings_.properties.melt_density);
 }
@@ -192,6 +261,17 @@ void FluidSystem::add_heat(const Vec3& where, double joules) {
 void FluidSystem::particle_forces(dem::Particles& p) {
   const auto& fp = settings_.properties;
   const Vec3 g = settings_.gravity;
+  if (flow_) {
+    for (std::size_t i = 0; i < p.size(); ++i) collect_drag_heat(p, i);
+    flow_->particle_drag(p, eps_, *drag_);
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      const double a = std::clamp(flow_->alpha(flow_->fluid_cell(Vec3(p.x[i], p.y[i], p.z[i]))), 0.0, 1.0);
+      const double rho = a * fp.melt_density + (1 - a) * fp.gas_density, d = 2 * p.radius[i];
+      const double buoyancy = -rho * std::numbers::pi / 6 * d * d * d;
+      p.fext_x[i] = buoyancy * g.x(), p.fext_y[i] = buoyancy * g.y(), p.fext_z[i] = buoyancy * g.z();
+    }
+    return;
+  }
   for (std::size_t i = 0; i < p.size(); ++i) {
     collect_drag_heat(p, i);
     const std::size_t c = cell_at(Vec3(p.x[i], p.y[i], p.z[i]));

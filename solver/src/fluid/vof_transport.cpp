@@ -40,12 +40,12 @@ bool is_alias(const FlowTopology& t, int d, const std::array<int, 3>& ijk) {
 
 void VofTransport::advance(std::vector<double>& alpha, const std::array<std::vector<double>, 3>& phi,
                            const std::vector<double>& eps, const std::vector<double>& source, double dt,
-                           int substeps, const std::vector<double>& eps_new) {
+                           int substeps, const std::vector<double>& eps_new, const std::vector<double>& air_sink) {
   const Grid& g = topo_.grid();
   const std::size_t nc = g.cells();
   if (!(dt > 0)) throw std::invalid_argument("VOF step: dt must be > 0");
   if (alpha.size() != nc || eps.size() != nc || (!source.empty() && source.size() != nc) ||
-      (!eps_new.empty() && eps_new.size() != nc))
+      (!eps_new.empty() && eps_new.size() != nc) || (!air_sink.empty() && air_sink.size() != nc))
     throw std::invalid_argument("VOF step: alpha, eps and source need one value per cell (" +
                                 std::to_string(nc) + ")");
   for (int d = 0; d < 3; ++d)
@@ -59,7 +59,7 @@ void VofTransport::advance(std::vector<double>& alpha, const std::array<std::vec
   for (long c = 0; c < ncell; ++c) fluid_[c] = eps[c] > 0 ? eps[c] * vol : 0.0;
   // Sub-steps carry their own fluid volume on, so each one is bounded and conservative.
   for (int m = 0; m < substeps; ++m) {
-    stage(alpha, fluid_, phi, source, dt / substeps, alpha, fluid_next_);
+    stage(alpha, fluid_, phi, source, air_sink, dt / substeps, alpha, fluid_next_);
     std::swap(fluid_, fluid_next_);
   }
   if (eps_new.empty()) return;
@@ -72,7 +72,8 @@ void VofTransport::advance(std::vector<double>& alpha, const std::array<std::vec
 
 void VofTransport::stage(const std::vector<double>& alpha, const std::vector<double>& fluid,
                          const std::array<std::vector<double>, 3>& phi, const std::vector<double>& source,
-                         double dt, std::vector<double>& alpha_out, std::vector<double>& fluid_out) {
+                         const std::vector<double>& air_sink, double dt, std::vector<double>& alpha_out,
+                         std::vector<double>& fluid_out) {
   const Grid& g = topo_.grid();
   const long ncell = long(g.cells());
   const double h = g.h;
@@ -175,7 +176,7 @@ void VofTransport::stage(const std::vector<double>& alpha, const std::vector<dou
       net_low += low_[d][fp] - low_[d][fm];
     }
     const double s = source.empty() ? 0.0 : source[c];
-    fluid_out[c] = fluid[c] - dt * net_phi + dt * s;
+    fluid_out[c] = fluid[c] - dt * net_phi + dt * s - (air_sink.empty() ? 0.0 : dt * air_sink[c]);
     melt_low_[c] = fluid[c] * alpha[c] - dt * net_low + dt * s;
     if (!(fluid_out[c] > 0)) too_long = true;
     alpha_low_[c] = fluid_out[c] > 0 ? melt_low_[c] / fluid_out[c] : alpha[c];

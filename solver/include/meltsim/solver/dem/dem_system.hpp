@@ -7,6 +7,7 @@
 #include <meltsim/solver/dem/particles.hpp>
 #include <meltsim/solver/dem/walls.hpp>
 
+#include <array>
 #include <memory>
 
 namespace meltsim::solver::dem {
@@ -35,8 +36,9 @@ class DemSystem {
     settings_.heat.conduction = conduction && kernel_->heat();
     settings_.heat.friction = friction && kernel_->heat();
   }
-  // The fluid's forces on the particles (Particles::drag_rate, fext_*) on or off.
-  void set_fluid_forces(bool on) { fluid_forces_ = on; }
+  // The fluid's forces on the particles (Particles::drag_rate, fext_*) on or off; `moving`: the
+  // drag relaxes towards Particles::fluid_v* (a flowing fluid) instead of towards rest.
+  void set_fluid_forces(bool on, bool moving = false) { fluid_forces_ = on, fluid_moving_ = on && moving; }
   // Removes the flagged particles (melted away: not lost); returns how many.
   std::size_t remove(const std::vector<std::uint8_t>& flags);
 
@@ -62,6 +64,8 @@ class DemSystem {
   double kinetic_energy() const;                        // J, translation + rotation
   double gravity_work() const { return gravity_work_; } // J, by gravity (and buoyancy) so far (energy book)
   double drag_work() const { return drag_work_; }       // J, by the fluid's drag so far (<= 0 in fluid at rest)
+  // N s, the drag impulse the particles received so far (a flowing fluid only; the fluid got its opposite)
+  const Vec3& drag_impulse() const { return drag_impulse_; }
   // Heat books (J so far): conducted from walls into particles, frictional heat into particles and
   // into walls. Particle-particle conduction moves heat between particles and sums to zero.
   double heat_from_walls() const { return heat_walls_; }
@@ -77,6 +81,7 @@ class DemSystem {
 
   struct ThreadState {  // what one thread accumulates in a step; padded against false sharing
     alignas(64) double worst = 0, work = 0, drag = 0;
+    std::array<double, 3> impulse{0, 0, 0};  // drag impulse of this step (flowing fluid)
     ContactPower power;
     double busy = 0;  // s in the force loops since the last balance
     std::vector<WallContact> contacts;
@@ -96,7 +101,8 @@ class DemSystem {
   std::vector<double> balance_weight_;
   std::vector<std::uint8_t> flags_;
   bool walls_moving_ = true;
-  bool fluid_forces_ = false;
+  bool fluid_forces_ = false, fluid_moving_ = false;
+  Vec3 drag_impulse_ = Vec3::Zero();
   double time_ = 0;
   std::size_t steps_ = 0, lost_ = 0;
   double lost_mass_ = 0, dissipated_ = 0, gravity_work_ = 0, drag_work_ = 0;

@@ -35,6 +35,11 @@ struct Particles {
   // velocity towards the fluid's (at rest: towards 0), c / m in 1/s, integrated implicitly (melt
   // makes it far faster than a time step), and other fluid forces (buoyancy), N.
   std::vector<double> drag_rate, fext_x, fext_y, fext_z;
+  // The fluid velocity the drag relaxes towards (m/s, the particle's cell; used when the fluid flows).
+  std::vector<double> fluid_vx, fluid_vy, fluid_vz;
+  // The drag impulse since the fluid last reset it (N s; a flowing fluid): the fluid takes the
+  // particle's mean velocity over the interval from it, v_mean = u_f - J / (c dt).
+  std::vector<double> drag_jx, drag_jy, drag_jz;
   std::vector<double> drag_loss;  // J of kinetic energy the drag took since the fluid last collected it (its heat)
   std::vector<std::uint32_t> id;   // stable through re-sorting and removal
   double density = 0;              // kg/m^3, one material per scene

@@ -52,6 +52,11 @@ struct FlowSettings {
   // more Poisson solve per step) and the dynamic part the projection steps: a viscous melt then
   // finds its hydrostatic pressure at once instead of over many steps.
   bool static_pressure = true;
+  // A closed domain cannot take a net volume source (melt less dense than the solid it came from,
+  // particles leaving the grid). false: its mean is removed (a continuity error in every cell);
+  // true: the air takes it up, in proportion to each cell's air volume (compressed, or escaping
+  // through gaps the grid does not resolve), so continuity holds to the solver's tolerance.
+  bool air_takes_net_source = false;
   // Throws std::invalid_argument with the offending setting.
   void validate() const;
 };
@@ -136,6 +141,7 @@ class FlowSolver {
 
   // cell buffers
   std::vector<double> rho_, mu_eps_, eps_, eps_old_, kappa_, dp_, p_static_, rhs_cell_, melt_volume_source_;
+  std::vector<double> air_sink_;  // m^3/s of air leaving each cell (air_takes_net_source)
   std::array<std::vector<double>, 3> grad_alpha_;
   // face buffers
   std::array<std::vector<double>, 3> u_star_, beta_, phi_, rhs_face_;

@@ -50,6 +50,14 @@ class FluidEnergy {
   void conduct(double dt, const std::vector<int>& wall_of, const std::vector<double>& wall_temperature,
                const std::array<int, 6>& boundary_wall);
 
+  // Moves heat with the fluid (mode flow): `phi[d][f]` the volume flux (m^3/s, along +d) through
+  // each face (Grid::face_index; faces on the grid's sides carry none: a closed domain), carrying
+  // the upwind cell's mixture (its melt fraction `alpha`) at that cell's temperature over dt.
+  // Explicit upwind and conservative: what leaves one cell enters the other, heat and contents
+  // (melt and gas volume) alike, so the stored energy does not change. Stable while no cell loses
+  // more than its fluid in one call (the flow's step keeps the outflow below half of it).
+  void advect(const std::array<std::vector<double>, 3>& phi, const std::vector<double>& alpha, double dt);
+
   double temperature(std::size_t cell) const { return T_[cell]; }
   const std::vector<double>& temperature() const { return T_; }
   double stored() const;  // J relative to T_ref
@@ -70,7 +78,7 @@ class FluidEnergy {
   Grid grid_;
   FluidProperties props_;
   double t_ref_;
-  std::vector<double> T_, room_, melt_, dH_;
+  std::vector<double> T_, room_, melt_, dH_, dMelt_, dRoom_;
   double initial_ = 0;
   bool started_ = false;
   FluidEnergyBooks books_;

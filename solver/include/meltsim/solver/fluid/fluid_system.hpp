@@ -6,10 +6,12 @@
 #include <meltsim/solver/dem/motion.hpp>
 #include <meltsim/solver/dem/particles.hpp>
 #include <meltsim/solver/fluid/drag.hpp>
+#include <meltsim/solver/fluid/flow_coupling.hpp>
 #include <meltsim/solver/fluid/fluid_energy.hpp>
 #include <meltsim/solver/fluid/grid.hpp>
 #include <meltsim/solver/fluid/melt_field.hpp>
 
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -29,6 +31,10 @@ struct FluidSettings {
   std::vector<Box> initial_melt;         // melt there at the start (alpha_melt of the open room)
   std::vector<geometry::Aabb> outlets;   // cells whose centre lies in one remove the melt reaching them
   std::string drag = "gidaspow";         // physics.fluid.drag
+  // physics.fluid.mode: "static" (air at rest, melt stays where it forms and spills into the lowest
+  // connected cells) or "flow" (the melt/air flow is solved: FlowCoupling)
+  std::string mode = "static";
+  double surface_tension = 0;            // N/m, melt-air (flow mode)
 };
 
 // A wall part as the fluid sees it: its closed mesh (body frame), the motion that places it, and
@@ -48,18 +54,20 @@ class FluidSystem {
   FluidSystem(FluidSettings settings, std::vector<FluidSolid> solids);
 
   // One exchange with the DEM, `dt` since the last: the open fraction follows moving parts, the
-  // void fraction the particles, the melt settles and drains, heat is conducted. Throws
-  // std::runtime_error when the melt has no room.
+  // void fraction the particles, the melt settles and drains (static) or flows (flow: the melt/air
+  // flow over dt, then cells over-full by the solver's tolerance or a moved wall spill and outlets
+  // drain), heat is conducted. Throws std::runtime_error when the melt has no room.
   void couple(const dem::Particles& p, double dt);
   // Melt (kg) formed at `where` (the particle's centre).
   void add_melt(const geometry::Vec3& where, double kg);
   // Heat (J) a particle at `where` gave to the fluid (convection), and the fluid temperature there.
   void add_heat(const geometry::Vec3& where, double joules);
   double temperature_at(const geometry::Vec3& where) const;
-  // The fluid's forces on the particles until the next coupling (fluid at rest): the drag rate
-  // c / m of each particle from its cell's mixture and void fraction, and buoyancy (the hydrostatic
-  // pressure gradient of the cell's mixture, -rho_f V_p g). Collects the heat of the drag since the
-  // last call (Particles::drag_loss) into the fluid.
+  // The fluid's forces on the particles until the next coupling: the drag rate c / m of each
+  // particle from its cell's mixture and void fraction (static: towards rest; flow: towards its
+  // cell's fluid velocity, Particles::fluid_v*), and buoyancy (the hydrostatic pressure gradient
+  // of the cell's mixture, -rho_f V_p g). Collects the heat of the drag since the last call
+  // (Particles::drag_loss) into the fluid.
   void particle_forces(dem::Particles& p);
   // The drag heat of particle i now (before it melts away).
   void collect_drag_heat(dem::Particles& p, std::size_t i);
@@ -73,9 +81,13 @@ class FluidSystem {
   std::size_t open_cells() const;     // cells at least half open
   double open_volume() const;         // m^3 of the grid not inside walls
   std::size_t mask_updates() const { return mask_updates_; }
+  const FlowCoupling* flow() const { return flow_.get(); }  // null in mode static
 
  private:
-  void update_open_fraction(bool all);
+  bool update_open_fraction(bool all);  // true when it recomputed cells
+  void couple_flow(const dem::Particles& p, double dt);
+  // Melt beyond the room open x eps x V of a cell spills, outlets drain; the energy follows.
+  void settle_melt(const std::vector<float>& open, const std::vector<double>& eps);
   int solid_at(const geometry::Vec3& x) const;  // the solid there, -1 none
   std::size_t cell_at(const geometry::Vec3& x) const;  // nearest cell (clamped)
   std::size_t fluid_cell_near(const geometry::Vec3& x) const;  // that cell or a neighbour with fluid
@@ -106,6 +118,13 @@ class FluidSystem {
   std::vector<Region> regions_;  // scratch
   std::vector<double> placed_angle_;
   std::size_t mask_updates_ = 0;
+  // mode flow
+  std::unique_ptr<FlowCoupling> flow_;
+  std::vector<float> flow_open_;               // 1 in the flow's fluid cells, 0 in its solid ones
+  std::vector<std::uint8_t> flow_solid_;
+  std::vector<geometry::Vec3> wall_velocity_;  // per solid cell, its part's velocity there
+  std::vector<double> pending_kg_, flow_melt_; // melt formed since the last coupling; the flow's melt volume
+  bool flow_started_ = false;
 };
 
 }  // namespace meltsim::solver::fluid

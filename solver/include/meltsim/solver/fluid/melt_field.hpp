@@ -21,6 +21,9 @@ class MeltField {
   void add(std::size_t cell, double kg);
   // Sets melt volume directly (initial melt boxes): counted as melt that was there at the start.
   void set_initial(std::size_t cell, double volume);
+  // The melt volume of every cell as the flow moved it (mode flow; no change to the books: the
+  // flow conserves the melt).
+  void assign(const std::vector<double>& volume) { volume_ = volume; }
   // Room per cell (m^3): open fraction x void fraction x cell volume. Spills surplus, then removes
   // what reached an outlet. Throws std::runtime_error when the fluid domain has no room left.
   void settle(const std::vector<float>& open_fraction, const std::vector<double>& eps,

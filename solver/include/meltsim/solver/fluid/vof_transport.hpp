@@ -41,11 +41,12 @@ class VofTransport {
   // substeps: equal sub-steps of dt / substeps with the same fluxes (see max_time_step);
   // eps_new (optional): the fluid fraction after the step; alpha is then the melt volume over
   // eps_new V, so the melt volume sum(eps_new alpha V) is exact even where the fluxes satisfy
-  // continuity only to a solver's tolerance (alpha then leaves [0, 1] by that much at most).
+  // continuity only to a solver's tolerance (alpha then leaves [0, 1] by that much at most);
+  // air_sink (optional): air volume leaving each cell, m^3/s (the fluid volume shrinks, the melt stays).
   // Throws std::invalid_argument on size mismatches, dt <= 0 or a step too long for the fluxes.
   void advance(std::vector<double>& alpha, const std::array<std::vector<double>, 3>& phi,
                const std::vector<double>& eps, const std::vector<double>& source, double dt, int substeps = 1,
-               const std::vector<double>& eps_new = {});
+               const std::vector<double>& eps_new = {}, const std::vector<double>& air_sink = {});
 
   // The largest dt for which no cell loses more than settings().courant of its fluid volume in one
   // step (the upwind step is bounded up to 1; the interface stays sharp at the default 0.1).
@@ -63,8 +64,9 @@ class VofTransport {
 
   // One bounded forward-Euler step from (alpha, fluid volume) to (alpha_out, fluid_out).
   void stage(const std::vector<double>& alpha, const std::vector<double>& fluid,
-             const std::array<std::vector<double>, 3>& phi, const std::vector<double>& source, double dt,
-             std::vector<double>& alpha_out, std::vector<double>& fluid_out);
+             const std::array<std::vector<double>, 3>& phi, const std::vector<double>& source,
+             const std::vector<double>& air_sink, double dt, std::vector<double>& alpha_out,
+             std::vector<double>& fluid_out);
 };
 
 }  // namespace meltsim::solver::fluid
