@@ -35,3 +35,6 @@ meltsim_add_test(NAME verification_fluid_flow LABEL verification
 meltsim_add_test(NAME verification_dam_break LABEL slow
   SOURCES test_dam_break.cpp
   LIBS meltsim::solver)
+meltsim_add_test(NAME verification_flow_coupling LABEL verification
+  SOURCES test_flow_coupling.cpp
+  LIBS meltsim::solver nlohmann_json::nlohmann_json)

@@ -1,4 +1,5 @@
 #include <meltsim/solver/fluid/flow_coupling.hpp>
+#include <meltsim/solver/fluid/void_fraction.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -55,17 +56,32 @@ Vec3 FlowCoupling::velocity(std::size_t c) const {
   return solver_.cell_velocity(i, j, k);
 }
 
+// A particle's drag acts where its volume is: split like the void fraction (DividedVoidFraction's
+// sub-points, equal shares), each share in the fluid cell of its point. The particle sees the mean
+// of those cells (mixture, eps, fluid velocity), the cells take its coefficient in shares, so the
+// two sides of the drag see the same velocities.
+template <class F>
+void FlowCoupling::for_each_share(const dem::Particles& p, std::size_t i, F&& f) const {
+  const auto& o = DividedVoidFraction::offsets();
+  const double r = p.radius[i];
+  for (const auto& d : o) f(fluid_cell(Vec3(p.x[i] + r * d.x(), p.y[i] + r * d.y(), p.z[i] + r * d.z())));
+}
+
 void FlowCoupling::particle_drag(dem::Particles& p, const std::vector<double>& eps, const DragModel& drag) const {
   const auto& f = solver_.settings().fluid;
+  constexpr double share = 1.0 / DividedVoidFraction::kPoints;
   for (std::size_t i = 0; i < p.size(); ++i) {
-    const std::size_t c = fluid_cell(Vec3(p.x[i], p.y[i], p.z[i]));
-    const double a = std::clamp(alpha(c), 0.0, 1.0);
+    double a = 0, e = 0;
+    Vec3 u = Vec3::Zero();
+    for_each_share(p, i, [&](std::size_t c) {
+      a += share * std::clamp(alpha(c), 0.0, 1.0), e += share * eps[c];
+      u += share * velocity(c);
+    });
     const double rho = a * f.melt_density + (1 - a) * f.air_density;
     const double mu = a * f.melt_viscosity + (1 - a) * f.air_viscosity;
-    const Vec3 u = velocity(c);
     const double sx = p.vx[i] - u.x(), sy = p.vy[i] - u.y(), sz = p.vz[i] - u.z();
     const double slip = std::sqrt(sx * sx + sy * sy + sz * sz);
-    p.drag_rate[i] = drag.coefficient({eps[c], rho, mu, 2 * p.radius[i], slip}) * p.inv_mass[i];
+    p.drag_rate[i] = drag.coefficient({e, rho, mu, 2 * p.radius[i], slip}) * p.inv_mass[i];
     p.fluid_vx[i] = u.x(), p.fluid_vy[i] = u.y(), p.fluid_vz[i] = u.z();
     p.drag_jx[i] = p.drag_jy[i] = p.drag_jz[i] = 0;
   }
@@ -76,17 +92,19 @@ void FlowCoupling::drag_inputs(const dem::Particles& p, double interval) {
   std::fill(in.drag.begin(), in.drag.end(), 0.0);
   std::fill(in.particle_velocity.begin(), in.particle_velocity.end(), Vec3::Zero());
   std::fill(weight_.begin(), weight_.end(), 0.0);
+  constexpr double share = 1.0 / DividedVoidFraction::kPoints;
   const double inv_v = 1.0 / grid_.cell_volume();
   for (std::size_t i = 0; i < p.size(); ++i) {
-    const std::size_t c = fluid_cell(Vec3(p.x[i], p.y[i], p.z[i]));
-    const double r = p.radius[i], vol = 4.0 / 3.0 * std::numbers::pi * r * r * r;
+    const double r = p.radius[i], vol = share * 4.0 / 3.0 * std::numbers::pi * r * r * r;
     const double coef = p.drag_rate[i] * p.mass[i];
-    in.drag[c] += coef * inv_v;
     Vec3 v(p.vx[i], p.vy[i], p.vz[i]);
     if (interval > 0 && coef > 0)
       v = Vec3(p.fluid_vx[i], p.fluid_vy[i], p.fluid_vz[i]) - Vec3(p.drag_jx[i], p.drag_jy[i], p.drag_jz[i]) / (coef * interval);
-    in.particle_velocity[c] += vol * v;
-    weight_[c] += vol;
+    for_each_share(p, i, [&](std::size_t c) {
+      in.drag[c] += share * coef * inv_v;
+      in.particle_velocity[c] += vol * v;
+      weight_[c] += vol;
+    });
   }
   for (std::size_t c = 0; c < weight_.size(); ++c)
     if (weight_[c] > 0) in.particle_velocity[c] /= weight_[c];

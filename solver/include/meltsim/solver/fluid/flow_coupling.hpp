@@ -54,13 +54,13 @@ class FlowCoupling {
   geometry::Vec3 velocity(std::size_t c) const;
   double alpha(std::size_t c) const { return solver_.state.alpha[c]; }
 
-  // Per particle: its drag coefficient c_i (kg/s) from its cell's mixture (the flow's alpha), void
-  // fraction `eps` and slip against the cell's fluid velocity; sets drag_rate = c_i / m_i and the
-  // velocity the particle relaxes towards (fluid_vx/vy/vz: the cell's fluid velocity); resets the
-  // particles' drag impulses (drag_j*).
+  // Per particle: its drag coefficient c_i (kg/s) from the mixture (the flow's alpha), void
+  // fraction `eps` and slip against the fluid velocity of the cells its volume lies in (the divided
+  // model's sub-points, equal shares); sets drag_rate = c_i / m_i and the velocity the particle
+  // relaxes towards (fluid_vx/vy/vz); resets the particles' drag impulses (drag_j*).
   void particle_drag(dem::Particles& p, const std::vector<double>& eps, const DragModel& drag) const;
-  // The flow's drag inputs from the particles: K = sum c_i / V over the particles of a cell
-  // (c_i = drag_rate m), <u_p> their volume-weighted velocity. With `interval` > 0 (the time since
+  // The flow's drag inputs from the particles: K = sum of the shares of c_i (c_i = drag_rate m) in a
+  // cell over its volume, <u_p> the volume-weighted velocity of those shares. With `interval` > 0 (the time since
   // particle_drag) each particle's velocity is its mean under the drag over that interval,
   // u_f - J / (c interval) from its drag impulse J (Particles::drag_j*): the fluid then
   // takes, in its implicit drag term, the momentum the particles gave up, but for the change of
@@ -82,6 +82,9 @@ class FlowCoupling {
   const FlowStats& stats() const { return stats_; }
 
  private:
+  template <class F>
+  void for_each_share(const dem::Particles& p, std::size_t i, F&& f) const;  // f(cell) per sub-point
+
   Grid grid_;
   FlowSolver solver_;
   FlowStats stats_;
