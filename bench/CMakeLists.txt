@@ -4,3 +4,6 @@ target_link_libraries(bench_geometry PRIVATE meltsim::geometry)
 
 add_executable(bench_dem bench_dem.cpp liggghts_reference.cpp)
 target_link_libraries(bench_dem PRIVATE meltsim::solver)
+
+add_executable(bench_fluid_modes bench_fluid_modes.cpp)
+target_link_libraries(bench_fluid_modes PRIVATE meltsim::solver)

@@ -1,0 +1,86 @@
+// The cost of the melt/air flow: one small melting scene (60 PP granules just below Tm in a closed
+// 20 mm box with hot walls, 4 mm cells, an outlet in a bottom corner, small latent heat) run with
+// physics.fluid.mode = static and = flow, alternately, `runs` times each, one thread. Prints the
+// median wall time of each mode and their ratio (flow / static: the baseline is static, measured in
+// the same run), the melting rates of both, and the share of the run spent in the fluid couplings.
+//   bench_fluid_modes [end_time_s] [runs]
+#include <meltsim/solver/scene.hpp>
+#include <meltsim/solver/simulation.hpp>
+
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <cstdio>
+#include <cstdlib>
+#include <string>
+#include <vector>
+
+using namespace meltsim;
+
+namespace {
+const char* kScene = R"({
+  "name": "bench-fluid-modes",
+  "geometry": {"kind": "box", "size": ["20 mm", "20 mm", "20 mm"], "walls": {"temperature": "200 degC"}},
+  "particles": {"fill": {"count": 60}, "diameter": "3.5 mm", "temperature": "144.9 degC", "seed": 3},
+  "material": {"base": "pp-moplen-rp210g", "latent_heat": "500 J/kg"},
+  "physics": {"contact": {"youngs_modulus": "1e7 Pa"},
+              "heat": {"convection": {"model": "fixed", "h": 400, "fluid_temperature": "250 degC"}},
+              "melting": {"shells": 5, "r_min": 0.3},
+              "fluid": {"mode": "static", "cell_size": "4 mm",
+                        "outlets": [{"name": "drain", "box": [[0, 0, 0], ["4 mm", "20 mm", "4 mm"]]}]}},
+  "numerics": {"settle_time": "0.05 s", "end_time": "1.5 s", "thermal_interval": 10, "coupling_interval": 40},
+  "output": {"interval": "0.25 s", "vtk": false}
+})";
+
+struct Result {
+  double wall = 0, rate = 0, molten = 0, fluid_share = 0, flow_steps = 0, iterations = 0;
+};
+
+Result run(const std::string& mode, double end_time) {
+  solver::Scene scene = solver::resolve_scene(nlohmann::json::parse(kScene), {},
+                                              {"physics.fluid.mode=" + mode, "numerics.end_time=" + std::to_string(end_time)});
+  solver::Simulation sim(scene, 1);
+  solver::RunObserver quiet;
+  const solver::RunSummary s = sim.run(quiet);
+  if (s.status != "ok") {
+    std::fprintf(stderr, "%s run failed: %s\n", mode.c_str(), s.reason.c_str());
+    std::exit(1);
+  }
+  Result r{s.wall_time_s, s.melting_rate_g_per_min, s.molten_mass_percent, s.fluid.value("wall_time_share", 0.0)};
+  if (s.fluid.contains("flow")) {
+    r.flow_steps = s.fluid["flow"]["steps"].get<double>();
+    r.iterations = s.fluid["flow"]["linear_iterations"].get<double>();
+  }
+  return r;
+}
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
+}
+}  // namespace
+
+int main(int argc, char** argv) {
+  const double end_time = argc > 1 ? std::atof(argv[1]) : 1.5;
+  const int runs = argc > 2 ? std::atoi(argv[2]) : 3;
+  std::vector<double> wall[2], share[2];
+  Result last[2];
+  const char* modes[2] = {"static", "flow"};
+  for (int k = 0; k < runs; ++k)
+    for (int m = 0; m < 2; ++m) {  // alternate, so that a change of the machine's load hits both
+      last[m] = run(modes[m], end_time);
+      wall[m].push_back(last[m].wall);
+      share[m].push_back(last[m].fluid_share);
+      std::printf("run %d %-6s: %.3f s wall, melting rate %.5g g/min, molten %.2f %%, fluid share %.1f %%\n", k + 1,
+                  modes[m], last[m].wall, last[m].rate, last[m].molten, 100 * last[m].fluid_share);
+    }
+  const double ws = median(wall[0]), wf = median(wall[1]);
+  std::printf("\n%g s simulated, %d runs each, 1 thread, median wall time:\n", end_time, runs);
+  std::printf("  static %.3f s (fluid share %.1f %%)\n", ws, 100 * median(share[0]));
+  std::printf("  flow   %.3f s (fluid share %.1f %%; %.0f flow steps, %.1f CG iterations per step)\n", wf,
+              100 * median(share[1]), last[1].flow_steps, last[1].iterations / std::max(1.0, last[1].flow_steps));
+  std::printf("  ratio flow / static: %.2f\n", wf / ws);
+  std::printf("  melting rate: static %.5g g/min, flow %.5g g/min (%+.1f %%)\n", last[0].rate, last[1].rate,
+              100 * (last[1].rate / last[0].rate - 1));
+  return 0;
+}
