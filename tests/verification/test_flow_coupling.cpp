@@ -88,6 +88,10 @@ TEST(FlowCouplingRun, AWholeMeltingRunKeepsTheBooks) {
               flow["steps"].get<std::size_t>(), flow["linear_iterations"].get<std::size_t>(),
               flow["max_continuity_error"].get<double>(), s["energy_balance_relative_error"].get<double>(),
               f["energy"]["balance_relative_error"].get<double>());
+  // Newton's third law is not asserted here: in a melting run the lagged exchange does not close (docs/fluid.md)
+  std::printf("drag impulse: particles %.3g N s, fluid %.3g N s, walls %.3g N s (z); relative mismatch %.2f\n",
+              flow["drag_impulse_particles_Ns"][2].get<double>(), flow["drag_impulse_fluid_Ns"][2].get<double>(),
+              flow["drag_impulse_walls_Ns"][2].get<double>(), flow["drag_impulse_relative_mismatch"].get<double>());
   EXPECT_EQ(f["mode"], "flow");
   EXPECT_TRUE(s["not_run"].empty());
   const double molten = s["molten_mass_percent"].get<double>() / 100 * s["solid_mass_initial_kg"].get<double>();
