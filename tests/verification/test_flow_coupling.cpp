@@ -277,3 +277,40 @@ TEST(FlowCoupling, ErgunPressureDropThroughASettledBed) {
     EXPECT_NEAR(b.ergun / b.dpdx, 1.0, 0.05);
   }
 }
+
+// Solid cells can cut the fluid into pockets (the apparatus' ring turning past its grooves): each
+// pocket must balance its own volume sources. Two pockets, melt forming in one: the pressure
+// solve converges, continuity holds, the air of that pocket makes room for the melt, and the melt
+// volume is what formed.
+TEST(FlowCoupling, PocketsCutOffBySolidsBalanceTheirOwnSources) {
+  fluid::Grid g;
+  g.h = 4e-3, g.nx = 7, g.ny = 3, g.nz = 3;
+  fluid::FlowSettings fs;
+  fs.air_takes_net_source = true;
+  fluid::FlowCoupling flow(g, fs);
+  std::vector<std::uint8_t> solid(g.cells(), 0);
+  for (int k = 0; k < g.nz; ++k)
+    for (int j = 0; j < g.ny; ++j) solid[g.index(3, j, k)] = 1;  // a wall across x = 3
+  flow.set_solids(solid, std::vector<Vec3>(g.cells(), Vec3::Zero()), std::vector<double>(g.cells(), 1.0));
+  std::vector<double> melt(g.cells(), 0.0), eps(g.cells(), 1.0);
+  const double kg = 1e-3 * 900 * g.cell_volume();  // 0.1 % of a cell per step
+  melt[g.index(1, 1, 0)] = kg;
+  const double dt = 1e-3;
+  for (int n = 0; n < 20; ++n) flow.advance(eps, melt, dt, nullptr);
+  std::vector<double> volume;
+  flow.melt_volume(volume);
+  double total = 0;
+  for (double v : volume) total += v;
+  const auto& r = flow.solver().last_step();
+  std::printf("two pockets: %d regions, pressure %d iterations (residual %.1e), continuity %.1e, melt %.12g of %.12g m3\n",
+              flow.solver().topology().components(), r.pressure.iterations, r.pressure.residual, flow.stats().max_continuity_error,
+              total, 20 * kg / 900);
+  EXPECT_EQ(flow.solver().topology().components(), 2);
+  EXPECT_TRUE(r.pressure.converged);
+  EXPECT_LT(flow.stats().max_continuity_error, 1e-10);
+  EXPECT_NEAR(total / (20 * kg / 900), 1.0, 1e-12);
+  for (int c = 0; c < int(g.cells()); ++c) {
+    EXPECT_GE(flow.alpha(std::size_t(c)), -1e-12);
+    EXPECT_LE(flow.alpha(std::size_t(c)), 1 + 1e-12);
+  }
+}

@@ -27,15 +27,21 @@ void FlowSolver::project(double dt) {
   a.active = topo_.fluid_cells();
   const auto& cells = a.active;
   const long nc = long(cells.size());
+  const int regions = topo_.components();
   if (settings_.air_takes_net_source) {
-    // the domain's net volume source goes to the air, cell by cell in proportion to its air volume
-    double net = 0, air = 0;
+    // each connected region's net volume source goes to its air, in proportion to each cell's air volume
+    std::fill(region_net_.begin(), region_net_.begin() + regions, 0.0);
+    std::fill(region_air_.begin(), region_air_.begin() + regions, 0.0);
     for (int c : cells) {
-      net += melt_volume_source_[c] - vol * (eps_[c] - eps_old_[c]) / dt;
-      air += (1 - std::clamp(state.alpha[c], 0.0, 1.0)) * eps_[c];
+      const int r = topo_.component(std::size_t(c));
+      region_net_[r] += melt_volume_source_[c] - vol * (eps_[c] - eps_old_[c]) / dt;
+      region_air_[r] += (1 - std::clamp(state.alpha[c], 0.0, 1.0)) * eps_[c];
     }
-    const double per = air > 0 ? net / air : 0.0;
-    for (int c : cells) air_sink_[c] = per * (1 - std::clamp(state.alpha[c], 0.0, 1.0)) * eps_[c];
+    for (int c : cells) {
+      const int r = topo_.component(std::size_t(c));
+      const double air = region_air_[r];
+      air_sink_[c] = air > 0 ? region_net_[r] / air * (1 - std::clamp(state.alpha[c], 0.0, 1.0)) * eps_[c] : 0.0;
+    }
   }
 #pragma omp parallel for schedule(static) if (nc > 16384)
   for (long q = 0; q < nc; ++q) {
@@ -65,6 +71,20 @@ void FlowSolver::project(double dt) {
     const double source = melt_volume_source_[c] - vol * (eps_[c] - eps_old_[c]) / dt - air_sink_[c];
     rhs_cell_[c] = diag > 0 ? source - outflow : 0.0;
     dp_[c] = 0;
+  }
+  if (regions > 1) {
+    // Several regions: each is a pure Neumann problem of its own and can take no net source (the
+    // solver removes only the overall mean): remove each region's mean here.
+    std::fill(region_net_.begin(), region_net_.begin() + regions, 0.0);
+    std::fill(region_count_.begin(), region_count_.begin() + regions, 0.0);
+    for (int c : cells) {
+      const int r = topo_.component(std::size_t(c));
+      region_net_[r] += rhs_cell_[c], region_count_[r] += 1;
+    }
+    for (int c : cells) {
+      const int r = topo_.component(std::size_t(c));
+      rhs_cell_[c] -= region_net_[r] / region_count_[r];
+    }
   }
   report_.pressure = cg_.solve(a, rhs_cell_, dp_, true);
   if (!report_.pressure.converged)

@@ -51,6 +51,7 @@ FlowSolver::FlowSolver(const Grid& grid, FlowSettings settings)
        {&rho_, &mu_eps_, &eps_, &eps_old_, &kappa_, &dp_, &p_static_, &rhs_cell_, &melt_volume_source_, &air_sink_})
     v->assign(n, 0.0);
   poisson_.resize(n);
+  for (auto* v : {&region_net_, &region_air_, &region_count_}) v->assign(n, 0.0);
   std::size_t most = n;
   for (int d = 0; d < 3; ++d) {
     const std::size_t nf = topo_.faces(d);

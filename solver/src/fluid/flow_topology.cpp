@@ -29,6 +29,8 @@ FlowTopology::FlowTopology(const Grid& grid, const DomainBoundary& boundary)
     open_list_[d].reserve(face_count_[d]);
   }
   fluid_list_.reserve(grid.cells());
+  component_.assign(grid.cells(), -1);
+  queue_.reserve(grid.cells());
   set_solid(std::vector<std::uint8_t>(grid.cells(), 0));
 }
 
@@ -67,6 +69,25 @@ void FlowTopology::set_solid(const std::vector<std::uint8_t>& solid) {
           open_[d][f] = is_open;
           if (is_open) open_list_[d].push_back(int(f));
         }
+  }
+  // Connected regions: flood fill through open faces.
+  std::fill(component_.begin(), component_.end(), -1);
+  components_ = 0;
+  for (int start : fluid_list_) {
+    if (component_[start] >= 0) continue;
+    queue_.clear();
+    queue_.push_back(start);
+    component_[start] = components_;
+    for (std::size_t q = 0; q < queue_.size(); ++q) {
+      const auto [i, j, k] = grid_.ijk(std::size_t(queue_[q]));
+      for (int d = 0; d < 3; ++d)
+        for (int s = -1; s <= 1; s += 2) {
+          if (!open_[d][cell_face(d, i, j, k, s)]) continue;
+          const long n = cell_neighbor(i, j, k, d, s);
+          if (n >= 0 && component_[n] < 0) component_[n] = components_, queue_.push_back(int(n));
+        }
+    }
+    ++components_;
   }
 }
 

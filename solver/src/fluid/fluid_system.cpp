@@ -171,12 +171,23 @@ void FluidSystem::couple(const dem::Particles& p, double dt) {
   if (dt > 0) energy_.conduct(dt, wall_of_, wall_temperature_, boundary_wall_);
 }
 
-void FluidSystem::settle_melt(const std::vector<float>& open, const std::vector<double>& eps) {
-  const double v = settings_.grid.cell_volume();
+void FluidSystem::settle_melt(const std::vector<float>& open, const std::vector<double>& eps, bool rehome) {
+  const Grid& g = settings_.grid;
+  const double v = g.cell_volume();
   room_.resize(open.size());
   for (std::size_t c = 0; c < room_.size(); ++c) room_[c] = open[c] * eps[c] * v;
   energy_.set_contents(room_, melt_.volume());
-  melt_.settle(open, eps, outlet_);
+  if (rehome)
+    for (std::size_t c = 0; c < room_.size(); ++c) {
+      const double m = melt_.volume()[c];
+      if (open[c] > 0 || m <= 0) continue;
+      const auto [i, j, k] = g.ijk(c);
+      const std::size_t to = flow_->fluid_cell(g.center(i, j, k));
+      if (to == c) continue;  // no fluid cell near: the spill below tries
+      energy_.move_melt(c, to, m);
+      melt_.move(c, to, m);
+    }
+  melt_.settle(open, eps, outlet_, &open_);  // through partly open cells too
   for (const auto& t : melt_.transfers())  // the spilled melt carries its heat
     if (t.to == MeltField::kOut) energy_.remove_melt(t.from, t.volume);
     else energy_.move_melt(t.from, t.to, t.volume);
@@ -204,7 +215,7 @@ void FluidSystem::couple_flow(const dem::Particles& p, double dt) {
     flow_->set_solids(flow_solid_, wall_velocity_, eps_);
     // Melt in cells that turned solid is pushed to connected cells with room (the flow's present
     // eps); the melt formed since the last coupling joins the flow's alpha at once.
-    settle_melt(flow_open_, flow_->solver().inputs.eps);
+    settle_melt(flow_open_, flow_->solver().inputs.eps, true);
     flow_->set_melt(melt_.volume());
     std::fill(pending_kg_.begin(), pending_kg_.end(), 0.0);
   }

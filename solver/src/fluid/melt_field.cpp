@@ -43,7 +43,7 @@ double MeltField::max_alpha() const {
 }
 
 void MeltField::settle(const std::vector<float>& open_fraction, const std::vector<double>& eps,
-                       const std::vector<std::uint8_t>& outlet) {
+                       const std::vector<std::uint8_t>& outlet, const std::vector<float>* through) {
   const double vc = grid_.cell_volume();
   transfers_.clear();
   for (std::size_t c = 0; c < room_.size(); ++c) room_[c] = open_fraction[c] * eps[c] * vc;
@@ -52,7 +52,7 @@ void MeltField::settle(const std::vector<float>& open_fraction, const std::vecto
     // a relative tolerance: round-off of the room must not start a spill
     if (surplus > 1e-12 * vc && !outlet[c]) {
       volume_[c] = room_[c];
-      spill(c, surplus, outlet);
+      spill(c, surplus, outlet, through);
     }
   }
   for (std::size_t c = 0; c < volume_.size(); ++c)
@@ -65,7 +65,8 @@ void MeltField::settle(const std::vector<float>& open_fraction, const std::vecto
 // The surplus runs down from `from` (steepest descent through open cells) to a low point, then
 // fills the cells connected to it lowest first (a priority flood: when a basin is full the level
 // reaches its rim and the melt runs over into the next one); an outlet cell takes all that reaches it.
-void MeltField::spill(std::size_t from, double surplus, const std::vector<std::uint8_t>& outlet) {
+void MeltField::spill(std::size_t from, double surplus, const std::vector<std::uint8_t>& outlet,
+                      const std::vector<float>* through) {
   if (++visit_ == 0) std::fill(stamp_.begin(), stamp_.end(), 0), visit_ = 1;
   heap_.clear();
   std::uint32_t order = 0;
@@ -77,7 +78,7 @@ void MeltField::spill(std::size_t from, double surplus, const std::vector<std::u
     const auto [i, j, k] = coords(c);
     return -down_.dot(grid_.center(i, j, k));
   };
-  const auto passable = [&](std::size_t c) { return room_[c] > 0 || outlet[c]; };
+  const auto passable = [&](std::size_t c) { return room_[c] > 0 || outlet[c] || (through && (*through)[c] > 0); };
   const auto for_neighbours = [&](std::size_t c, auto&& f) {
     const auto [i, j, k] = coords(c);
     const int d[6][3] = {{0, 0, -1}, {-1, 0, 0}, {1, 0, 0}, {0, -1, 0}, {0, 1, 0}, {0, 0, 1}};

@@ -142,6 +142,7 @@ class FlowSolver {
   // cell buffers
   std::vector<double> rho_, mu_eps_, eps_, eps_old_, kappa_, dp_, p_static_, rhs_cell_, melt_volume_source_;
   std::vector<double> air_sink_;  // m^3/s of air leaving each cell (air_takes_net_source)
+  std::vector<double> region_net_, region_air_, region_count_;  // per connected region (sized to the cells)
   std::array<std::vector<double>, 3> grad_alpha_;
   // face buffers
   std::array<std::vector<double>, 3> u_star_, beta_, phi_, rhs_face_;

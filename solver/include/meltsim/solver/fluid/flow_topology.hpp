@@ -49,6 +49,10 @@ class FlowTopology {
   bool open(int d, std::size_t face) const { return open_[d][face] != 0; }
   const std::vector<int>& open_faces(int d) const { return open_list_[d]; }
   const std::vector<int>& fluid_cells() const { return fluid_list_; }
+  // Connected regions of fluid cells (through open faces): a pocket the solids cut off must
+  // balance its own volume sources. component(c) for fluid cells (-1 in solid ones), 0..components()-1.
+  int component(std::size_t cell) const { return component_[cell]; }
+  int components() const { return components_; }
 
   // Position i on axis d moved by s cells: wrapped on a periodic axis, -1 outside the domain.
   int step_cell(int d, int i, int s) const {
@@ -99,6 +103,8 @@ class FlowTopology {
   std::array<std::vector<std::uint8_t>, 3> open_;
   std::array<std::vector<int>, 3> open_list_;
   std::vector<int> fluid_list_;
+  std::vector<int> component_, queue_;
+  int components_ = 0;
 };
 
 }  // namespace meltsim::solver::fluid

@@ -87,7 +87,9 @@ class FluidSystem {
   bool update_open_fraction(bool all);  // true when it recomputed cells
   void couple_flow(const dem::Particles& p, double dt);
   // Melt beyond the room open x eps x V of a cell spills, outlets drain; the energy follows.
-  void settle_melt(const std::vector<float>& open, const std::vector<double>& eps);
+  // `rehome`: melt in the flow's solid cells first moves to the nearest fluid cell (it may have
+  // no open neighbour to spill into).
+  void settle_melt(const std::vector<float>& open, const std::vector<double>& eps, bool rehome = false);
   int solid_at(const geometry::Vec3& x) const;  // the solid there, -1 none
   std::size_t cell_at(const geometry::Vec3& x) const;  // nearest cell (clamped)
   std::size_t fluid_cell_near(const geometry::Vec3& x) const;  // that cell or a neighbour with fluid

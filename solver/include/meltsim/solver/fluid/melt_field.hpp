@@ -24,10 +24,14 @@ class MeltField {
   // The melt volume of every cell as the flow moved it (mode flow; no change to the books: the
   // flow conserves the melt).
   void assign(const std::vector<double>& volume) { volume_ = volume; }
+  // Moves melt from one cell to another (mode flow: out of a cell that turned solid).
+  void move(std::size_t from, std::size_t to, double volume) { volume_[from] -= volume, volume_[to] += volume; }
   // Room per cell (m^3): open fraction x void fraction x cell volume. Spills surplus, then removes
   // what reached an outlet. Throws std::runtime_error when the fluid domain has no room left.
+  // `through` (optional, mode flow): the melt may also run through cells with through[c] > 0 that
+  // have no room of their own (partly open cells the flow counts as solid).
   void settle(const std::vector<float>& open_fraction, const std::vector<double>& eps,
-              const std::vector<std::uint8_t>& outlet);
+              const std::vector<std::uint8_t>& outlet, const std::vector<float>* through = nullptr);
 
   const std::vector<double>& volume() const { return volume_; }  // m^3 per cell
   double alpha(std::size_t cell) const { return room_[cell] > 0 ? volume_[cell] / room_[cell] : 0.0; }
@@ -49,7 +53,7 @@ class MeltField {
   const std::vector<Transfer>& transfers() const { return transfers_; }
 
  private:
-  void spill(std::size_t from, double surplus, const std::vector<std::uint8_t>& outlet);
+  void spill(std::size_t from, double surplus, const std::vector<std::uint8_t>& outlet, const std::vector<float>* through);
 
   Grid grid_;
   double density_;
