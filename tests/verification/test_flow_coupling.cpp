@@ -134,7 +134,7 @@ TEST(FlowCouplingRun, StaticAndFlowMeltAlikeWhereTheAirStaysAtRest) {
                 "heat": {"convection": {"model": "li_mason", "fluid_temperature": "140 degC"}},
                 "melting": {"shells": 4, "r_min": 0.3},
                 "fluid": {"mode": "static", "cell_size": "4 mm"}},
-    "numerics": {"settle_time": "0.05 s", "end_time": "2 s", "coupling_interval": 50},
+    "numerics": {"settle_time": "0.05 s", "end_time": "2 s", "coupling_interval": 100},
     "output": {"interval": "0.2 s", "vtk": false}
   })");
   const auto st = run_scene(scene, "meltsim_floor_static");
