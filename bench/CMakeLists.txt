@@ -7,3 +7,5 @@ target_link_libraries(bench_dem PRIVATE meltsim::solver)
 
 add_executable(bench_dam_break bench_dam_break.cpp interfoam_reference.cpp process.cpp)
 target_link_libraries(bench_dam_break PRIVATE meltsim::solver)
+add_executable(bench_fluid_modes bench_fluid_modes.cpp)
+target_link_libraries(bench_fluid_modes PRIVATE meltsim::solver)
