@@ -5,6 +5,7 @@
 // times t); and the pressure drop through a settled DEM bed against Ergun's equation (void fraction
 // + drag + flow solve together).
 #include "../support/run_command.hpp"
+#include "../support/files.hpp"
 
 #include <meltsim/solver/fluid/flow_coupling.hpp>
 #include <meltsim/solver/fluid/void_fraction.hpp>
@@ -25,18 +26,8 @@ using meltsim::geometry::Vec3;
 namespace fs = std::filesystem;
 
 namespace {
-std::string slurp(const fs::path& f) {
-  std::ifstream in(f);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-fs::path scene_file(const std::string& name, const std::string& text) {
-  const fs::path dir = fs::temp_directory_path() / "meltsim_flow_coupling_test";
-  fs::create_directories(dir);
-  std::ofstream(dir / name) << text;
-  return dir / name;
-}
+using meltsim::test::slurp;
+fs::path scene_file(const std::string& name, const std::string& text) { return meltsim::test::write_file("meltsim_flow_coupling_test", name, text); }
 nlohmann::json run_scene(const fs::path& scene, const std::string& out, const std::string& extra = "") {
   const fs::path dir = fs::temp_directory_path() / out;
   fs::remove_all(dir);

@@ -2,6 +2,7 @@
 // void fraction against the analytic volume of a sphere cut by a cell face, the melt pool and its
 // books, a whole melting run through the program, and bad fluid input.
 #include "../support/run_command.hpp"
+#include "../support/files.hpp"
 
 #include <meltsim/geometry/surface_query.hpp>
 #include <meltsim/solver/fluid/fluid_system.hpp>
@@ -33,18 +34,8 @@ fluid::Grid grid(int nx, int ny, int nz, double h) {
 }
 double sphere_volume(double r) { return 4.0 / 3.0 * std::numbers::pi * r * r * r; }
 
-std::string slurp(const fs::path& f) {
-  std::ifstream in(f);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-fs::path scene_file(const std::string& name, const std::string& text) {
-  const fs::path dir = fs::temp_directory_path() / "meltsim_fluid_test";
-  fs::create_directories(dir);
-  std::ofstream(dir / name) << text;
-  return dir / name;
-}
+using meltsim::test::slurp;
+fs::path scene_file(const std::string& name, const std::string& text) { return meltsim::test::write_file("meltsim_fluid_test", name, text); }
 }  // namespace
 
 // Every sub-point lands in some cell (outside the grid: the nearest), so the grid holds exactly the

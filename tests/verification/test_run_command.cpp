@@ -1,6 +1,7 @@
 // `meltsim run`: outputs of a short run, bad input (exit 2, one line naming the key), and a
 // numerical blow-up that stops with a diagnostic and status failed.
 #include "../support/run_command.hpp"
+#include "../support/files.hpp"
 
 #include <nlohmann/json.hpp>
 
@@ -16,12 +17,7 @@ using meltsim::test::run;
 namespace fs = std::filesystem;
 
 namespace {
-fs::path scene_file(const std::string& name, const std::string& text) {
-  const fs::path dir = fs::temp_directory_path() / "meltsim_run_test";
-  fs::create_directories(dir);
-  std::ofstream(dir / name) << text;
-  return dir / name;
-}
+fs::path scene_file(const std::string& name, const std::string& text) { return meltsim::test::write_file("meltsim_run_test", name, text); }
 
 const char* kBox = R"({
   "geometry": {"kind": "box", "size": ["30 mm", "30 mm", "60 mm"], "walls": {"open": ["zmax"]}},
@@ -31,12 +27,7 @@ const char* kBox = R"({
   "output": {"interval": "0.01 s"}
 })";
 
-std::string slurp(const fs::path& f) {
-  std::ifstream in(f);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using meltsim::test::slurp;
 
 void expect_bad_input(const std::string& args, const std::string& key) {
   const auto r = run(args);
