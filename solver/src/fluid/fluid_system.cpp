@@ -254,7 +254,9 @@ std::size_t FluidSystem::fluid_cell_near(const Vec3& x) const {
 }
 
 void FluidSystem::add_melt(const Vec3& where, double kg) {
-  const std::size_t c = flow_ ? flow_->fluid_cell(where) : cell_at(where);
+  // A granule pressed into a wall part melts where its centre's cell is closed: its melt goes to
+  // the nearest cell with fluid, as its heat does (add_heat).
+  const std::size_t c = flow_ ? flow_->fluid_cell(where) : fluid_cell_near(where);
   if (flow_) pending_kg_[c] += kg;  // the flow's melt source at the next coupling
   melt_.add(c, kg);
   energy_.add_melt(c, kg / settings_.properties.melt_density);
