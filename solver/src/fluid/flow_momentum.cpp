@@ -28,9 +28,7 @@ FlowSolver::Tangential FlowSolver::tangential(int d, const std::array<int, 3>& i
     return t;
   }
   // Closed because a solid cell touches it: a wall moving with the solid cell(s).
-  const auto nb = topo_.face_ijk(d, fn);
-  long lo, hi;
-  topo_.face_cells(d, nb[0], nb[1], nb[2], lo, hi);
+  const long lo = topo_.face_lo(d, fn), hi = topo_.face_hi(d, fn);
   int count = 0;
   for (long c : {lo, hi})
     if (c >= 0 && topo_.solid(c)) t.value += inputs.wall_velocity[c][d], ++count;
@@ -63,8 +61,7 @@ void FlowSolver::predict_momentum(int d, double dt) {
   for (long q = 0; q < nf; ++q) {
     const int f = faces[q];
     const auto ijk = topo_.face_ijk(d, f);
-    long lo, hi;
-    topo_.face_cells(d, ijk[0], ijk[1], ijk[2], lo, hi);
+    const long lo = topo_.face_lo(d, f), hi = topo_.face_hi(d, f);
     const double eps_f = 0.5 * (eps_[lo] + eps_[hi]);
     const double rho_f = 0.5 * (rho_[lo] + rho_[hi]);
     const double k_f = 0.5 * (inputs.drag[lo] + inputs.drag[hi]);
@@ -99,13 +96,9 @@ void FlowSolver::predict_momentum(int d, double dt) {
       // the velocity component e at this face: itself, or the mean of the four e-faces around it
       double ue = uP;
       if (e != d) {
-        std::array<int, 3> cl = ijk, ch = ijk;
-        cl[d] = topo_.step_cell(d, ijk[d], -1);
-        ch[d] = topo_.step_cell(d, ijk[d] - 1, +1);
-        ue = 0.25 * (u[e][topo_.cell_face(e, cl[0], cl[1], cl[2], -1)] +
-                     u[e][topo_.cell_face(e, cl[0], cl[1], cl[2], +1)] +
-                     u[e][topo_.cell_face(e, ch[0], ch[1], ch[2], -1)] +
-                     u[e][topo_.cell_face(e, ch[0], ch[1], ch[2], +1)]);
+        const auto& fl = topo_.cell_faces(std::size_t(lo));
+        const auto& fh = topo_.cell_faces(std::size_t(hi));
+        ue = 0.25 * (u[e][fl[2 * e]] + u[e][fl[2 * e + 1]] + u[e][fh[2 * e]] + u[e][fh[2 * e + 1]]);
       }
       std::array<double, 2> value{uP, uP};  // u_d one step along e, low and high side
       std::array<long, 2> open_nb{-1, -1};  // the open face there, else -1
@@ -125,9 +118,7 @@ void FlowSolver::predict_momentum(int d, double dt) {
           if (t.face == f) continue;
           if (t.face >= 0) {
             // viscosity on the cell edge between the two faces: mean of the four cells around it
-            const auto nb = topo_.face_ijk(d, t.face);
-            long lo2, hi2;
-            topo_.face_cells(d, nb[0], nb[1], nb[2], lo2, hi2);
+            const long lo2 = topo_.face_lo(d, t.face), hi2 = topo_.face_hi(d, t.face);
             coef = 0.25 * (mu_eps_[lo] + mu_eps_[hi] + mu_eps_[lo2] + mu_eps_[hi2]) / h2;
             nb_face = t.face;
             nb_value = u[d][t.face];

@@ -28,22 +28,34 @@ FlowTopology::FlowTopology(const Grid& grid, const DomainBoundary& boundary)
     open_[d].assign(face_count_[d], 0);
     open_list_[d].reserve(face_count_[d]);
   }
+  cell_nbr_.resize(grid.cells());
+  cell_faces_.resize(grid.cells());
+  for (int k = 0; k < grid.nz; ++k)
+    for (int j = 0; j < grid.ny; ++j)
+      for (int i = 0; i < grid.nx; ++i) {
+        const std::size_t c = grid.index(i, j, k);
+        for (int d = 0; d < 3; ++d)
+          for (int s = 0; s < 2; ++s) {
+            cell_nbr_[c][2 * d + s] = int(cell_neighbor(i, j, k, d, s ? 1 : -1));
+            cell_faces_[c][2 * d + s] = int(cell_face(d, i, j, k, s ? 1 : -1));
+          }
+      }
+  for (int d = 0; d < 3; ++d) {
+    face_lo_[d].resize(face_count_[d]);
+    face_hi_[d].resize(face_count_[d]);
+    alias_[d].resize(face_count_[d]);
+    for (std::size_t f = 0; f < face_count_[d]; ++f) {
+      const auto ijk = face_ijk(d, f);
+      long lo, hi;
+      face_cells(d, ijk[0], ijk[1], ijk[2], lo, hi);
+      face_lo_[d][f] = int(lo), face_hi_[d][f] = int(hi);
+      alias_[d][f] = periodic_[d] && ijk[d] == grid.face_counts(d)[d] - 1;
+    }
+  }
   fluid_list_.reserve(grid.cells());
   component_.assign(grid.cells(), -1);
   queue_.reserve(grid.cells());
   set_solid(std::vector<std::uint8_t>(grid.cells(), 0));
-}
-
-long FlowTopology::face_neighbor(int d, std::array<int, 3> ijk, int e, int s) const {
-  const auto n = grid_.face_counts(d);
-  ijk[e] += s;
-  if (periodic_[e]) {
-    const int m = e == d ? n[e] - 1 : n[e];  // the alias last face is the first one
-    ijk[e] = (ijk[e] % m + m) % m;
-  } else if (ijk[e] < 0 || ijk[e] >= n[e]) {
-    return -1;
-  }
-  return long(grid_.face_index(d, ijk[0], ijk[1], ijk[2]));
 }
 
 void FlowTopology::set_solid(const std::vector<std::uint8_t>& solid) {

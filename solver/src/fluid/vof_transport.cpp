@@ -32,10 +32,6 @@ namespace {
 // Below this many cells (or faces) a loop runs on one thread: starting threads costs more.
 constexpr long kParallelCells = 16384;
 
-bool is_alias(const FlowTopology& t, int d, const std::array<int, 3>& ijk) {
-  const auto n = t.grid().face_counts(d);
-  return t.periodic(d) && ijk[d] == n[d] - 1;
-}
 }  // namespace
 
 void VofTransport::advance(std::vector<double>& alpha, const std::array<std::vector<double>, 3>& phi,
@@ -84,9 +80,9 @@ void VofTransport::stage(const std::vector<double>& alpha, const std::vector<dou
 #pragma omp parallel for schedule(static) if (ncell > kParallelCells)
     for (long cell = 0; cell < ncell; ++cell) {
       const std::size_t c = std::size_t(cell);
-      const auto [i, j, k] = g.ijk(c);
+      const auto& nb = topo_.cell_neighbors(c);
       for (int d = 0; d < 3; ++d) {
-        long lo = topo_.cell_neighbor(i, j, k, d, -1), hi = topo_.cell_neighbor(i, j, k, d, +1);
+        long lo = nb[2 * d], hi = nb[2 * d + 1];
         if (lo >= 0 && fluid[lo] <= 0) lo = -1;
         if (hi >= 0 && fluid[hi] <= 0) hi = -1;
         const double a_lo = lo >= 0 ? alpha[lo] : alpha[c], a_hi = hi >= 0 ? alpha[hi] : alpha[c];
@@ -104,18 +100,14 @@ void VofTransport::stage(const std::vector<double>& alpha, const std::vector<dou
       low_[d][f] = anti_[d][f] = 0;
       const double F = phi[d][f];
       if (F == 0) continue;
-      const auto ijk = topo_.face_ijk(d, f);
-      if (is_alias(topo_, d, ijk)) continue;
-      long lo, hi;
-      topo_.face_cells(d, ijk[0], ijk[1], ijk[2], lo, hi);
+      if (topo_.alias(d, f)) continue;
+      const long lo = topo_.face_lo(d, f), hi = topo_.face_hi(d, f);
       if (lo < 0 || hi < 0) continue;
       const long up = F > 0 ? lo : hi, down = F > 0 ? hi : lo;
       const double a_up = alpha[up], a_down = alpha[down];
       low_[d][f] = F * a_up;
       if (settings_.scheme == VofScheme::upwind) continue;
-      std::array<int, 3> u = ijk;  // the upwind cell's position along d, and the one behind it
-      u[d] = F > 0 ? topo_.step_cell(d, ijk[d], -1) : topo_.step_cell(d, ijk[d] - 1, +1);
-      const long upup = topo_.cell_neighbor(u[0], u[1], u[2], d, F > 0 ? -1 : +1);
+      const long upup = topo_.cell_neighbors(std::size_t(up))[2 * d + (F > 0 ? 0 : 1)];  // behind up
       if (upup < 0 || fluid[upup] <= 0) continue;  // next to a wall: upwind
       const double a_upup = alpha[upup];
       const double courant = std::min(1.0, std::abs(F) * dt / fluid[up]);  // of the face
@@ -168,10 +160,10 @@ void VofTransport::stage(const std::vector<double>& alpha, const std::vector<dou
   for (long cell = 0; cell < ncell; ++cell) {
     const std::size_t c = std::size_t(cell);
     if (fluid[c] <= 0) continue;
-    const auto [i, j, k] = g.ijk(c);
+    const auto& faces = topo_.cell_faces(c);
     double net_phi = 0, net_low = 0;
     for (int d = 0; d < 3; ++d) {
-      const std::size_t fm = topo_.cell_face(d, i, j, k, -1), fp = topo_.cell_face(d, i, j, k, +1);
+      const std::size_t fm = faces[2 * d], fp = faces[2 * d + 1];
       net_phi += phi[d][fp] - phi[d][fm];
       net_low += low_[d][fp] - low_[d][fm];
     }
@@ -192,17 +184,18 @@ void VofTransport::stage(const std::vector<double>& alpha, const std::vector<dou
   for (long cell = 0; cell < ncell; ++cell) {
     const std::size_t c = std::size_t(cell);
     if (fluid[c] <= 0) continue;
-    const auto [i, j, k] = g.ijk(c);
+    const auto& nbs = topo_.cell_neighbors(c);
+    const auto& faces = topo_.cell_faces(c);
     double a_max = std::max(alpha[c], alpha_low_[c]), a_min = std::min(alpha[c], alpha_low_[c]);
     double p_in = 0, p_out = 0;
     for (int d = 0; d < 3; ++d)
       for (int s = -1; s <= 1; s += 2) {
-        const long nb = topo_.cell_neighbor(i, j, k, d, s);
+        const long nb = nbs[2 * d + (s > 0)];
         if (nb >= 0 && fluid[nb] > 0) {
           a_max = std::max({a_max, alpha[nb], alpha_low_[nb]});
           a_min = std::min({a_min, alpha[nb], alpha_low_[nb]});
         }
-        const double a = anti_[d][topo_.cell_face(d, i, j, k, s)];
+        const double a = anti_[d][faces[2 * d + (s > 0)]];
         const double gain = s < 0 ? a : -a;  // melt entering this cell
         (gain > 0 ? p_in : p_out) += dt * std::abs(gain);
       }
@@ -219,9 +212,7 @@ void VofTransport::stage(const std::vector<double>& alpha, const std::vector<dou
     for (long f = 0; f < nf; ++f) {
       const double a = anti_[d][f];
       if (a == 0) continue;
-      const auto ijk = topo_.face_ijk(d, f);
-      long lo, hi;
-      topo_.face_cells(d, ijk[0], ijk[1], ijk[2], lo, hi);
+      const long lo = topo_.face_lo(d, f), hi = topo_.face_hi(d, f);
       anti_[d][f] = a * (a > 0 ? std::min(r_plus_[hi], r_minus_[lo]) : std::min(r_plus_[lo], r_minus_[hi]));
     }
   }
@@ -235,10 +226,9 @@ void VofTransport::stage(const std::vector<double>& alpha, const std::vector<dou
       fluid_out[c] = fluid[c];
       continue;
     }
-    const auto [i, j, k] = g.ijk(c);
+    const auto& faces = topo_.cell_faces(c);
     double net = 0;
-    for (int d = 0; d < 3; ++d)
-      net += anti_[d][topo_.cell_face(d, i, j, k, +1)] - anti_[d][topo_.cell_face(d, i, j, k, -1)];
+    for (int d = 0; d < 3; ++d) net += anti_[d][faces[2 * d + 1]] - anti_[d][faces[2 * d]];
     alpha_out[c] = (melt_low_[c] - dt * net) / fluid_out[c];
   }
 }
@@ -249,18 +239,16 @@ double VofTransport::max_time_step(const std::array<std::vector<double>, 3>& phi
   const Grid& g = topo_.grid();
   const double vol = g.cell_volume();
   double dt = std::numeric_limits<double>::infinity();
-  for (int k = 0; k < g.nz; ++k)
-    for (int j = 0; j < g.ny; ++j)
-      for (int i = 0; i < g.nx; ++i) {
-        const std::size_t c = g.index(i, j, k);
-        if (eps[c] <= 0) continue;
-        double out = 0;
-        for (int d = 0; d < 3; ++d) {
-          out += std::max(0.0, phi[d][topo_.cell_face(d, i, j, k, +1)]);
-          out += std::max(0.0, -phi[d][topo_.cell_face(d, i, j, k, -1)]);
-        }
-        if (out > 0) dt = std::min(dt, courant * eps[c] * vol / out);
-      }
+  for (std::size_t c = 0; c < g.cells(); ++c) {
+    if (eps[c] <= 0) continue;
+    const auto& faces = topo_.cell_faces(c);
+    double out = 0;
+    for (int d = 0; d < 3; ++d) {
+      out += std::max(0.0, phi[d][faces[2 * d + 1]]);
+      out += std::max(0.0, -phi[d][faces[2 * d]]);
+    }
+    if (out > 0) dt = std::min(dt, courant * eps[c] * vol / out);
+  }
   return dt;
 }
 

@@ -77,7 +77,17 @@ class FlowTopology {
     hi = c[d] < 0 ? -1 : long(grid_.index(c[0], c[1], c[2]));
   }
   // The d-face one step along e from the d-face at ijk (wrapped; -1 outside the domain).
-  long face_neighbor(int d, std::array<int, 3> ijk, int e, int s) const;
+  long face_neighbor(int d, std::array<int, 3> ijk, int e, int s) const {
+    const auto n = grid_.face_counts(d);
+    ijk[e] += s;
+    if (periodic_[e]) {
+      const int m = e == d ? n[e] - 1 : n[e];  // the alias last face is the first one
+      ijk[e] = ijk[e] < 0 ? ijk[e] + m : (ijk[e] >= m ? ijk[e] - m : ijk[e]);
+    } else if (ijk[e] < 0 || ijk[e] >= n[e]) {
+      return -1;
+    }
+    return long(grid_.face_index(d, ijk[0], ijk[1], ijk[2]));
+  }
   // Face of cell (i,j,k) on its low (s = -1) or high (s = +1) side along d, periodic alias mapped.
   std::size_t cell_face(int d, int i, int j, int k, int s) const {
     std::array<int, 3> c{i, j, k};
@@ -90,6 +100,14 @@ class FlowTopology {
     const std::size_t n0 = std::size_t(n[0]), n01 = n0 * std::size_t(n[1]);
     return {int(f % n0), int((f / n0) % std::size_t(n[1])), int(f / n01)};
   }
+  // The same look-ups as tables, built once (they depend on the grid and the sides only), for
+  // the kernels that visit every cell or face: no index arithmetic in their loops. Slot 2 d + 0
+  // is the low side along d, 2 d + 1 the high side.
+  const std::array<int, 6>& cell_neighbors(std::size_t c) const { return cell_nbr_[c]; }  // -1 outside
+  const std::array<int, 6>& cell_faces(std::size_t c) const { return cell_faces_[c]; }
+  int face_lo(int d, std::size_t f) const { return face_lo_[d][f]; }  // -1 outside
+  int face_hi(int d, std::size_t f) const { return face_hi_[d][f]; }
+  bool alias(int d, std::size_t f) const { return alias_[d][f] != 0; }  // the periodic copy face
   // Copies the first face onto the alias last face of periodic axes (after a face field changed).
   void copy_periodic(std::array<std::vector<double>, 3>& face_field) const;
 
@@ -99,6 +117,9 @@ class FlowTopology {
   std::array<bool, 3> periodic_{};
   std::array<int, 3> cells_{};  // nx, ny, nz
   std::array<std::size_t, 3> face_count_{};
+  std::vector<std::array<int, 6>> cell_nbr_, cell_faces_;
+  std::array<std::vector<int>, 3> face_lo_, face_hi_;
+  std::array<std::vector<std::uint8_t>, 3> alias_;
   std::vector<std::uint8_t> solid_;
   std::array<std::vector<std::uint8_t>, 3> open_;
   std::array<std::vector<int>, 3> open_list_;
