@@ -9,3 +9,4 @@ add_executable(bench_dam_break bench_dam_break.cpp interfoam_reference.cpp proce
 target_link_libraries(bench_dam_break PRIVATE meltsim::solver)
 add_executable(bench_fluid_modes bench_fluid_modes.cpp)
 target_link_libraries(bench_fluid_modes PRIVATE meltsim::solver)
+target_compile_definitions(bench_fluid_modes PRIVATE MELTSIM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -3,7 +3,9 @@
 // physics.fluid.mode = static and = flow, alternately, `runs` times each, one thread. Prints the
 // median wall time of each mode and their ratio (flow / static: the baseline is static, measured in
 // the same run), the melting rates of both, and the share of the run spent in the fluid couplings.
-//   bench_fluid_modes [end_time_s] [runs]
+// Then the shipped apparatus scene (examples/scenes/apparatus.json, its own fluid mode) for a
+// short run on one thread: the share of its coupled steps spent in the fluid.
+//   bench_fluid_modes [end_time_s] [runs] [apparatus_end_time_s (0: skip)]
 #include <meltsim/solver/scene.hpp>
 #include <meltsim/solver/simulation.hpp>
 
@@ -82,5 +84,22 @@ int main(int argc, char** argv) {
   std::printf("  ratio flow / static: %.2f\n", wf / ws);
   std::printf("  melting rate: static %.5g g/min, flow %.5g g/min (%+.1f %%)\n", last[0].rate, last[1].rate,
               100 * (last[1].rate / last[0].rate - 1));
+
+  const double apparatus_end = argc > 3 ? std::atof(argv[3]) : 0.5;
+  if (apparatus_end <= 0) return 0;
+  const auto file = std::string(MELTSIM_SOURCE_DIR) + "/examples/scenes/apparatus.json";
+  solver::Scene scene = solver::load_scene(
+      file, {"numerics.end_time=" + std::to_string(apparatus_end), "numerics.settle_time=" + std::to_string(0.6 * apparatus_end)});
+  solver::Simulation sim(scene, 1);
+  solver::RunObserver quiet;
+  const solver::RunSummary s = sim.run(quiet);
+  if (s.status != "ok") {
+    std::fprintf(stderr, "apparatus run failed: %s\n", s.reason.c_str());
+    return 1;
+  }
+  std::printf("\napparatus (%s, fluid mode %s), %g s simulated (settling to %g s), 1 thread: %.1f s wall, "
+              "fluid share %.1f %% of the run\n",
+              file.c_str(), s.fluid.value("mode", std::string("?")).c_str(), apparatus_end, 0.6 * apparatus_end,
+              s.wall_time_s, 100 * s.fluid.value("wall_time_share", 0.0));
   return 0;
 }
