@@ -514,19 +514,17 @@ TEST(FluidFlow, BadSettingsAreRejected) {
 // for water under air with a wavy surface (rho 1000 and 1, face coefficient 1 / mean rho): odd
 // grid sizes (aggregates cut at the edges), a solid block (inactive rows), no Dirichlet row
 // (singular). Same solution, and far fewer iterations.
-TEST(FluidFlow, MultigridMatchesIncompleteCholesky) {
-  const int nx = 65, ny = 33, nz = 5;
+namespace {
+// A pure Neumann 7-point system on the fluid cells of an nx x ny x nz grid (solid(i, j, k) cells
+// left out), face coefficient coefficient(r, s), and right-hand side rhs(i, j, k).
+StencilMatrix neumann_laplacian(int nx, int ny, int nz, const std::function<bool(int, int, int)>& solid,
+                                const std::function<double(int, int)>& coefficient,
+                                const std::function<double(int, int, int)>& rhs, std::vector<double>& b) {
   StencilMatrix a;
   a.resize(std::size_t(nx) * ny * nz);
   a.dims = {nx, ny, nz};
+  b.assign(a.diag.size(), 0.0);
   auto index = [&](int i, int j, int k) { return (k * ny + j) * nx + i; };
-  auto solid = [](int i, int j, int) { return i >= 10 && i < 15 && j >= 5 && j < 9; };
-  auto rho = [&](int r) {
-    const int i = r % nx, j = (r / nx) % ny, k = r / (nx * ny);
-    return j + 0.5 < 7 + 3 * std::sin(0.4 * i) * std::cos(0.9 * k) ? 1000.0 : 1.0;
-  };
-  auto coefficient = [&](int r, int s) { return 2 / (rho(r) + rho(s)); };
-  std::vector<double> b(a.diag.size(), 0.0);
   for (int k = 0; k < nz; ++k)
     for (int j = 0; j < ny; ++j)
       for (int i = 0; i < nx; ++i) {
@@ -544,8 +542,25 @@ TEST(FluidFlow, MultigridMatchesIncompleteCholesky) {
           a.off[r][m] = -coefficient(r, s);
           a.diag[r] += coefficient(r, s);
         }
-        b[r] = std::sin(0.3 * i) * std::cos(0.5 * j) + 0.1 * k;  // the solver removes its mean
+        b[r] = rhs(i, j, k);
       }
+  return a;
+}
+}  // namespace
+
+TEST(FluidFlow, MultigridMatchesIncompleteCholesky) {
+  const int nx = 65, ny = 33, nz = 5;
+  auto solid = [](int i, int j, int) { return i >= 10 && i < 15 && j >= 5 && j < 9; };
+  auto rho = [&](int r) {
+    const int i = r % nx, j = (r / nx) % ny, k = r / (nx * ny);
+    return j + 0.5 < 7 + 3 * std::sin(0.4 * i) * std::cos(0.9 * k) ? 1000.0 : 1.0;
+  };
+  auto coefficient = [&](int r, int s) { return 2 / (rho(r) + rho(s)); };
+  std::vector<double> b;
+  // the solver removes the mean of b
+  const StencilMatrix a = neumann_laplacian(nx, ny, nz, solid, coefficient, [](int i, int j, int k) {
+    return std::sin(0.3 * i) * std::cos(0.5 * j) + 0.1 * k;
+  }, b);
   std::vector<double> x_ic(b.size(), 0.0), x_mg(b.size(), 0.0);
   ConjugateGradient cg(b.size());
   cg.tolerance = 1e-12;
@@ -564,4 +579,60 @@ TEST(FluidFlow, MultigridMatchesIncompleteCholesky) {
   ASSERT_TRUE(mg.converged);
   EXPECT_LT(diff / scale, 1e-9);
   EXPECT_LT(mg.iterations, ic.iterations / 3);
+}
+
+// Solids that cut a closed pocket (2 x 2 x 2 cells: one whole multigrid aggregate) and a single
+// cell off the main region: three null vectors, one a cell with an equation of its own (diag 1, as
+// FlowSolver gives it). Both preconditioners converge, from a warm start that is off in the
+// cut-off cell, and the solution satisfies every region's equations (the apparatus in flow mode
+// stopped on NaN when the stamp cut off such a pocket: a zero coarse row).
+TEST(FluidFlow, PressureSolveWithClosedPocketsConverges) {
+  const int nx = 16, ny = 16, nz = 8;
+  auto in_box = [](int i, int j, int k, int lo, int hi) {
+    return i >= lo && i < hi && j >= lo && j < hi && k >= lo && k < hi;
+  };
+  // pocket: cells 4..5 in a solid shell 3..6; lone cell (11, 11, 5) in a shell 10..12
+  auto pocket = [&](int i, int j, int k) { return in_box(i, j, k, 4, 6); };
+  auto lone = [](int i, int j, int k) { return i == 11 && j == 11 && k == 5; };
+  auto solid = [&](int i, int j, int k) {
+    const bool shell1 = in_box(i, j, k, 3, 7) && !pocket(i, j, k);
+    const bool shell2 = i >= 10 && i <= 12 && j >= 10 && j <= 12 && k >= 4 && k <= 6 && !lone(i, j, k);
+    return shell1 || shell2;
+  };
+  std::vector<double> b;
+  StencilMatrix a = neumann_laplacian(nx, ny, nz, solid, [](int r, int s) { return 1.0 + 0.5 * ((r + s) % 3); },
+                                      [&](int i, int j, int k) {
+                                        return lone(i, j, k) ? 0.0 : std::sin(0.7 * i + 0.3 * j) * std::cos(0.4 * k);
+                                      }, b);
+  const int lone_row = (5 * ny + 11) * nx + 11;
+  a.diag[lone_row] = 1;  // FlowSolver's equation for a cell without open faces: dp = 0
+  std::vector<int> group(a.diag.size(), -1);
+  for (int r : a.active) {
+    const int i = r % nx, j = (r / nx) % ny, k = r / (nx * ny);
+    group[r] = lone(i, j, k) ? -1 : pocket(i, j, k) ? 1 : 0;
+  }
+  for (auto pre : {Preconditioner::incomplete_cholesky, Preconditioner::multigrid}) {
+    std::vector<double> x(b.size(), 0.0);
+    x[lone_row] = 1e3;  // the warm start of a cell that was just cut off
+    ConjugateGradient cg(b.size());
+    cg.tolerance = 1e-12;
+    cg.preconditioner = pre;
+    const SolveReport rep = cg.solve(a, b, x, NullSpace{true, &group, 2});
+    ASSERT_TRUE(rep.converged) << "residual " << rep.residual << " after " << rep.iterations;
+    // A x against b with each region's mean of b removed (what a closed region can take)
+    std::array<double, 2> mean{0, 0}, count{0, 0};
+    for (int r : a.active)
+      if (group[r] >= 0) mean[group[r]] += b[r], count[group[r]] += 1;
+    std::vector<double> ax(b.size(), 0.0);
+    a.multiply(x, ax);
+    double worst = 0, scale = 0;
+    for (int r : a.active) {
+      const double target = group[r] >= 0 ? b[r] - mean[group[r]] / count[group[r]] : b[r];
+      worst = std::max(worst, std::abs(ax[r] - target));
+      scale = std::max(scale, std::abs(target));
+      ASSERT_TRUE(std::isfinite(x[r]));
+    }
+    EXPECT_LT(worst, 1e-9 * scale);
+    EXPECT_NEAR(x[lone_row], 0.0, 1e-6);
+  }
 }

@@ -152,9 +152,7 @@ void FlowCoupling::advance(const std::vector<double>& eps, const std::vector<dou
       std::fill(phi_[d].begin(), phi_[d].end(), 0.0);
       double kick = 0, wall = 0;
       for (int f : topo.open_faces(d)) {
-        const auto ijk = topo.face_ijk(d, std::size_t(f));
-        long lo, hi;
-        topo.face_cells(d, ijk[0], ijk[1], ijk[2], lo, hi);
+        const long lo = topo.face_lo(d, std::size_t(f)), hi = topo.face_hi(d, std::size_t(f));
         const double u = solver_.state.u[d][f];
         if (in.drag[lo] > 0 || in.drag[hi] > 0)
           kick += 0.5 * (in.drag[lo] * in.particle_velocity[lo][d] + in.drag[hi] * in.particle_velocity[hi][d]) -
@@ -163,9 +161,9 @@ void FlowCoupling::advance(const std::vector<double>& eps, const std::vector<dou
       }
       for (int c : topo.fluid_cells()) {
         if (in.drag[c] == 0) continue;
-        const auto [i, j, k] = grid_.ijk(std::size_t(c));
-        for (int s = -1; s <= 1; s += 2)
-          if (!topo.open(d, topo.cell_face(d, i, j, k, s))) wall += 0.5 * in.drag[c] * in.particle_velocity[c][d];
+        const auto& faces = topo.cell_faces(std::size_t(c));
+        for (int s = 0; s < 2; ++s)
+          if (!topo.open(d, std::size_t(faces[2 * d + s]))) wall += 0.5 * in.drag[c] * in.particle_velocity[c][d];
       }
       stats_.drag_to_fluid[d] += kick * h3 * step;
       stats_.drag_to_walls[d] += wall * h3 * step;

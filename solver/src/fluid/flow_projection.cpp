@@ -20,6 +20,39 @@
 
 namespace meltsim::solver::fluid {
 
+template <class Face, class Rhs>
+void FlowSolver::assemble_poisson(Face&& face, Rhs&& rhs) {
+  StencilMatrix& a = poisson_;
+  a.active = topo_.fluid_cells();
+  const auto& cells = a.active;
+  const long nc = long(cells.size());
+#pragma omp parallel for schedule(static) if (nc > 16384)
+  for (long q = 0; q < nc; ++q) {
+    const int c = cells[q];
+    const auto& faces = topo_.cell_faces(std::size_t(c));
+    const auto& nbs = topo_.cell_neighbors(std::size_t(c));
+    double diag = 0, outflow = 0;
+    a.nbr[c] = {-1, -1, -1, -1, -1, -1};
+    a.off[c] = {0, 0, 0, 0, 0, 0};
+    for (int d = 0; d < 3; ++d)
+      for (int s = 0; s < 2; ++s) {
+        const int m = 2 * d + s;
+        const std::size_t f = std::size_t(faces[m]);
+        if (!topo_.open(d, f)) continue;
+        const auto [coef, flux] = face(d, f, topo_.face_lo(d, f), topo_.face_hi(d, f));
+        outflow += (s ? 1 : -1) * flux;
+        if (nbs[m] == c) continue;  // periodic axis one cell long
+        diag += coef;
+        a.nbr[c][m] = nbs[m];
+        a.off[c][m] = -coef;
+      }
+    // a cell without open faces (enclosed by solids) has nothing to solve: dp = 0
+    a.diag[c] = diag > 0 ? diag : 1.0;
+    rhs_cell_[c] = diag > 0 ? rhs(c) - outflow : 0.0;
+    null_group_[c] = diag > 0 ? topo_.component(std::size_t(c)) : -1;
+  }
+}
+
 void FlowSolver::project(double dt) {
   const Grid& g = grid_;
   const double h = g.h, vol = g.cell_volume();
@@ -43,50 +76,14 @@ void FlowSolver::project(double dt) {
       air_sink_[c] = air > 0 ? region_net_[r] / air * (1 - std::clamp(state.alpha[c], 0.0, 1.0)) * eps_[c] : 0.0;
     }
   }
-#pragma omp parallel for schedule(static) if (nc > 16384)
-  for (long q = 0; q < nc; ++q) {
-    const int c = cells[q];
-    const auto [i, j, k] = g.ijk(std::size_t(c));
-    double diag = 0, outflow = 0;
-    a.nbr[c] = {-1, -1, -1, -1, -1, -1};
-    a.off[c] = {0, 0, 0, 0, 0, 0};
-    for (int d = 0; d < 3; ++d)
-      for (int s = -1; s <= 1; s += 2) {
-        const std::size_t f = topo_.cell_face(d, i, j, k, s);
-        if (!topo_.open(d, f)) continue;
-        const long nb = topo_.cell_neighbor(i, j, k, d, s);
-        const auto fi = topo_.face_ijk(d, f);
-        long lo, hi;
-        topo_.face_cells(d, fi[0], fi[1], fi[2], lo, hi);
+  assemble_poisson(
+      [&](int d, std::size_t f, long lo, long hi) {
         const double eps_f = 0.5 * (eps_[lo] + eps_[hi]);
-        outflow += s * eps_f * h * h * u_star_[d][f];
-        if (nb == c) continue;  // periodic axis one cell long
-        const double coef = eps_f * h * beta_[d][f];
-        diag += coef;
-        a.nbr[c][2 * d + (s > 0 ? 1 : 0)] = int(nb);
-        a.off[c][2 * d + (s > 0 ? 1 : 0)] = -coef;
-      }
-    // a cell without open faces (enclosed by solids) has nothing to solve: dp = 0
-    a.diag[c] = diag > 0 ? diag : 1.0;
-    const double source = melt_volume_source_[c] - vol * (eps_[c] - eps_old_[c]) / dt - air_sink_[c];
-    rhs_cell_[c] = diag > 0 ? source - outflow : 0.0;
-    dp_[c] = 0;
-  }
-  if (regions > 1) {
-    // Several regions: each is a pure Neumann problem of its own and can take no net source (the
-    // solver removes only the overall mean): remove each region's mean here.
-    std::fill(region_net_.begin(), region_net_.begin() + regions, 0.0);
-    std::fill(region_count_.begin(), region_count_.begin() + regions, 0.0);
-    for (int c : cells) {
-      const int r = topo_.component(std::size_t(c));
-      region_net_[r] += rhs_cell_[c], region_count_[r] += 1;
-    }
-    for (int c : cells) {
-      const int r = topo_.component(std::size_t(c));
-      rhs_cell_[c] -= region_net_[r] / region_count_[r];
-    }
-  }
-  report_.pressure = cg_.solve(a, rhs_cell_, dp_, true);
+        return std::array<double, 2>{eps_f * h * beta_[d][f], eps_f * h * h * u_star_[d][f]};
+      },
+      [&](int c) { return melt_volume_source_[c] - vol * (eps_[c] - eps_old_[c]) / dt - air_sink_[c]; });
+  for (int c : cells) dp_[c] = 0;
+  report_.pressure = cg_.solve(a, rhs_cell_, dp_, NullSpace{true, &null_group_, regions});
   if (!report_.pressure.converged)
     throw std::runtime_error("fluid: the pressure solve did not converge: residual " +
                              std::to_string(report_.pressure.residual) + " after " +
@@ -101,9 +98,7 @@ void FlowSolver::project(double dt) {
         state.u[d][f] = phi_[d][f] = 0;
         continue;
       }
-      const auto fi = topo_.face_ijk(d, f);
-      long lo, hi;
-      topo_.face_cells(d, fi[0], fi[1], fi[2], lo, hi);
+      const long lo = topo_.face_lo(d, f), hi = topo_.face_hi(d, f);
       const double un = u_star_[d][f] - beta_[d][f] * (dp_[hi] - dp_[lo]) / h;
       state.u[d][f] = un;
       phi_[d][f] = 0.5 * (eps_[lo] + eps_[hi]) * h * h * un;
@@ -127,32 +122,16 @@ void FlowSolver::initialize_pressure() {
 void FlowSolver::solve_static_pressure(std::vector<double>& p) {
   const Grid& g = grid_;
   const double h = g.h;
-  StencilMatrix& a = poisson_;
-  a.active = topo_.fluid_cells();
-  for (int c : a.active) {
-    const auto [i, j, k] = g.ijk(std::size_t(c));
-    double diag = 0, rhs = 0;
-    a.nbr[c] = {-1, -1, -1, -1, -1, -1};
-    a.off[c] = {0, 0, 0, 0, 0, 0};
-    for (int d = 0; d < 3; ++d)
-      for (int s = -1; s <= 1; s += 2) {
-        const std::size_t f = topo_.cell_face(d, i, j, k, s);
-        if (!topo_.open(d, f)) continue;
-        const long nb = topo_.cell_neighbor(i, j, k, d, s);
-        const auto fi = topo_.face_ijk(d, f);
-        long lo, hi;
-        topo_.face_cells(d, fi[0], fi[1], fi[2], lo, hi);
+  assemble_poisson(
+      [&](int d, std::size_t, long lo, long hi) {
         const double w = 0.5 * (eps_[lo] + eps_[hi]) / (0.5 * (rho_[lo] + rho_[hi]));
-        rhs -= s * w * h * h * body_force(d, lo, hi);
-        if (nb == c) continue;
-        diag += w * h;
-        a.nbr[c][2 * d + (s > 0 ? 1 : 0)] = int(nb);
-        a.off[c][2 * d + (s > 0 ? 1 : 0)] = -w * h;
-      }
-    a.diag[c] = diag > 0 ? diag : 1.0;
-    rhs_cell_[c] = diag > 0 ? rhs : 0.0;
-  }
-  report_.static_pressure = cg_.solve(a, rhs_cell_, p, true);  // warm start from the last one
+        return std::array<double, 2>{w * h, w * h * h * body_force(d, lo, hi)};
+      },
+      [](int) { return 0.0; });
+  // warm start from the last one; a cell cut off from all others has p = 0 (its own equation)
+  for (int c : topo_.fluid_cells())
+    if (null_group_[c] < 0) p[c] = 0;
+  report_.static_pressure = cg_.solve(poisson_, rhs_cell_, p, NullSpace{true, &null_group_, topo_.components()});
   if (!report_.static_pressure.converged)
     throw std::runtime_error("fluid: the static pressure solve did not converge: residual " +
                              std::to_string(report_.static_pressure.residual));
@@ -164,10 +143,9 @@ double FlowSolver::continuity_error(double dt) const {
   const double vol = g.cell_volume();
   double worst = 0;
   for (int c : topo_.fluid_cells()) {
-    const auto [i, j, k] = g.ijk(std::size_t(c));
+    const auto& faces = topo_.cell_faces(std::size_t(c));
     double net = 0;
-    for (int d = 0; d < 3; ++d)
-      net += phi_[d][topo_.cell_face(d, i, j, k, +1)] - phi_[d][topo_.cell_face(d, i, j, k, -1)];
+    for (int d = 0; d < 3; ++d) net += phi_[d][faces[2 * d + 1]] - phi_[d][faces[2 * d]];
     const double source = melt_volume_source_[c] - vol * (eps_[c] - eps_old_[c]) / dt - air_sink_[c];
     worst = std::max(worst, std::abs(net - source) * dt / (eps_[c] * vol));
   }

@@ -52,7 +52,8 @@ FlowSolver::FlowSolver(const Grid& grid, FlowSettings settings)
     v->assign(n, 0.0);
   poisson_.resize(n);
   poisson_.dims = {grid.nx, grid.ny, grid.nz};  // cells: the multigrid preconditioner may coarsen it
-  for (auto* v : {&region_net_, &region_air_, &region_count_}) v->assign(n, 0.0);
+  for (auto* v : {&region_net_, &region_air_}) v->assign(n, 0.0);
+  null_group_.assign(n, -1);
   std::size_t most = n;
   for (int d = 0; d < 3; ++d) {
     const std::size_t nf = topo_.faces(d);

@@ -28,7 +28,7 @@ void gauss_seidel(const StencilMatrix& a, const std::vector<double>& inv, const 
 
 void invert_diagonal(const StencilMatrix& a, std::vector<double>& inv) {
   if (inv.size() < a.diag.size()) inv.assign(a.diag.size(), 0.0);
-  for (int r : a.active) inv[r] = 1 / a.diag[r];
+  for (int r : a.active) inv[r] = a.diag[r] > 0 ? 1 / a.diag[r] : 0.0;  // 0: a null row (see setup)
 }
 }  // namespace
 
@@ -83,6 +83,13 @@ bool StencilMultigrid::setup(const StencilMatrix& a) {
         }
       }
     }
+    // An aggregate that holds a whole closed pocket of the fine system (a few cells cut off by a
+    // solid) couples to nothing: its row is zero up to round-off. Made exactly zero, the smoother
+    // and the coarse solve leave it out (its unknown is the pocket's free constant).
+    for (int q : L.a.active) L.res[q] = 0;
+    for (int r : fine->active) L.res[L.parent[r]] += std::abs(fine->diag[r]);
+    for (int q : L.a.active)
+      if (L.a.diag[q] <= 1e-10 * L.res[q]) L.a.diag[q] = 0;
     std::sort(L.a.active.begin(), L.a.active.end());
     fine = &L.a;
     ++used;

@@ -102,23 +102,37 @@ double coupling(const StencilMatrix& a) {
   return most;
 }
 
-void remove_mean(const std::vector<int>& rows, std::vector<double>& v) {
-  if (rows.empty()) return;
-  double s = 0;
-  for (int r : rows) s += v[r];
-  const double mean = s / double(rows.size());
-  for (int r : rows) v[r] -= mean;
-}
 }  // namespace
 
+void ConjugateGradient::remove_means(const std::vector<int>& rows, const NullSpace& ns, std::vector<double>& v) {
+  if (!ns.singular || rows.empty()) return;
+  if (!ns.group) {
+    double s = 0;
+    for (int r : rows) s += v[r];
+    const double mean = s / double(rows.size());
+    for (int r : rows) v[r] -= mean;
+    return;
+  }
+  const auto& g = *ns.group;
+  if (group_sum_.size() < std::size_t(ns.groups)) group_sum_.resize(ns.groups), group_count_.resize(ns.groups);
+  std::fill(group_sum_.begin(), group_sum_.begin() + ns.groups, 0.0);
+  std::fill(group_count_.begin(), group_count_.begin() + ns.groups, 0.0);
+  for (int r : rows)
+    if (g[r] >= 0) group_sum_[g[r]] += v[r], group_count_[g[r]] += 1;
+  for (int k = 0; k < ns.groups; ++k)
+    if (group_count_[k] > 0) group_sum_[k] /= group_count_[k];
+  for (int r : rows)
+    if (g[r] >= 0) v[r] -= group_sum_[g[r]];
+}
+
 SolveReport ConjugateGradient::solve(const StencilMatrix& a, const std::vector<double>& b,
-                                     std::vector<double>& x, bool singular) {
+                                     std::vector<double>& x, const NullSpace& null_space) {
   if (b_.size() < a.diag.size()) resize(a.diag.size());  // sized once for the largest system
   const auto& rows = a.active;
   const long n = long(rows.size());
   SolveReport rep;
   for (int r : rows) b_[r] = b[r];
-  if (singular) remove_mean(rows, b_);
+  remove_means(rows, null_space, b_);
   const double bnorm = std::sqrt(dot(rows, b_, b_));
   if (bnorm == 0) {
     for (int r : rows) x[r] = 0;
@@ -127,7 +141,7 @@ SolveReport ConjugateGradient::solve(const StencilMatrix& a, const std::vector<d
   }
   a.multiply(x, q_);
   for (int r : rows) r_[r] = b_[r] - q_[r];
-  if (singular) remove_mean(rows, r_);
+  remove_means(rows, null_space, r_);
   // A nearly diagonal system (inertia over weak viscosity: water's momentum) takes IC(0) a few
   // iterations at any size; a hierarchy would not pay there.
   use_multigrid_ = preconditioner == Preconditioner::multigrid && coupling(a) > 0.5 && multigrid_.setup(a);
@@ -145,7 +159,7 @@ SolveReport ConjugateGradient::solve(const StencilMatrix& a, const std::vector<d
       x[r] += step * p_[r];
       r_[r] -= step * q_[r];
     }
-    if (singular) remove_mean(rows, r_);
+    remove_means(rows, null_space, r_);
     precondition(a, r_, z_);
     const double rz_new = dot(rows, r_, z_);
     const double beta = rz_new / rz;

@@ -128,6 +128,11 @@ class FlowSolver {
   double body_force(int d, long lo, long hi) const;    // gravity + CSF on a d-face, N/m^3
   void project(double dt);                             // flow_projection.cpp
   void solve_static_pressure(std::vector<double>& p);  // div(eps / rho (grad p - f)) = 0
+  // The pressure matrix over the fluid cells from each open face's coefficient and volume flux,
+  // face(d, f, lo, hi) -> {coef, flux}: row c gets sum over its faces of coef (dp_c - dp_nb) and
+  // rhs_cell_[c] = rhs(c) - (net outward flux); sets null_group_ (flow_projection.cpp)
+  template <class Face, class Rhs>
+  void assemble_poisson(Face&& face, Rhs&& rhs);
   double continuity_error(double dt) const;
   // A tangential neighbour of the d-face at ijk one step along e (!= d): an open face, a wall
   // (value: the wall's velocity component d, half a cell away) or a slip side.
@@ -149,7 +154,8 @@ class FlowSolver {
   // cell buffers
   std::vector<double> rho_, mu_eps_, eps_, eps_old_, kappa_, dp_, p_static_, rhs_cell_, melt_volume_source_;
   std::vector<double> air_sink_;  // m^3/s of air leaving each cell (air_takes_net_source)
-  std::vector<double> region_net_, region_air_, region_count_;  // per connected region (sized to the cells)
+  std::vector<double> region_net_, region_air_;  // per connected region (sized to the cells)
+  std::vector<int> null_group_;  // per cell: its region in the pressure's null space, -1 if cut off from all
   std::array<std::vector<double>, 3> grad_alpha_;
   // face buffers
   std::array<std::vector<double>, 3> u_star_, beta_, phi_, rhs_face_;

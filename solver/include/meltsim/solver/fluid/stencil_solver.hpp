@@ -82,6 +82,15 @@ class StencilMultigrid {
   void solve_dense(const std::vector<double>& b, std::vector<double>& x);
 };
 
+// The null space of a singular (pure Neumann) system: a constant on each group of rows. group ==
+// nullptr: one constant over all active rows; else group[r] is row r's group (0..groups-1), or -1
+// for a row that is not singular (a cell cut off from every other, with an equation of its own).
+struct NullSpace {
+  bool singular = false;
+  const std::vector<int>* group = nullptr;
+  int groups = 0;
+};
+
 class ConjugateGradient {
  public:
   double tolerance = 1e-10;  // on |r| / |b|
@@ -90,15 +99,22 @@ class ConjugateGradient {
 
   explicit ConjugateGradient(std::size_t rows = 0) { resize(rows); }
   void resize(std::size_t rows);
-  // Solves A x = b on A's active rows, starting from x. `singular`: A has the constant vector
-  // (on the active rows) as its null space (pure Neumann pressure); then b's mean is removed first
-  // (a closed domain cannot take a net volume source) and so is the mean of every iterate's
-  // residual. b is not modified.
+  // Solves A x = b on A's active rows, starting from x. A singular A (pure Neumann pressure, each
+  // connected region a constant null vector): b's mean is removed first in each group (a closed
+  // region cannot take a net volume source) and so is the mean of every iterate's residual, so
+  // that no residual is left where A cannot reach it. b is not modified.
   SolveReport solve(const StencilMatrix& a, const std::vector<double>& b, std::vector<double>& x,
-                    bool singular = false);
+                    const NullSpace& null_space);
+  // singular: one constant null vector over all active rows.
+  SolveReport solve(const StencilMatrix& a, const std::vector<double>& b, std::vector<double>& x,
+                    bool singular = false) {
+    return solve(a, b, x, NullSpace{singular});
+  }
 
  private:
   std::vector<double> b_, r_, z_, p_, q_, ic_diag_;
+  std::vector<double> group_sum_, group_count_;  // per null-space group; grow with the groups only
+  void remove_means(const std::vector<int>& rows, const NullSpace& ns, std::vector<double>& v);
   StencilMultigrid multigrid_;
   bool use_multigrid_ = false;  // this solve: a grid-shaped system with preconditioner multigrid
   void factorize(const StencilMatrix& a);  // IC(0) pivots
