@@ -141,109 +141,17 @@ void DemSystem::advance(bool integrate, std::size_t steps) {
   // when the list is rebuilt). The barriers and singles are orphaned, so they bind to the calling
   // team (none for one thread).
   const auto region = [&] {
-    // Locals, not captures: through the closure GCC reloads them in every iteration and leaves the
-    // first pass scalar (they might alias the arrays).
-    const double dt = step_dt, half = 0.5 * dt;
+    const double dt = step_dt;
     const Vec3 g = settings_.gravity;
     const int t = omp_get_thread_num();
     ThreadState& ts = threads_[t];
     for (std::size_t step = 0; step < steps; ++step) {
       const double t0 = omp_get_wtime();
       if (integrate) {
-        // First half kick, drift, the predicted end-of-step velocity, and the forces reset to the
-        // weight (they have been used): one pass over the particle arrays.
+        // The last step's second half kick (deferred to here: one pass over the arrays less), the
+        // first half kick, the drift and the forces reset.
         const std::size_t lo = ranges_[t], hi = ranges_[t + 1];
-        double* __restrict x = p_.x.data();
-        double *__restrict y = p_.y.data(), *__restrict z = p_.z.data();
-        double *__restrict vx = p_.vx.data(), *__restrict vy = p_.vy.data(), *__restrict vz = p_.vz.data();
-        double *__restrict wx = p_.wx.data(), *__restrict wy = p_.wy.data(), *__restrict wz = p_.wz.data();
-        double *__restrict fx = p_.fx.data(), *__restrict fy = p_.fy.data(), *__restrict fz = p_.fz.data();
-        double *__restrict tx = p_.tx.data(), *__restrict ty = p_.ty.data(), *__restrict tz = p_.tz.data();
-        double *__restrict pvx = p_.pvx.data(), *__restrict pvy = p_.pvy.data(), *__restrict pvz = p_.pvz.data();
-        double *__restrict pwx = p_.pwx.data(), *__restrict pwy = p_.pwy.data(), *__restrict pwz = p_.pwz.data();
-        const double *__restrict im = p_.inv_mass.data(), *__restrict ii = p_.inv_inertia.data(),
-                                  *__restrict ms = p_.mass.data();
-        double work = 0, drag = 0;
-        if (!fluid_forces_) {
-#pragma omp simd reduction(+ : work)
-          for (std::size_t i = lo; i < hi; ++i) {
-            const double ax = half * fx[i] * im[i], ay = half * fy[i] * im[i], az = half * fz[i] * im[i];
-            const double bx = half * tx[i] * ii[i], by = half * ty[i] * ii[i], bz = half * tz[i] * ii[i];
-            vx[i] += ax, vy[i] += ay, vz[i] += az, wx[i] += bx, wy[i] += by, wz[i] += bz;
-            pvx[i] = vx[i] + ax, pvy[i] = vy[i] + ay, pvz[i] = vz[i] + az;
-            pwx[i] = wx[i] + bx, pwy[i] = wy[i] + by, pwz[i] = wz[i] + bz;
-            const double dx = dt * vx[i], dy = dt * vy[i], dz = dt * vz[i];
-            x[i] += dx, y[i] += dy, z[i] += dz;
-            work += ms[i] * (g.x() * dx + g.y() * dy + g.z() * dz);
-            fx[i] = ms[i] * g.x(), fy[i] = ms[i] * g.y(), fz[i] = ms[i] * g.z();
-            tx[i] = 0, ty[i] = 0, tz[i] = 0;
-          }
-        } else if (fluid_moving_) {
-          // A flowing fluid: the drag relaxes towards the fluid velocity u_f of the particle's cell,
-          // v = (v + h a + h r u_f) / (1 + h r). Booked: the drag impulse m (v - v_without_drag) (the
-          // fluid gets its opposite), the kinetic energy change (drag work) and, as heat, the energy
-          // lost in the fluid's frame, 1/2 m (1 - keep^2) |v + h a - u_f|^2.
-          const double *__restrict rate = p_.drag_rate.data(), *__restrict ex = p_.fext_x.data(),
-                                   *__restrict ey = p_.fext_y.data(), *__restrict ez = p_.fext_z.data();
-          const double *__restrict ufx = p_.fluid_vx.data(), *__restrict ufy = p_.fluid_vy.data(),
-                                   *__restrict ufz = p_.fluid_vz.data();
-          double* __restrict loss = p_.drag_loss.data();
-          double *__restrict pjx = p_.drag_jx.data(), *__restrict pjy = p_.drag_jy.data(), *__restrict pjz = p_.drag_jz.data();
-          double jx = 0, jy = 0, jz = 0;
-#pragma omp simd reduction(+ : work, drag, jx, jy, jz)
-          for (std::size_t i = lo; i < hi; ++i) {
-            const double ax = half * fx[i] * im[i], ay = half * fy[i] * im[i], az = half * fz[i] * im[i];
-            const double bx = half * tx[i] * ii[i], by = half * ty[i] * ii[i], bz = half * tz[i] * ii[i];
-            const double hr = half * rate[i], keep = 1.0 / (1.0 + hr);
-            const double ux = vx[i] + ax, uy = vy[i] + ay, uz = vz[i] + az;  // without the drag
-            vx[i] = (ux + hr * ufx[i]) * keep, vy[i] = (uy + hr * ufy[i]) * keep, vz[i] = (uz + hr * ufz[i]) * keep;
-            const double wx_ = ux - ufx[i], wy_ = uy - ufy[i], wz_ = uz - ufz[i];
-            loss[i] += 0.5 * ms[i] * (1 - keep * keep) * (wx_ * wx_ + wy_ * wy_ + wz_ * wz_);
-            drag += 0.5 * ms[i] * (vx[i] * vx[i] + vy[i] * vy[i] + vz[i] * vz[i] - ux * ux - uy * uy - uz * uz);
-            const double ix = ms[i] * (vx[i] - ux), iy = ms[i] * (vy[i] - uy), iz = ms[i] * (vz[i] - uz);
-            pjx[i] += ix, pjy[i] += iy, pjz[i] += iz;
-            jx += ix, jy += iy, jz += iz;
-            wx[i] += bx, wy[i] += by, wz[i] += bz;
-            pvx[i] = (vx[i] + ax + hr * ufx[i]) * keep, pvy[i] = (vy[i] + ay + hr * ufy[i]) * keep;
-            pvz[i] = (vz[i] + az + hr * ufz[i]) * keep;
-            pwx[i] = wx[i] + bx, pwy[i] = wy[i] + by, pwz[i] = wz[i] + bz;
-            const double dx = dt * vx[i], dy = dt * vy[i], dz = dt * vz[i];
-            x[i] += dx, y[i] += dy, z[i] += dz;
-            const double Fx = ms[i] * g.x() + ex[i], Fy = ms[i] * g.y() + ey[i], Fz = ms[i] * g.z() + ez[i];
-            work += Fx * dx + Fy * dy + Fz * dz;
-            fx[i] = Fx, fy[i] = Fy, fz[i] = Fz;
-            tx[i] = 0, ty[i] = 0, tz[i] = 0;
-          }
-          ts.impulse[0] += jx, ts.impulse[1] += jy, ts.impulse[2] += jz;
-        } else {
-          // The same with the fluid: the drag implicit in each half kick, v = (v + h a) / (1 + h r),
-          // which holds the terminal velocity a / r exactly however stiff the drag; the kinetic
-          // energy it takes is booked. Buoyancy joins the weight.
-          const double *__restrict rate = p_.drag_rate.data(), *__restrict ex = p_.fext_x.data(),
-                                   *__restrict ey = p_.fext_y.data(), *__restrict ez = p_.fext_z.data();
-          double* __restrict loss = p_.drag_loss.data();
-#pragma omp simd reduction(+ : work, drag)
-          for (std::size_t i = lo; i < hi; ++i) {
-            const double ax = half * fx[i] * im[i], ay = half * fy[i] * im[i], az = half * fz[i] * im[i];
-            const double bx = half * tx[i] * ii[i], by = half * ty[i] * ii[i], bz = half * tz[i] * ii[i];
-            const double keep = 1.0 / (1.0 + half * rate[i]);
-            const double ux = vx[i] + ax, uy = vy[i] + ay, uz = vz[i] + az;  // without the drag
-            vx[i] = ux * keep, vy[i] = uy * keep, vz[i] = uz * keep;
-            const double taken = 0.5 * ms[i] * (1 - keep * keep) * (ux * ux + uy * uy + uz * uz);
-            drag -= taken, loss[i] += taken;
-            wx[i] += bx, wy[i] += by, wz[i] += bz;
-            pvx[i] = (vx[i] + ax) * keep, pvy[i] = (vy[i] + ay) * keep, pvz[i] = (vz[i] + az) * keep;
-            pwx[i] = wx[i] + bx, pwy[i] = wy[i] + by, pwz[i] = wz[i] + bz;
-            const double dx = dt * vx[i], dy = dt * vy[i], dz = dt * vz[i];
-            x[i] += dx, y[i] += dy, z[i] += dz;
-            const double Fx = ms[i] * g.x() + ex[i], Fy = ms[i] * g.y() + ey[i], Fz = ms[i] * g.z() + ez[i];
-            work += Fx * dx + Fy * dy + Fz * dz;
-            fx[i] = Fx, fy[i] = Fy, fz[i] = Fz;
-            tx[i] = 0, ty[i] = 0, tz[i] = 0;
-          }
-        }
-        ts.drag += drag;
-        ts.work += work;
+        first_kick(lo, hi, step > 0, ts);
         ts.worst = step == 0 && first_rebuild ? 0.0 : list_.max_displacement2(p_, lo, hi);
       }
       const double t1 = omp_get_wtime();
@@ -294,56 +202,7 @@ void DemSystem::advance(bool integrate, std::size_t steps) {
         for (int c = 0; c < (kernel_->heat() ? 7 : 6); ++c)
           for (std::size_t i = from; i < end; ++i) f[c][i] += gh[c * n + i], gh[c * n + i] = 0;
       }
-      if (integrate) {  // second half kick
-        double *__restrict vx = p_.vx.data(), *__restrict vy = p_.vy.data(), *__restrict vz = p_.vz.data();
-        double *__restrict wx = p_.wx.data(), *__restrict wy = p_.wy.data(), *__restrict wz = p_.wz.data();
-        const double *__restrict fx = p_.fx.data(), *__restrict fy = p_.fy.data(), *__restrict fz = p_.fz.data();
-        const double *__restrict tx = p_.tx.data(), *__restrict ty = p_.ty.data(), *__restrict tz = p_.tz.data();
-        const double *__restrict im = p_.inv_mass.data(), *__restrict ii = p_.inv_inertia.data();
-        if (!fluid_forces_) {
-#pragma omp simd
-          for (std::size_t i = lo; i < hi; ++i) {
-            vx[i] += half * fx[i] * im[i], vy[i] += half * fy[i] * im[i], vz[i] += half * fz[i] * im[i];
-            wx[i] += half * tx[i] * ii[i], wy[i] += half * ty[i] * ii[i], wz[i] += half * tz[i] * ii[i];
-          }
-        } else if (fluid_moving_) {
-          const double *__restrict rate = p_.drag_rate.data(), *__restrict ms = p_.mass.data();
-          const double *__restrict ufx = p_.fluid_vx.data(), *__restrict ufy = p_.fluid_vy.data(),
-                                   *__restrict ufz = p_.fluid_vz.data();
-          double* __restrict loss = p_.drag_loss.data();
-          double *__restrict pjx = p_.drag_jx.data(), *__restrict pjy = p_.drag_jy.data(), *__restrict pjz = p_.drag_jz.data();
-          double drag = 0, jx = 0, jy = 0, jz = 0;
-#pragma omp simd reduction(+ : drag, jx, jy, jz)
-          for (std::size_t i = lo; i < hi; ++i) {
-            const double hr = half * rate[i], keep = 1.0 / (1.0 + hr);
-            const double ux = vx[i] + half * fx[i] * im[i], uy = vy[i] + half * fy[i] * im[i], uz = vz[i] + half * fz[i] * im[i];
-            vx[i] = (ux + hr * ufx[i]) * keep, vy[i] = (uy + hr * ufy[i]) * keep, vz[i] = (uz + hr * ufz[i]) * keep;
-            const double wx_ = ux - ufx[i], wy_ = uy - ufy[i], wz_ = uz - ufz[i];
-            loss[i] += 0.5 * ms[i] * (1 - keep * keep) * (wx_ * wx_ + wy_ * wy_ + wz_ * wz_);
-            drag += 0.5 * ms[i] * (vx[i] * vx[i] + vy[i] * vy[i] + vz[i] * vz[i] - ux * ux - uy * uy - uz * uz);
-            const double ix = ms[i] * (vx[i] - ux), iy = ms[i] * (vy[i] - uy), iz = ms[i] * (vz[i] - uz);
-            pjx[i] += ix, pjy[i] += iy, pjz[i] += iz;
-            jx += ix, jy += iy, jz += iz;
-            wx[i] += half * tx[i] * ii[i], wy[i] += half * ty[i] * ii[i], wz[i] += half * tz[i] * ii[i];
-          }
-          ts.drag += drag;
-          ts.impulse[0] += jx, ts.impulse[1] += jy, ts.impulse[2] += jz;
-        } else {
-          const double *__restrict rate = p_.drag_rate.data(), *__restrict ms = p_.mass.data();
-          double* __restrict loss = p_.drag_loss.data();
-          double drag = 0;
-#pragma omp simd reduction(+ : drag)
-          for (std::size_t i = lo; i < hi; ++i) {
-            const double keep = 1.0 / (1.0 + half * rate[i]);
-            const double ux = vx[i] + half * fx[i] * im[i], uy = vy[i] + half * fy[i] * im[i], uz = vz[i] + half * fz[i] * im[i];
-            vx[i] = ux * keep, vy[i] = uy * keep, vz[i] = uz * keep;
-            const double taken = 0.5 * ms[i] * (1 - keep * keep) * (ux * ux + uy * uy + uz * uz);
-            drag -= taken, loss[i] += taken;
-            wx[i] += half * tx[i] * ii[i], wy[i] += half * ty[i] * ii[i], wz[i] += half * tz[i] * ii[i];
-          }
-          ts.drag += drag;
-        }
-      }
+      if (integrate && step + 1 == steps) second_kick(lo, hi, ts);  // else in the next first pass
       // The next step's walls, from this step's loads (complete after the barrier; no thread writes
       // them before the next barrier). The others go on with their kick meanwhile.
       if (t == 0 && integrate) {
@@ -382,6 +241,159 @@ void DemSystem::advance(bool integrate, std::size_t steps) {
   heat_walls_ += power.wall_conduction * step_dt;
   friction_particles_ += power.friction_particles * step_dt;
   friction_walls_ += power.friction_walls * step_dt;
+}
+
+void DemSystem::first_kick(std::size_t lo, std::size_t hi, bool second, ThreadState& ts) {
+  // Locals, not members: GCC would reload them in every iteration (they might alias the arrays).
+  const double dt = settings_.dt, half = 0.5 * dt;
+  const Vec3 g = settings_.gravity;
+  if (second && fluid_forces_) second_kick(lo, hi, ts);  // the drag's books keep the two kicks apart
+    double* __restrict x = p_.x.data();
+    double *__restrict y = p_.y.data(), *__restrict z = p_.z.data();
+    double *__restrict vx = p_.vx.data(), *__restrict vy = p_.vy.data(), *__restrict vz = p_.vz.data();
+    double *__restrict wx = p_.wx.data(), *__restrict wy = p_.wy.data(), *__restrict wz = p_.wz.data();
+    double *__restrict fx = p_.fx.data(), *__restrict fy = p_.fy.data(), *__restrict fz = p_.fz.data();
+    double *__restrict tx = p_.tx.data(), *__restrict ty = p_.ty.data(), *__restrict tz = p_.tz.data();
+    double *__restrict pvx = p_.pvx.data(), *__restrict pvy = p_.pvy.data(), *__restrict pvz = p_.pvz.data();
+    double *__restrict pwx = p_.pwx.data(), *__restrict pwy = p_.pwy.data(), *__restrict pwz = p_.pwz.data();
+    const double *__restrict im = p_.inv_mass.data(), *__restrict ii = p_.inv_inertia.data(),
+                              *__restrict ms = p_.mass.data();
+    double work = 0, drag = 0;
+    if (!fluid_forces_) {
+      const double s2 = second ? 1.0 : 0.0;
+#pragma omp simd reduction(+ : work)
+      for (std::size_t i = lo; i < hi; ++i) {
+        const double ax = half * fx[i] * im[i], ay = half * fy[i] * im[i], az = half * fz[i] * im[i];
+        const double bx = half * tx[i] * ii[i], by = half * ty[i] * ii[i], bz = half * tz[i] * ii[i];
+        // s2 = 1: the last step's second half kick first (1 * a = a: the same numbers as two passes)
+        vx[i] = (vx[i] + s2 * ax) + ax, vy[i] = (vy[i] + s2 * ay) + ay, vz[i] = (vz[i] + s2 * az) + az;
+        wx[i] = (wx[i] + s2 * bx) + bx, wy[i] = (wy[i] + s2 * by) + by, wz[i] = (wz[i] + s2 * bz) + bz;
+        pvx[i] = vx[i] + ax, pvy[i] = vy[i] + ay, pvz[i] = vz[i] + az;
+        pwx[i] = wx[i] + bx, pwy[i] = wy[i] + by, pwz[i] = wz[i] + bz;
+        const double dx = dt * vx[i], dy = dt * vy[i], dz = dt * vz[i];
+        x[i] += dx, y[i] += dy, z[i] += dz;
+        work += ms[i] * (g.x() * dx + g.y() * dy + g.z() * dz);
+        fx[i] = ms[i] * g.x(), fy[i] = ms[i] * g.y(), fz[i] = ms[i] * g.z();
+        tx[i] = 0, ty[i] = 0, tz[i] = 0;
+      }
+    } else if (fluid_moving_) {
+      // A flowing fluid: the drag relaxes towards the fluid velocity u_f of the particle's cell,
+      // v = (v + h a + h r u_f) / (1 + h r). Booked: the drag impulse m (v - v_without_drag) (the
+      // fluid gets its opposite), the kinetic energy change (drag work) and, as heat, the energy
+      // lost in the fluid's frame, 1/2 m (1 - keep^2) |v + h a - u_f|^2.
+      const double *__restrict rate = p_.drag_rate.data(), *__restrict ex = p_.fext_x.data(),
+                               *__restrict ey = p_.fext_y.data(), *__restrict ez = p_.fext_z.data();
+      const double *__restrict ufx = p_.fluid_vx.data(), *__restrict ufy = p_.fluid_vy.data(),
+                               *__restrict ufz = p_.fluid_vz.data();
+      double* __restrict loss = p_.drag_loss.data();
+      double *__restrict pjx = p_.drag_jx.data(), *__restrict pjy = p_.drag_jy.data(), *__restrict pjz = p_.drag_jz.data();
+      double jx = 0, jy = 0, jz = 0;
+#pragma omp simd reduction(+ : work, drag, jx, jy, jz)
+      for (std::size_t i = lo; i < hi; ++i) {
+        const double ax = half * fx[i] * im[i], ay = half * fy[i] * im[i], az = half * fz[i] * im[i];
+        const double bx = half * tx[i] * ii[i], by = half * ty[i] * ii[i], bz = half * tz[i] * ii[i];
+        const double hr = half * rate[i], keep = 1.0 / (1.0 + hr);
+        const double ux = vx[i] + ax, uy = vy[i] + ay, uz = vz[i] + az;  // without the drag
+        vx[i] = (ux + hr * ufx[i]) * keep, vy[i] = (uy + hr * ufy[i]) * keep, vz[i] = (uz + hr * ufz[i]) * keep;
+        const double wx_ = ux - ufx[i], wy_ = uy - ufy[i], wz_ = uz - ufz[i];
+        loss[i] += 0.5 * ms[i] * (1 - keep * keep) * (wx_ * wx_ + wy_ * wy_ + wz_ * wz_);
+        drag += 0.5 * ms[i] * (vx[i] * vx[i] + vy[i] * vy[i] + vz[i] * vz[i] - ux * ux - uy * uy - uz * uz);
+        const double ix = ms[i] * (vx[i] - ux), iy = ms[i] * (vy[i] - uy), iz = ms[i] * (vz[i] - uz);
+        pjx[i] += ix, pjy[i] += iy, pjz[i] += iz;
+        jx += ix, jy += iy, jz += iz;
+        wx[i] += bx, wy[i] += by, wz[i] += bz;
+        pvx[i] = (vx[i] + ax + hr * ufx[i]) * keep, pvy[i] = (vy[i] + ay + hr * ufy[i]) * keep;
+        pvz[i] = (vz[i] + az + hr * ufz[i]) * keep;
+        pwx[i] = wx[i] + bx, pwy[i] = wy[i] + by, pwz[i] = wz[i] + bz;
+        const double dx = dt * vx[i], dy = dt * vy[i], dz = dt * vz[i];
+        x[i] += dx, y[i] += dy, z[i] += dz;
+        const double Fx = ms[i] * g.x() + ex[i], Fy = ms[i] * g.y() + ey[i], Fz = ms[i] * g.z() + ez[i];
+        work += Fx * dx + Fy * dy + Fz * dz;
+        fx[i] = Fx, fy[i] = Fy, fz[i] = Fz;
+        tx[i] = 0, ty[i] = 0, tz[i] = 0;
+      }
+      ts.impulse[0] += jx, ts.impulse[1] += jy, ts.impulse[2] += jz;
+    } else {
+      // The same with the fluid: the drag implicit in each half kick, v = (v + h a) / (1 + h r),
+      // which holds the terminal velocity a / r exactly however stiff the drag; the kinetic
+      // energy it takes is booked. Buoyancy joins the weight.
+      const double *__restrict rate = p_.drag_rate.data(), *__restrict ex = p_.fext_x.data(),
+                               *__restrict ey = p_.fext_y.data(), *__restrict ez = p_.fext_z.data();
+      double* __restrict loss = p_.drag_loss.data();
+#pragma omp simd reduction(+ : work, drag)
+      for (std::size_t i = lo; i < hi; ++i) {
+        const double ax = half * fx[i] * im[i], ay = half * fy[i] * im[i], az = half * fz[i] * im[i];
+        const double bx = half * tx[i] * ii[i], by = half * ty[i] * ii[i], bz = half * tz[i] * ii[i];
+        const double keep = 1.0 / (1.0 + half * rate[i]);
+        const double ux = vx[i] + ax, uy = vy[i] + ay, uz = vz[i] + az;  // without the drag
+        vx[i] = ux * keep, vy[i] = uy * keep, vz[i] = uz * keep;
+        const double taken = 0.5 * ms[i] * (1 - keep * keep) * (ux * ux + uy * uy + uz * uz);
+        drag -= taken, loss[i] += taken;
+        wx[i] += bx, wy[i] += by, wz[i] += bz;
+        pvx[i] = (vx[i] + ax) * keep, pvy[i] = (vy[i] + ay) * keep, pvz[i] = (vz[i] + az) * keep;
+        pwx[i] = wx[i] + bx, pwy[i] = wy[i] + by, pwz[i] = wz[i] + bz;
+        const double dx = dt * vx[i], dy = dt * vy[i], dz = dt * vz[i];
+        x[i] += dx, y[i] += dy, z[i] += dz;
+        const double Fx = ms[i] * g.x() + ex[i], Fy = ms[i] * g.y() + ey[i], Fz = ms[i] * g.z() + ez[i];
+        work += Fx * dx + Fy * dy + Fz * dz;
+        fx[i] = Fx, fy[i] = Fy, fz[i] = Fz;
+        tx[i] = 0, ty[i] = 0, tz[i] = 0;
+      }
+    }
+  ts.drag += drag;
+  ts.work += work;
+}
+
+void DemSystem::second_kick(std::size_t lo, std::size_t hi, ThreadState& ts) {
+  const double half = 0.5 * settings_.dt;
+    double *__restrict vx = p_.vx.data(), *__restrict vy = p_.vy.data(), *__restrict vz = p_.vz.data();
+    double *__restrict wx = p_.wx.data(), *__restrict wy = p_.wy.data(), *__restrict wz = p_.wz.data();
+    const double *__restrict fx = p_.fx.data(), *__restrict fy = p_.fy.data(), *__restrict fz = p_.fz.data();
+    const double *__restrict tx = p_.tx.data(), *__restrict ty = p_.ty.data(), *__restrict tz = p_.tz.data();
+    const double *__restrict im = p_.inv_mass.data(), *__restrict ii = p_.inv_inertia.data();
+    if (!fluid_forces_) {
+#pragma omp simd
+      for (std::size_t i = lo; i < hi; ++i) {
+        vx[i] += half * fx[i] * im[i], vy[i] += half * fy[i] * im[i], vz[i] += half * fz[i] * im[i];
+        wx[i] += half * tx[i] * ii[i], wy[i] += half * ty[i] * ii[i], wz[i] += half * tz[i] * ii[i];
+      }
+    } else if (fluid_moving_) {
+      const double *__restrict rate = p_.drag_rate.data(), *__restrict ms = p_.mass.data();
+      const double *__restrict ufx = p_.fluid_vx.data(), *__restrict ufy = p_.fluid_vy.data(),
+                               *__restrict ufz = p_.fluid_vz.data();
+      double* __restrict loss = p_.drag_loss.data();
+      double *__restrict pjx = p_.drag_jx.data(), *__restrict pjy = p_.drag_jy.data(), *__restrict pjz = p_.drag_jz.data();
+      double drag = 0, jx = 0, jy = 0, jz = 0;
+#pragma omp simd reduction(+ : drag, jx, jy, jz)
+      for (std::size_t i = lo; i < hi; ++i) {
+        const double hr = half * rate[i], keep = 1.0 / (1.0 + hr);
+        const double ux = vx[i] + half * fx[i] * im[i], uy = vy[i] + half * fy[i] * im[i], uz = vz[i] + half * fz[i] * im[i];
+        vx[i] = (ux + hr * ufx[i]) * keep, vy[i] = (uy + hr * ufy[i]) * keep, vz[i] = (uz + hr * ufz[i]) * keep;
+        const double wx_ = ux - ufx[i], wy_ = uy - ufy[i], wz_ = uz - ufz[i];
+        loss[i] += 0.5 * ms[i] * (1 - keep * keep) * (wx_ * wx_ + wy_ * wy_ + wz_ * wz_);
+        drag += 0.5 * ms[i] * (vx[i] * vx[i] + vy[i] * vy[i] + vz[i] * vz[i] - ux * ux - uy * uy - uz * uz);
+        const double ix = ms[i] * (vx[i] - ux), iy = ms[i] * (vy[i] - uy), iz = ms[i] * (vz[i] - uz);
+        pjx[i] += ix, pjy[i] += iy, pjz[i] += iz;
+        jx += ix, jy += iy, jz += iz;
+        wx[i] += half * tx[i] * ii[i], wy[i] += half * ty[i] * ii[i], wz[i] += half * tz[i] * ii[i];
+      }
+      ts.drag += drag;
+      ts.impulse[0] += jx, ts.impulse[1] += jy, ts.impulse[2] += jz;
+    } else {
+      const double *__restrict rate = p_.drag_rate.data(), *__restrict ms = p_.mass.data();
+      double* __restrict loss = p_.drag_loss.data();
+      double drag = 0;
+#pragma omp simd reduction(+ : drag)
+      for (std::size_t i = lo; i < hi; ++i) {
+        const double keep = 1.0 / (1.0 + half * rate[i]);
+        const double ux = vx[i] + half * fx[i] * im[i], uy = vy[i] + half * fy[i] * im[i], uz = vz[i] + half * fz[i] * im[i];
+        vx[i] = ux * keep, vy[i] = uy * keep, vz[i] = uz * keep;
+        const double taken = 0.5 * ms[i] * (1 - keep * keep) * (ux * ux + uy * uy + uz * uz);
+        drag -= taken, loss[i] += taken;
+        wx[i] += half * tx[i] * ii[i], wy[i] += half * ty[i] * ii[i], wz[i] += half * tz[i] * ii[i];
+      }
+      ts.drag += drag;
+    }
 }
 
 void DemSystem::sum_loads() {

@@ -148,6 +148,37 @@ double ShellModel::enthalpy(std::size_t i, double t_ref) const {
   return h;
 }
 
+ShellModel::LumpedSums ShellModel::advance_lumped(std::size_t lo, std::size_t hi, double dt, const double* heat,
+                                                  const double* h_conv, const double* t_fluid, double t_fluid_all,
+                                                  double* temperature_out, double* convective_out,
+                                                  std::uint8_t* rest) {
+  const double c = m_.heat_capacity, tm = m_.melting_temperature, k = four_thirds_pi_rho_;
+  double* const t = temp_.data();
+  double* const surface = surface_.data();
+  const double* const radius = radius_.data();
+  const std::int32_t* const left = left_.data();
+  double convective = 0, sensible = 0;
+#pragma omp simd reduction(+ : convective, sensible)
+  for (std::size_t i = lo; i < hi; ++i) {
+    // advance()'s lumped branch: shell_volume_factor(0, r) = r (r r)
+    const double r = radius[i], q_in = heat[i] / dt, tf = t_fluid ? t_fluid[i] : t_fluid_all;
+    const double mc0 = k * (r * (r * r)) * c, b = h_conv[i] * kFourPi * r * r;
+    const double flow_old = q_in + b * (tf - t[i]);
+    const double d0 = dt * flow_old * (1.0 / (mc0 + dt * b));
+    const bool solid = left[i] != 0 && t[i] + d0 <= tm;
+    const double flux = flow_old - b * d0, t_new = t[i] + d0;
+    const double conv = (flux - q_in) * dt;
+    rest[i] = !solid;
+    t[i] = solid ? t_new : t[i];
+    surface[i] = solid ? t_new : surface[i];
+    temperature_out[i] = solid ? t_new : temperature_out[i];
+    if (convective_out) convective_out[i] = solid ? conv : convective_out[i];
+    convective += solid ? conv : 0.0;
+    sensible += solid ? mc0 * d0 : 0.0;
+  }
+  return {convective, sensible};
+}
+
 ShellStep ShellModel::advance(std::size_t i, double dt, double q_in, double h_conv, double t_fluid) {
   ShellStep out;
   int n = left_[i];

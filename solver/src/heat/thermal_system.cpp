@@ -47,16 +47,15 @@ std::size_t ThermalSystem::update(dem::Particles& p, double dt, std::vector<std:
     double contact = 0, convection = 0, sensible = 0, latent = 0, removal = 0, melted = 0;
     std::size_t count = 0;
   };
-  const auto one = [&](std::size_t i, Sums& sum) {
-    const double q = p.heat[i];
-    p.heat[i] = 0;
-    double h = 0;
-    if (s_.convection) {
-      ConvectionInput in = s_.gas;
-      in.diameter = 2 * p.radius[i];
-      in.speed = std::sqrt(p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i]);  // gas at rest
-      h = s_.convection->h(in);
-    }
+  const auto h_of = [&](std::size_t i) {
+    if (!s_.convection) return 0.0;
+    ConvectionInput in = s_.gas;
+    in.diameter = 2 * p.radius[i];
+    in.speed = std::sqrt(p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i]);  // gas at rest
+    return s_.convection->h(in);
+  };
+  // one particle, q J of contact heat
+  const auto one = [&](std::size_t i, double q, double h, Sums& sum) {
     const ShellStep st = model_.advance(i, dt, q / dt, h, gas_i ? gas_i[i] : s_.gas_temperature);
     sum.contact += q, sum.convection += st.convective, sum.sensible += st.sensible, sum.latent += st.latent;
     sum.removal += st.removal_heat, sum.melted += st.melted_mass;
@@ -69,18 +68,41 @@ std::size_t ThermalSystem::update(dem::Particles& p, double dt, std::vector<std:
       p.set_radius(i, st.radius);  // mass and inertia follow; contacts see the smaller sphere
     }
   };
+  // Lumped particles: the common case (staying solid) in one vectorised loop, the rest one by one.
+  const bool lumped = model_.shells() == 1;
+  if (lumped) heat_.resize(n), h_.resize(n), rest_.resize(n);  // grown only: no allocation per step
+  const auto range = [&](std::size_t lo, std::size_t hi, Sums& sum) {
+    if (!lumped) {
+      for (std::size_t i = lo; i < hi; ++i) {
+        const double q = p.heat[i];
+        p.heat[i] = 0;
+        one(i, q, h_of(i), sum);
+      }
+      return;
+    }
+    double contact = 0;
+    for (std::size_t i = lo; i < hi; ++i) contact += p.heat[i], heat_[i] = p.heat[i], p.heat[i] = 0;
+    for (std::size_t i = lo; i < hi; ++i) h_[i] = h_of(i);
+    const auto done = model_.advance_lumped(lo, hi, dt, heat_.data(), h_.data(), gas_i, s_.gas_temperature,
+                                            p.temperature.data(), convective_i, rest_.data());
+    Sums rest;
+    for (std::size_t i = lo; i < hi; ++i)
+      if (rest_[i]) one(i, heat_[i], h_[i], rest);
+    sum.contact += contact, sum.convection += done.convective + rest.convection;
+    sum.sensible += done.sensible + rest.sensible, sum.latent += rest.latent, sum.removal += rest.removal;
+    sum.melted += rest.melted, sum.count += rest.count;
+  };
   // Per-thread sums added in thread order (reproducible books); one thread runs without a team.
   constexpr int kMaxThreads = 64;
   const int threads = n > 256 ? std::min(omp_get_max_threads(), kMaxThreads) : 1;
   std::array<Sums, kMaxThreads> sums{};
   if (threads == 1) {
-    for (std::size_t i = 0; i < n; ++i) one(i, sums[0]);
+    range(0, n, sums[0]);
   } else {
 #pragma omp parallel num_threads(threads)
     {
-      Sums& mine = sums[std::size_t(omp_get_thread_num())];
-#pragma omp for schedule(static)
-      for (std::size_t i = 0; i < n; ++i) one(i, mine);
+      const std::size_t t = std::size_t(omp_get_thread_num()), nt = std::size_t(omp_get_num_threads());
+      range(n * t / nt, n * (t + 1) / nt, sums[t]);
     }
   }
   Sums total;

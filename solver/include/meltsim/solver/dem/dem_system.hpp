@@ -86,6 +86,13 @@ class DemSystem {
   // One step (or, with integrate = false, only the forces of the current state) in one parallel
   // region: each thread owns a contiguous range of particles, balanced by neighbour count.
   void advance(bool integrate, std::size_t steps);
+  struct ThreadState;
+  // The integration passes over particles [lo, hi). first_kick: the first half kick, the drift, the
+  // predicted end-of-step velocity and the forces reset to the weight; with `second` the last
+  // step's second half kick before it, in the same pass (the forces are the same). second_kick:
+  // the second half kick alone (the last step of advance()).
+  void first_kick(std::size_t lo, std::size_t hi, bool second, ThreadState& ts);
+  void second_kick(std::size_t lo, std::size_t hi, ThreadState& ts);
   void sum_loads();  // the threads' wall loads of the last step into loads_
   void remove_lost();
   void balance(int threads);

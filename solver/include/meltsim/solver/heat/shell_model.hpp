@@ -94,6 +94,19 @@ class ShellModel {
   // (W/(m^2 K), >= 0) to a fluid at t_fluid (K). Touches only particle i. dt > 0.
   ShellStep advance(std::size_t i, double dt, double q_in, double h_conv, double t_fluid);
 
+  // The lumped step (N = 1) of particles [lo, hi), with advance()'s arithmetic, in one loop that
+  // vectorises: heat[i] J over dt into the surface, convection h_conv[i] to t_fluid[i] (nullptr:
+  // t_fluid_all). For the particles that stay below Tm (the common case) it writes the new
+  // temperature to temperature_out[i] and the convective J to convective_out[i] (if given) and
+  // returns the sums; the others (melting or molten) it leaves untouched with rest[i] = 1, for
+  // advance(). Only when shells() == 1.
+  struct LumpedSums {
+    double convective = 0, sensible = 0;  // J
+  };
+  LumpedSums advance_lumped(std::size_t lo, std::size_t hi, double dt, const double* heat, const double* h_conv,
+                            const double* t_fluid, double t_fluid_all, double* temperature_out,
+                            double* convective_out, std::uint8_t* rest);
+
   // Same order convention as dem::Particles: the particle now at order[k] moves to k.
   void permute(const std::vector<std::uint32_t>& order);
   // Removes the particles with flags[i] != 0, keeping the order of the rest; returns how many.

@@ -77,6 +77,8 @@ class ThermalSystem final : public dem::ParticleFollower {
   ShellModel model_;
   ThermalBooks books_;
   double t_ref_ = 0, enthalpy0_ = 0;
+  std::vector<double> heat_, h_;  // update(): the step's contact heat (J) and convection h per particle
+  std::vector<std::uint8_t> rest_;  // update(): lumped particles left to ShellModel::advance
 };
 
 }  // namespace meltsim::solver::heat
