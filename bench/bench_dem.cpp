@@ -167,6 +167,18 @@ int main(int argc, char** argv) {
   std::printf("%-28s %14.4g %12.3f %14.4g\n", "LIGGGHTS 3.8.0, 1 process", l1.particle_steps_per_second,
               l1.mean_z_final * 1e3, l1.kinetic_energy_final);
   std::printf("meltsim / LIGGGHTS, 1 thread: %.2f (target >= 3)\n", one.rate / l1.particle_steps_per_second);
+  // LIGGGHTS on two MPI processes (domain decomposition): what this machine's two cores give a
+  // code that keeps each process's particles in its own memory, beside meltsim's threads.
+  const auto l2 = bench::run_liggghts(c, work / "np2", 2);
+  if (l2.ok) {
+    std::printf("%-28s %14.4g %12.3f %14.4g\n", "LIGGGHTS 3.8.0, 2 processes", l2.particle_steps_per_second,
+                l2.mean_z_final * 1e3, l2.kinetic_energy_final);
+    std::printf("LIGGGHTS speed-up 1 -> 2 processes: %.2f; meltsim 2 threads / LIGGGHTS 2 processes: %.2f\n",
+                l2.particle_steps_per_second / l1.particle_steps_per_second,
+                two.rate / l2.particle_steps_per_second);
+  } else {
+    std::printf("LIGGGHTS on 2 processes failed (%s): no comparison\n", l2.error.c_str());
+  }
 
   // Heat: meltsim's settled bed (the last 1-thread run) heated from a 200 degC floor in both codes.
   std::printf("\nheat: the settled bed heated from the floor at %.2f K for %d steps (%.3g s), 1 thread\n",
