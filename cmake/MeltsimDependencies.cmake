@@ -16,7 +16,9 @@ add_library(meltsim::gmsh INTERFACE IMPORTED)
 target_include_directories(meltsim::gmsh INTERFACE ${GMSH_INCLUDE_DIR})
 target_link_libraries(meltsim::gmsh INTERFACE ${GMSH_LIBRARY})
 
-find_package(VTK 9.1 REQUIRED COMPONENTS CommonCore CommonDataModel IOXML)
+find_package(VTK 9.1 REQUIRED COMPONENTS CommonCore CommonDataModel IOXML IOImage
+  RenderingCore RenderingOpenGL2 RenderingAnnotation RenderingFreeType RenderingContext2D RenderingContextOpenGL2
+  ChartsCore ViewsContext2D FiltersSources FiltersModeling InteractionStyle)
 
 # valijson is header-only (Debian: libvalijson-dev)
 find_path(VALIJSON_INCLUDE_DIR valijson/schema.hpp REQUIRED)

@@ -7,11 +7,19 @@ add_library(meltsim_postprocess
   src/fluid_writer_vtk.cpp
   src/run_h5.cpp
   src/vtk_write_vtk.cpp
+  src/run_folder.cpp
+  src/display.cpp
+  src/render_vtk.cpp
 )
 add_library(meltsim::postprocess ALIAS meltsim_postprocess)
 target_include_directories(meltsim_postprocess PUBLIC include)
 target_link_libraries(meltsim_postprocess
   PUBLIC meltsim::solver
-  PRIVATE VTK::CommonCore VTK::CommonDataModel VTK::IOXML ${HDF5_C_LIBRARIES})
+  PRIVATE VTK::CommonCore VTK::CommonDataModel VTK::IOXML VTK::IOImage VTK::RenderingCore VTK::RenderingOpenGL2
+          VTK::RenderingAnnotation VTK::RenderingFreeType VTK::RenderingContext2D VTK::RenderingContextOpenGL2
+          VTK::ChartsCore VTK::ViewsContext2D VTK::FiltersSources VTK::FiltersModeling VTK::InteractionStyle
+          ${HDF5_C_LIBRARIES})
 target_include_directories(meltsim_postprocess PRIVATE ${HDF5_C_INCLUDE_DIRS})
-vtk_module_autoinit(TARGETS meltsim_postprocess MODULES VTK::CommonCore VTK::CommonDataModel VTK::IOXML)
+vtk_module_autoinit(TARGETS meltsim_postprocess MODULES VTK::CommonCore VTK::CommonDataModel VTK::IOXML
+  VTK::IOImage VTK::RenderingCore VTK::RenderingOpenGL2 VTK::RenderingAnnotation VTK::RenderingFreeType
+  VTK::RenderingContext2D VTK::RenderingContextOpenGL2 VTK::ChartsCore VTK::ViewsContext2D VTK::InteractionStyle)

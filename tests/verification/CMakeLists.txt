@@ -38,3 +38,6 @@ meltsim_add_test(NAME verification_dam_break LABEL slow
 meltsim_add_test(NAME verification_flow_coupling LABEL verification
   SOURCES test_flow_coupling.cpp
   LIBS meltsim::solver nlohmann_json::nlohmann_json)
+meltsim_add_test(NAME verification_render LABEL verification
+  SOURCES test_render.cpp
+  LIBS meltsim::postprocess meltsim::solver VTK::IOImage VTK::CommonDataModel)

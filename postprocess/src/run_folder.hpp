@@ -1,0 +1,25 @@
+#pragma once
+// Private to postprocess: what a run folder holds for the images (no VTK here).
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace meltsim::postprocess::detail {
+
+// Columns of RUNDIR/timeseries.csv by name (throws RenderInputError naming the file or column).
+struct Series {
+  std::vector<std::string> names;
+  std::vector<std::vector<double>> columns;
+  const std::vector<double>& column(const std::string& name, const std::filesystem::path& file) const;
+};
+Series read_timeseries(const std::filesystem::path& run_dir);
+
+// The last particle snapshot (RUNDIR/vtk/particles_*.vtp) and its time from particles.pvd (NaN
+// when the pvd does not list it). Throws RenderInputError when there is none.
+struct Snapshot {
+  std::filesystem::path file;
+  double time = 0;
+};
+Snapshot last_particle_snapshot(const std::filesystem::path& run_dir);
+
+}  // namespace meltsim::postprocess::detail

@@ -1,0 +1,151 @@
+// meltsim render: off-screen images of a run folder with DISPLAY unset (a private Xvfb), their
+// size, content and colours, the chart's axes, and bad input (exit 2, one line).
+#include "../support/files.hpp"
+#include "../support/run_command.hpp"
+
+#include <meltsim/postprocess/display.hpp>
+#include <meltsim/postprocess/render.hpp>
+#include <meltsim/postprocess/run_writer.hpp>
+#include <meltsim/solver/dem/particles.hpp>
+
+#include <vtkImageData.h>
+#include <vtkNew.h>
+#include <vtkPNGReader.h>
+
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+
+namespace fs = std::filesystem;
+using namespace meltsim;
+
+namespace {
+// A run folder as `meltsim run` leaves it: 40 particles in two blocks side by side along x, the
+// left one at 200 degC, the right one at 20 degC; a timeseries of 11 rows.
+fs::path synthetic_run() {
+  const fs::path dir = fs::temp_directory_path() / "meltsim_render_test" / "run";
+  fs::remove_all(dir);
+  fs::create_directories(dir / "vtk");
+  solver::dem::Particles p;
+  p.density = 900;
+  for (int side = 0; side < 2; ++side)
+    for (int k = 0; k < 20; ++k) {
+      const double x = (side ? 6 : -6) * 1e-3 + (k % 3 - 1) * 3.6e-3, y = ((k / 3) % 2) * 3.6e-3, z = (k / 6) * 3.6e-3;
+      p.add(x, y, z, 1.75e-3);
+      p.temperature.back() = side ? 293.15 : 473.15;
+    }
+  solver::Snapshot s;
+  s.time_s = 2.5;
+  s.particles = &p;
+  postprocess::write_particles_vtp(dir / "vtk" / "particles_00000.vtp", s);
+  std::ofstream(dir / "vtk" / "particles.pvd")
+      << "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\">\n  <Collection>\n"
+         "    <DataSet timestep=\"2.5\" part=\"0\" file=\"particles_00000.vtp\"/>\n  </Collection>\n</VTKFile>\n";
+  std::ofstream csv(dir / "timeseries.csv");
+  csv << "time_s,particles,molten_mass_percent,zeta_eq28_percent\n";
+  for (int k = 0; k <= 10; ++k) csv << 0.25 * k << ",40," << 2.0 * k << "," << 1.9 * k << "\n";
+  return dir;
+}
+
+struct Pixels {
+  int width = 0, height = 0;
+  double variance = 0;      // of the grey level, over all pixels
+  double warmth[2] = {0, 0};  // mean (red - blue) of the coloured pixels in the left and right half
+};
+
+Pixels read_png(const fs::path& file) {
+  vtkNew<vtkPNGReader> png;
+  png->SetFileName(file.string().c_str());
+  png->Update();
+  vtkImageData* im = png->GetOutput();
+  Pixels px;
+  int dims[3];
+  im->GetDimensions(dims);
+  px.width = dims[0], px.height = dims[1];
+  const int comps = im->GetNumberOfScalarComponents();
+  double sum = 0, sum2 = 0, warm[2] = {0, 0}, count[2] = {0, 0};
+  for (int j = 0; j < dims[1]; ++j)
+    for (int i = 0; i < dims[0]; ++i) {
+      const auto* c = static_cast<unsigned char*>(im->GetScalarPointer(i, j, 0));
+      const double r = c[0], g = comps > 1 ? c[1] : r, b = comps > 2 ? c[2] : r;
+      const double grey = (r + g + b) / 3;
+      sum += grey, sum2 += grey * grey;
+      const bool coloured = std::max({r, g, b}) - std::min({r, g, b}) > 60;  // not white, grey or black
+      if (coloured) warm[2 * i >= dims[0]] += r - b, count[2 * i >= dims[0]] += 1;
+    }
+  const double n = double(dims[0]) * dims[1];
+  px.variance = sum2 / n - (sum / n) * (sum / n);
+  for (int h = 0; h < 2; ++h) px.warmth[h] = count[h] > 0 ? warm[h] / count[h] : 0;
+  return px;
+}
+
+// DISPLAY unset for one test (a private Xvfb), restored after.
+struct NoDisplay {
+  std::string saved;
+  bool had = false;
+  NoDisplay() {
+    if (const char* d = std::getenv("DISPLAY")) saved = d, had = true;
+    ::unsetenv("DISPLAY");
+  }
+  ~NoDisplay() {
+    if (had) ::setenv("DISPLAY", saved.c_str(), 1);
+  }
+};
+}  // namespace
+
+TEST(Render, ParticlesAndChartWithoutADisplay) {
+  const fs::path run = synthetic_run(), out = run.parent_path() / "images";
+  NoDisplay no_display;
+  postprocess::VirtualDisplay display;
+  EXPECT_TRUE(display.started());
+  postprocess::RenderOptions o;
+  o.width = 640, o.height = 480;
+  o.azimuth = 0, o.elevation = 0;  // the front view: x to the right, the hot block on the left
+  const auto images = postprocess::render_run(run, out, o);
+  ASSERT_EQ(images.size(), 2u);
+  for (const auto& im : images) {
+    const Pixels px = read_png(im.file);
+    EXPECT_EQ(px.width, 640) << im.name;
+    EXPECT_EQ(px.height, 480) << im.name;
+    EXPECT_GT(px.variance, 100.0) << im.name << ": blank";  // a white image with a few marks gives ~10
+    std::printf("%s: %.2f s, grey variance %.0f, warmth left %.0f right %.0f\n", im.name.c_str(), im.seconds,
+                px.variance, px.warmth[0], px.warmth[1]);
+    if (im.name == "particles") {
+      // hot particles render warm (red), cold ones cool (blue)
+      EXPECT_GT(px.warmth[0], 50.0);
+      EXPECT_LT(px.warmth[1], -50.0);
+    }
+  }
+}
+
+TEST(Render, MoltenMassChartHasTitledAxesOverTheData) {
+  const fs::path run = synthetic_run();
+  NoDisplay no_display;
+  postprocess::VirtualDisplay display;
+  const auto a = postprocess::molten_mass_axes(run, {});
+  EXPECT_EQ(a.x_title, "time [s]");
+  EXPECT_EQ(a.y_title, "molten mass [%]");
+  EXPECT_EQ(a.series, 2);
+  EXPECT_LE(a.x_min, 0.0);
+  EXPECT_GE(a.x_max, 2.5);
+  EXPECT_LE(a.y_min, 0.0);
+  EXPECT_GE(a.y_max, 20.0);
+}
+
+TEST(Render, BadInput) {
+  const fs::path run = synthetic_run(), empty = run.parent_path() / "empty";
+  fs::create_directories(empty);
+  auto expect_bad = [](const std::string& args, const std::string& what) {
+    const auto r = meltsim::test::run(args);
+    EXPECT_EQ(r.exit_code, 2) << args << "\n" << r.output;
+    EXPECT_EQ(r.lines(), 1) << r.output;
+    EXPECT_NE(r.output.find(what), std::string::npos) << "expected '" << what << "' in: " << r.output;
+  };
+  expect_bad("render " + empty.string(), "not a meltsim run folder");
+  expect_bad("render " + run.string() + " --image nope", "Unknown image 'nope'. Valid: particles, molten_mass");
+  expect_bad("render " + run.string() + " --size 0x480", "--size");
+  expect_bad("render " + run.string() + " --size big", "--size");
+  expect_bad("render " + (run / "missing").string(), "no such folder");
+}
