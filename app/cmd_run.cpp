@@ -1,6 +1,8 @@
 // meltsim run SCENE --out DIR: simulate a scene, write its outputs, print the key numbers.
 #include "cli.hpp"
 
+#include <meltsim/postprocess/display.hpp>
+#include <meltsim/postprocess/render.hpp>
 #include <meltsim/postprocess/run_writer.hpp>
 #include <meltsim/solver/scene.hpp>
 #include <meltsim/solver/simulation.hpp>
@@ -9,6 +11,7 @@
 
 #include <chrono>
 #include <cstdio>
+#include <filesystem>
 #include <thread>
 
 namespace meltsim::app {
@@ -83,6 +86,16 @@ Command add_run_command(CLI::App& app) {
                           summary.simulated_time_s, summary.steps, summary.dt_s, 100 * summary.rayleigh_fraction,
                           summary.particles_final, summary.particle_steps_per_s, summary.threads, summary.wall_time_s,
                           out->c_str());
+            if (scene.resolved["output"].value("images", false)) {
+              // The run's results are written: a rendering failure costs only the images.
+              try {
+                postprocess::VirtualDisplay display;
+                const auto images = postprocess::render_run(*out, std::filesystem::path(*out) / "images", {});
+                if (!*quiet) std::printf("images in %s/images/ (%zu)\n", out->c_str(), images.size());
+              } catch (const std::exception& e) {
+                std::fprintf(stderr, "warning: output.images: no images rendered: %s\n", e.what());
+              }
+            }
             return int(kOk);
           }};
 }

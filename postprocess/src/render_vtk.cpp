@@ -25,6 +25,7 @@
 #include <vtkRenderWindow.h>
 #include <vtkRenderer.h>
 #include <vtkScalarBarActor.h>
+#include <vtkSmartPointer.h>
 #include <vtkSphereSource.h>
 #include <vtkTable.h>
 #include <vtkTextActor.h>
@@ -74,36 +75,46 @@ void write_png(vtkRenderWindow* window, const std::filesystem::path& file) {
   }
 }
 
-void particles_image(const std::filesystem::path& run_dir, const std::filesystem::path& file, const RenderOptions& o) {
-  const auto snap = detail::last_particle_snapshot(run_dir);
+// A particle snapshot with its surface temperature in degC (temperature_degC) and that range.
+struct Particles {
+  vtkSmartPointer<vtkPolyData> poly;
+  double lo = 0, hi = 0;  // degC
+};
+
+Particles read_particles(const std::filesystem::path& file) {
   vtkNew<vtkXMLPolyDataReader> reader;
-  reader->SetFileName(snap.file.string().c_str());
+  reader->SetFileName(file.string().c_str());
   reader->Update();
-  vtkPolyData* poly = reader->GetOutput();
-  auto* kelvin = poly->GetPointData()->GetArray("temperature");
-  auto* diameter = poly->GetPointData()->GetArray("diameter");
-  if (!kelvin || !diameter || poly->GetNumberOfPoints() == 0)
-    throw RenderInputError(snap.file.string() + ": no particles with 'temperature' and 'diameter'");
-  // degC for the scalar bar
+  Particles p{reader->GetOutput(), 1e300, -1e300};
+  auto* kelvin = p.poly->GetPointData()->GetArray("temperature");
+  if (!kelvin || !p.poly->GetPointData()->GetArray("diameter"))
+    throw RenderInputError(file.string() + ": no particle arrays 'temperature' and 'diameter'");
   vtkNew<vtkDoubleArray> celsius;
   celsius->SetName("temperature_degC");
-  celsius->SetNumberOfTuples(poly->GetNumberOfPoints());
-  double lo = 1e300, hi = -1e300;
-  for (vtkIdType i = 0; i < poly->GetNumberOfPoints(); ++i) {
+  celsius->SetNumberOfTuples(p.poly->GetNumberOfPoints());
+  for (vtkIdType i = 0; i < p.poly->GetNumberOfPoints(); ++i) {
     const double t = kelvin->GetTuple1(i) - kCelsius;
-    celsius->SetValue(i, t), lo = std::min(lo, t), hi = std::max(hi, t);
+    celsius->SetValue(i, t), p.lo = std::min(p.lo, t), p.hi = std::max(p.hi, t);
   }
-  if (hi - lo < 0.1) lo -= 0.5, hi += 0.5;  // a uniform bed still gets a readable bar
-  poly->GetPointData()->AddArray(celsius);
+  p.poly->GetPointData()->AddArray(celsius);
+  return p;
+}
 
+vtkSmartPointer<vtkLookupTable> temperature_colours(double lo, double hi) {
+  if (!(hi - lo >= 0.1)) lo = std::min(lo, hi) - 0.5, hi = lo + 1.1;  // a uniform bed still gets a readable bar
+  auto lut = vtkSmartPointer<vtkLookupTable>::New();  // blue (cold) to red (hot)
+  lut->SetHueRange(0.667, 0.0);
+  lut->SetTableRange(lo, hi);
+  lut->Build();
+  return lut;
+}
+
+// The particles as spheres of their diameter coloured by temperature, and the bed's outline.
+void add_particles(vtkRenderer* renderer, vtkPolyData* poly, vtkLookupTable* lut) {
   vtkNew<vtkSphereSource> sphere;  // diameter 1: scaled by each particle's diameter
   sphere->SetRadius(0.5);
   sphere->SetThetaResolution(16);
   sphere->SetPhiResolution(12);
-  vtkNew<vtkLookupTable> lut;  // blue (cold) to red (hot)
-  lut->SetHueRange(0.667, 0.0);
-  lut->SetTableRange(lo, hi);
-  lut->Build();
   vtkNew<vtkGlyph3DMapper> glyphs;
   glyphs->SetInputData(poly);
   glyphs->SetSourceConnection(sphere->GetOutputPort());
@@ -112,11 +123,10 @@ void particles_image(const std::filesystem::path& run_dir, const std::filesystem
   glyphs->SetScalarModeToUsePointFieldData();
   glyphs->SelectColorArray("temperature_degC");
   glyphs->SetLookupTable(lut);
-  glyphs->SetScalarRange(lo, hi);
+  glyphs->UseLookupTableScalarRangeOn();
   glyphs->ScalarVisibilityOn();
   vtkNew<vtkActor> particles;
   particles->SetMapper(glyphs);
-
   vtkNew<vtkOutlineFilter> outline;
   outline->SetInputData(poly);
   vtkNew<vtkPolyDataMapper> outline_mapper;
@@ -124,39 +134,46 @@ void particles_image(const std::filesystem::path& run_dir, const std::filesystem
   vtkNew<vtkActor> box;
   box->SetMapper(outline_mapper);
   box->GetProperty()->SetColor(0.2, 0.2, 0.2);
+  renderer->SetBackground(1, 1, 1);
+  renderer->AddActor(particles);
+  renderer->AddActor(box);
+}
 
+void add_scalar_bar(vtkRenderer* renderer, vtkLookupTable* lut, const RenderOptions& o, double x = 0.84, double width = 0.1) {
   vtkNew<vtkScalarBarActor> bar;
   bar->SetLookupTable(lut);
   bar->SetTitle("surface T [degC]");
   bar->SetNumberOfLabels(5);
   bar->SetLabelFormat("%.1f");
-  bar->SetPosition(0.84, 0.1);
-  bar->SetWidth(0.1);
+  bar->SetPosition(x, 0.1);
+  bar->SetWidth(width);
   bar->SetHeight(0.8);
   bar->UnconstrainedFontSizeOn();
   for (auto* t : {bar->GetTitleTextProperty(), bar->GetLabelTextProperty()})
     t->SetColor(0, 0, 0), t->ItalicOff(), t->BoldOff(), t->SetFontSize(std::max(12, o.height / 45));
+  renderer->AddActor2D(bar);
+}
 
+void add_caption(vtkRenderer* renderer, const std::string& text, int size) {
   vtkNew<vtkTextActor> caption;
+  caption->SetInput(text.c_str());
+  caption->GetTextProperty()->SetColor(0, 0, 0);
+  caption->GetTextProperty()->SetFontSize(size);
+  caption->SetPosition(10, 10);
+  renderer->AddActor2D(caption);
+}
+
+std::string caption_of(const detail::Snapshot& snap, vtkPolyData* poly) {
   char text[200];
   if (std::isfinite(snap.time))
     std::snprintf(text, sizeof text, "t = %.3f s, %lld particles", snap.time, (long long)poly->GetNumberOfPoints());
   else
     std::snprintf(text, sizeof text, "%s, %lld particles", snap.file.filename().c_str(), (long long)poly->GetNumberOfPoints());
-  caption->SetInput(text);
-  caption->GetTextProperty()->SetColor(0, 0, 0);
-  caption->GetTextProperty()->SetFontSize(std::max(12, o.height / 40));
-  caption->SetPosition(10, 10);
+  return text;
+}
 
-  vtkNew<vtkRenderer> renderer;
-  renderer->SetBackground(1, 1, 1);
-  renderer->AddActor(particles);
-  renderer->AddActor(box);
-  renderer->AddActor2D(bar);
-  renderer->AddActor2D(caption);
-  // the front view (looking along +y, z up), turned by the options
-  double b[6];
-  poly->GetBounds(b);
+// The front view (looking along +y, z up) of `bounds`, turned by the options.
+void aim(vtkRenderer* renderer, const double* b, const RenderOptions& o) {
   const double c[3] = {0.5 * (b[0] + b[1]), 0.5 * (b[2] + b[3]), 0.5 * (b[4] + b[5])};
   vtkCamera* camera = renderer->GetActiveCamera();
   camera->SetFocalPoint(c);
@@ -165,11 +182,72 @@ void particles_image(const std::filesystem::path& run_dir, const std::filesystem
   camera->Azimuth(o.azimuth);
   camera->Elevation(o.elevation);
   camera->OrthogonalizeViewUp();
-  renderer->ResetCamera();
-  vtkNew<vtkRenderWindow> window;
+  renderer->ResetCamera(b);
+}
+
+vtkSmartPointer<vtkRenderWindow> offscreen_window(const RenderOptions& o) {
+  auto window = vtkSmartPointer<vtkRenderWindow>::New();
   window->SetOffScreenRendering(1);
   window->SetSize(o.width, o.height);
+  return window;
+}
+
+void particles_image(const std::filesystem::path& run_dir, const std::filesystem::path& file, const RenderOptions& o) {
+  const auto snap = detail::last_particle_snapshot(run_dir);
+  const Particles p = read_particles(snap.file);
+  if (p.poly->GetNumberOfPoints() == 0) throw RenderInputError(snap.file.string() + ": no particles");
+  const auto lut = temperature_colours(p.lo, p.hi);
+  vtkNew<vtkRenderer> renderer;
+  add_particles(renderer, p.poly, lut);
+  add_scalar_bar(renderer, lut, o);
+  add_caption(renderer, caption_of(snap, p.poly), std::max(12, o.height / 40));
+  auto window = offscreen_window(o);
   window->AddRenderer(renderer);
+  aim(renderer, p.poly->GetBounds(), o);
+  write_png(window, file);
+}
+
+// Six snapshots spread over the run (first to last) in a 3 x 2 grid, one camera and one colour
+// scale for all: the bed heating, melting and shrinking.
+void sequence_image(const std::filesystem::path& run_dir, const std::filesystem::path& file, const RenderOptions& o) {
+  const auto all = detail::particle_snapshots(run_dir);
+  constexpr int kPanels = 6;
+  std::vector<detail::Snapshot> picked;
+  for (int k = 0; k < kPanels && !all.empty(); ++k) {
+    const std::size_t at = all.size() == 1 ? 0 : std::size_t(std::lround(double(k) * double(all.size() - 1) / (kPanels - 1)));
+    if (picked.empty() || picked.back().file != all[at].file) picked.push_back(all[at]);
+  }
+  std::vector<Particles> parts;
+  double lo = 1e300, hi = -1e300, bounds[6] = {1e300, -1e300, 1e300, -1e300, 1e300, -1e300};
+  for (const auto& s : picked) {
+    parts.push_back(read_particles(s.file));
+    const Particles& p = parts.back();
+    if (p.poly->GetNumberOfPoints() == 0) continue;
+    lo = std::min(lo, p.lo), hi = std::max(hi, p.hi);
+    const double* b = p.poly->GetBounds();
+    for (int d = 0; d < 3; ++d) bounds[2 * d] = std::min(bounds[2 * d], b[2 * d]), bounds[2 * d + 1] = std::max(bounds[2 * d + 1], b[2 * d + 1]);
+  }
+  if (!(hi >= lo)) throw RenderInputError(run_dir.string() + "/vtk: the particle snapshots hold no particles");
+  const auto lut = temperature_colours(lo, hi);
+  auto window = offscreen_window(o);
+  vtkNew<vtkRenderer> page;  // white under the panels (fewer than six snapshots leave some empty)
+  page->SetBackground(1, 1, 1);
+  window->AddRenderer(page);
+  const int font = std::max(10, o.height / 50);
+  for (std::size_t k = 0; k < picked.size(); ++k) {
+    vtkNew<vtkRenderer> renderer;
+    const double x0 = 0.84 * double(k % 3) / 3, y0 = k < 3 ? 0.5 : 0.0;  // the bar on the right
+    renderer->SetViewport(x0, y0, x0 + 0.84 / 3, y0 + 0.5);
+    window->AddRenderer(renderer);  // first: the camera fits the panel's aspect
+    add_particles(renderer, parts[k].poly, lut);
+    add_caption(renderer, caption_of(picked[k], parts[k].poly), font);
+    aim(renderer, bounds, o);
+  }
+  vtkNew<vtkRenderer> legend;  // the scalar bar's strip
+  legend->SetViewport(0.84, 0, 1, 1);
+  legend->SetBackground(1, 1, 1);
+  add_scalar_bar(legend, lut, o, 0.15, 0.6);
+  window->AddRenderer(legend);
   write_png(window, file);
 }
 
@@ -225,7 +303,7 @@ void molten_mass_image(const std::filesystem::path& run_dir, const std::filesyst
 }  // namespace
 
 const std::vector<std::string>& image_names() {
-  static const std::vector<std::string> names{"particles", "molten_mass"};
+  static const std::vector<std::string> names{"particles", "sequence", "molten_mass"};
   return names;
 }
 
@@ -250,7 +328,7 @@ void check_render_inputs(const std::filesystem::path& run_dir, const RenderOptio
     throw RenderInputError(run_dir.string() + ": not a meltsim run folder (no timeseries.csv, no vtk/)");
   const auto& names = options.images.empty() ? image_names() : options.images;
   for (const auto& name : names) {
-    if (name == "particles") detail::last_particle_snapshot(run_dir);
+    if (name == "particles" || name == "sequence") detail::last_particle_snapshot(run_dir);
     if (name == "molten_mass") detail::read_timeseries(run_dir);
   }
 }
@@ -265,6 +343,7 @@ std::vector<RenderedImage> render_run(const std::filesystem::path& run_dir, cons
     const auto start = std::chrono::steady_clock::now();
     const auto file = out / (name + ".png");
     if (name == "particles") particles_image(run_dir, file, options);
+    if (name == "sequence") sequence_image(run_dir, file, options);
     if (name == "molten_mass") molten_mass_image(run_dir, file, options);
     done.push_back({name, file, std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count()});
   }

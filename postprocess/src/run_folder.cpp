@@ -47,7 +47,7 @@ Series read_timeseries(const std::filesystem::path& run_dir) {
   return s;
 }
 
-Snapshot last_particle_snapshot(const std::filesystem::path& run_dir) {
+std::vector<Snapshot> particle_snapshots(const std::filesystem::path& run_dir) {
   const auto dir = run_dir / "vtk";
   std::vector<std::filesystem::path> files;
   std::error_code ec;
@@ -58,13 +58,19 @@ Snapshot last_particle_snapshot(const std::filesystem::path& run_dir) {
   if (files.empty())
     throw RenderInputError(dir.string() + ": no particles_*.vtp (the run needs output.vtk: true)");
   std::sort(files.begin(), files.end());
-  Snapshot s{files.back(), std::numeric_limits<double>::quiet_NaN()};
+  std::vector<Snapshot> out;
+  for (const auto& f : files) out.push_back({f, std::numeric_limits<double>::quiet_NaN()});
   std::ifstream pvd(dir / "particles.pvd");
   const std::string text((std::istreambuf_iterator<char>(pvd)), std::istreambuf_iterator<char>());
   const std::regex entry(R"re(timestep="([^"]+)"[^>]*file="([^"]+)")re");
-  for (auto it = std::sregex_iterator(text.begin(), text.end(), entry); it != std::sregex_iterator(); ++it)
-    if (std::filesystem::path((*it)[2].str()).filename() == s.file.filename()) s.time = std::atof((*it)[1].str().c_str());
-  return s;
+  for (auto it = std::sregex_iterator(text.begin(), text.end(), entry); it != std::sregex_iterator(); ++it) {
+    const auto name = std::filesystem::path((*it)[2].str()).filename();
+    for (auto& s : out)
+      if (s.file.filename() == name) s.time = std::atof((*it)[1].str().c_str());
+  }
+  return out;
 }
+
+Snapshot last_particle_snapshot(const std::filesystem::path& run_dir) { return particle_snapshots(run_dir).back(); }
 
 }  // namespace meltsim::postprocess::detail

@@ -21,5 +21,7 @@ struct Snapshot {
   double time = 0;
 };
 Snapshot last_particle_snapshot(const std::filesystem::path& run_dir);
+// All of them, in file order (the run's order).
+std::vector<Snapshot> particle_snapshots(const std::filesystem::path& run_dir);
 
 }  // namespace meltsim::postprocess::detail

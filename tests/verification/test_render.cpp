@@ -104,7 +104,7 @@ TEST(Render, ParticlesAndChartWithoutADisplay) {
   o.width = 640, o.height = 480;
   o.azimuth = 0, o.elevation = 0;  // the front view: x to the right, the hot block on the left
   const auto images = postprocess::render_run(run, out, o);
-  ASSERT_EQ(images.size(), 2u);
+  ASSERT_EQ(images.size(), 3u);
   for (const auto& im : images) {
     const Pixels px = read_png(im.file);
     EXPECT_EQ(px.width, 640) << im.name;
@@ -144,8 +144,30 @@ TEST(Render, BadInput) {
     EXPECT_NE(r.output.find(what), std::string::npos) << "expected '" << what << "' in: " << r.output;
   };
   expect_bad("render " + empty.string(), "not a meltsim run folder");
-  expect_bad("render " + run.string() + " --image nope", "Unknown image 'nope'. Valid: particles, molten_mass");
+  expect_bad("render " + run.string() + " --image nope", "Unknown image 'nope'. Valid: particles, sequence, molten_mass");
   expect_bad("render " + run.string() + " --size 0x480", "--size");
   expect_bad("render " + run.string() + " --size big", "--size");
   expect_bad("render " + (run / "missing").string(), "no such folder");
+}
+
+// output.images: the run renders its images itself, here without a display.
+TEST(Render, RunWithOutputImagesRendersThem) {
+  const fs::path dir = fs::temp_directory_path() / "meltsim_render_test" / "with-images";
+  fs::remove_all(dir);
+  const fs::path scene = meltsim::test::write_file("meltsim_render_test", "images.json", R"({
+    "geometry": {"kind": "box", "size": ["20 mm", "20 mm", "40 mm"], "walls": {"open": ["zmax"]}},
+    "particles": {"fill": {"count": 40}, "diameter": "3.5 mm", "temperature": "20 degC"},
+    "physics": {"contact": {"youngs_modulus": "1e7 Pa"}, "fluid": {"enabled": false}},
+    "numerics": {"settle_time": "0.02 s", "end_time": "0.02 s"},
+    "output": {"interval": "0.005 s", "images": true}
+  })");
+  NoDisplay no_display;
+  const auto r = meltsim::test::run("run " + scene.string() + " --out " + dir.string() + " --quiet");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  for (const auto& name : postprocess::image_names()) {
+    const Pixels px = read_png(dir / "images" / (name + ".png"));
+    EXPECT_EQ(px.width, 1280) << name;
+    EXPECT_EQ(px.height, 960) << name;
+    EXPECT_GT(px.variance, 100.0) << name;
+  }
 }
