@@ -1,5 +1,5 @@
 # The meltsim command: thin, only wires the modules together.
-add_executable(meltsim main.cpp cmd_geometry.cpp cmd_check.cpp cmd_materials.cpp cmd_run.cpp cmd_render.cpp)
+add_executable(meltsim main.cpp cmd_geometry.cpp cmd_check.cpp cmd_materials.cpp cmd_run.cpp cmd_render.cpp cmd_report.cpp)
 target_link_libraries(meltsim PRIVATE meltsim::postprocess meltsim::solver CLI11::CLI11)
 target_compile_definitions(meltsim PRIVATE MELTSIM_VERSION="${PROJECT_VERSION}")
 install(TARGETS meltsim)

@@ -10,6 +10,7 @@ add_library(meltsim_postprocess
   src/run_folder.cpp
   src/display.cpp
   src/render_vtk.cpp
+  src/report.cpp
 )
 add_library(meltsim::postprocess ALIAS meltsim_postprocess)
 target_include_directories(meltsim_postprocess PUBLIC include)

@@ -15,6 +15,7 @@
 #include <gtest/gtest.h>
 
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 
@@ -79,6 +80,20 @@ Pixels read_png(const fs::path& file) {
   px.variance = sum2 / n - (sum / n) * (sum / n);
   for (int h = 0; h < 2; ++h) px.warmth[h] = count[h] > 0 ? warm[h] / count[h] : 0;
   return px;
+}
+
+std::string decode_base64(const std::string& text) {
+  std::string out;
+  unsigned value = 0;
+  int bits = 0;
+  for (char c : text) {
+    const char* table = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+    const char* at = std::strchr(table, c);
+    if (c == '=' || !at || !*at) break;
+    value = value << 6 | unsigned(at - table), bits += 6;
+    if (bits >= 8) bits -= 8, out += char((value >> bits) & 0xff);
+  }
+  return out;
 }
 
 // DISPLAY unset for one test (a private Xvfb), restored after.
@@ -150,8 +165,9 @@ TEST(Render, BadInput) {
   expect_bad("render " + (run / "missing").string(), "no such folder");
 }
 
-// output.images: the run renders its images itself, here without a display.
-TEST(Render, RunWithOutputImagesRendersThem) {
+// output.images: the run renders its images itself, here without a display. Then its report:
+// report.html carries every image as PNG data that decodes to the image itself.
+TEST(Render, RunWithOutputImagesRendersThemAndItsReport) {
   const fs::path dir = fs::temp_directory_path() / "meltsim_render_test" / "with-images";
   fs::remove_all(dir);
   const fs::path scene = meltsim::test::write_file("meltsim_render_test", "images.json", R"({
@@ -170,4 +186,30 @@ TEST(Render, RunWithOutputImagesRendersThem) {
     EXPECT_EQ(px.height, 960) << name;
     EXPECT_GT(px.variance, 100.0) << name;
   }
+  const auto rep = meltsim::test::run("report " + dir.string() + " --out " + (dir / "report").string());
+  ASSERT_EQ(rep.exit_code, 0) << rep.output;
+  const std::string html = meltsim::test::slurp(dir / "report" / "report.html");
+  const std::string md = meltsim::test::slurp(dir / "report" / "report.md");
+  EXPECT_NE(html.find("melting rate"), std::string::npos);
+  EXPECT_NE(md.find("| melting rate |"), std::string::npos);
+  const std::string tag = "data:image/png;base64,";
+  int images = 0;
+  for (std::size_t at = html.find(tag); at != std::string::npos; at = html.find(tag, at + 1)) {
+    const std::size_t from = at + tag.size(), to = html.find('"', from);
+    ASSERT_NE(to, std::string::npos);
+    const std::string png = decode_base64(html.substr(from, to - from));
+    const fs::path file = dir / ("decoded_" + std::to_string(images++) + ".png");
+    std::ofstream(file, std::ios::binary) << png;
+    const Pixels px = read_png(file);
+    EXPECT_EQ(px.width, 1280);
+    EXPECT_EQ(px.height, 960);
+  }
+  EXPECT_EQ(images, int(postprocess::image_names().size()));
+  for (const auto& name : postprocess::image_names())
+    EXPECT_NE(md.find("](images/" + name + ".png)"), std::string::npos) << name;
+  const fs::path empty = dir / "nothing";
+  fs::create_directories(empty);
+  const auto bad = meltsim::test::run("report " + empty.string());
+  EXPECT_EQ(bad.exit_code, 2) << bad.output;
+  EXPECT_EQ(bad.lines(), 1) << bad.output;
 }

@@ -1,0 +1,144 @@
+#include <meltsim/postprocess/report.hpp>
+
+#include <nlohmann/json.hpp>
+
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+
+namespace meltsim::postprocess {
+
+namespace {
+nlohmann::json read_json(const std::filesystem::path& file) {
+  std::ifstream in(file);
+  if (!in) throw RenderInputError(file.string() + ": not found (is " + file.parent_path().string() + " a meltsim run folder?)");
+  try {
+    return nlohmann::json::parse(in);
+  } catch (const nlohmann::json::exception& e) {
+    throw RenderInputError(file.string() + ": not valid JSON (" + e.what() + ")");
+  }
+}
+
+std::string slurp(const std::filesystem::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+std::string base64(const std::string& bytes) {
+  static const char* table = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  std::string out;
+  out.reserve((bytes.size() + 2) / 3 * 4);
+  for (std::size_t i = 0; i < bytes.size(); i += 3) {
+    const unsigned b0 = (unsigned char)bytes[i], b1 = i + 1 < bytes.size() ? (unsigned char)bytes[i + 1] : 0,
+                   b2 = i + 2 < bytes.size() ? (unsigned char)bytes[i + 2] : 0;
+    const unsigned v = b0 << 16 | b1 << 8 | b2;
+    out += table[v >> 18 & 63], out += table[v >> 12 & 63];
+    out += i + 1 < bytes.size() ? table[v >> 6 & 63] : '=';
+    out += i + 2 < bytes.size() ? table[v & 63] : '=';
+  }
+  return out;
+}
+
+std::string escape(const std::string& s) {
+  std::string out;
+  for (char c : s) {
+    if (c == '<') out += "&lt;";
+    else if (c == '>') out += "&gt;";
+    else if (c == '&') out += "&amp;";
+    else if (c == '"') out += "&quot;";
+    else out += c;
+  }
+  return out;
+}
+
+std::string number(const nlohmann::json& s, const char* key, const char* format, double scale = 1) {
+  if (!s.contains(key) || !s[key].is_number()) return "-";
+  char buf[64];
+  std::snprintf(buf, sizeof buf, format, scale * s[key].get<double>());
+  return buf;
+}
+
+const char* kCaption[] = {"particles", "Particles at the end of the run, coloured by surface temperature.",
+                          "sequence", "The bed from the first to the last snapshot, one colour scale.",
+                          "molten_mass", "Molten mass over time: the melted share of the initial solid mass, and Eq. 28."};
+std::string caption(const std::string& name) {
+  for (int k = 0; k < 6; k += 2)
+    if (name == kCaption[k]) return kCaption[k + 1];
+  return name;
+}
+}  // namespace
+
+ReportFiles write_report(const std::filesystem::path& run_dir, const std::filesystem::path& out,
+                         const std::string& version, const RenderOptions& images) {
+  const auto summary = read_json(run_dir / "summary.json");
+  const auto scene = read_json(run_dir / "scene.resolved.json");
+  check_render_inputs(run_dir, images);
+  std::filesystem::create_directories(out);
+  const auto rendered = render_run(run_dir, out / "images", images);
+
+  const std::string name = scene.value("name", run_dir.filename().string());
+  const std::string status = summary.value("status", "?");
+  // the key numbers: label, value, unit
+  std::vector<std::array<std::string, 3>> rows{
+      {"status", status + (summary.value("reason", "").empty() ? "" : ": " + summary.value("reason", "")), ""},
+      {"simulated time", number(summary, "simulated_time_s", "%.4g"), "s"},
+      {"molten mass", number(summary, "molten_mass_percent", "%.4g"), "% of the initial solid mass"},
+      {"melting rate", number(summary, "melting_rate_g_per_min", "%.4g"), "g/min"},
+      {"particles (start / end / lost)",
+       number(summary, "particles_initial", "%.0f") + " / " + number(summary, "particles_final", "%.0f") + " / " +
+           number(summary, "particles_lost", "%.0f"),
+       ""},
+      {"energy balance, relative error", number(summary, "energy_balance_relative_error", "%.2g"), ""},
+      {"time step", number(summary, "dt_s", "%.3g"), "s"},
+      {"wall time", number(summary, "wall_time_s", "%.1f"), "s on " + number(summary, "threads", "%.0f") + " threads"},
+      {"throughput", number(summary, "particle_steps_per_s", "%.3g"), "particle-steps/s"},
+  };
+  if (summary.contains("melting_rate_window_s") && summary["melting_rate_window_s"].size() == 2) {
+    char w[80];
+    std::snprintf(w, sizeof w, "%.3g - %.3g", summary["melting_rate_window_s"][0].get<double>(),
+                  summary["melting_rate_window_s"][1].get<double>());
+    rows.insert(rows.begin() + 4, {"melting rate window", w, "s"});
+  }
+  const std::string scene_text = scene.dump(2);
+
+  ReportFiles files{out / "report.html", out / "report.md"};
+  std::ostringstream html, md;
+  html << "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>meltsim report: " << escape(name)
+       << "</title>\n<style>body{font-family:sans-serif;max-width:60em;margin:2em auto;color:#222}"
+          "table{border-collapse:collapse}td{padding:.2em 1em .2em 0;border-bottom:1px solid #ddd}"
+          "img{max-width:100%;border:1px solid #ccc}pre{background:#f6f6f6;padding:1em;overflow:auto;font-size:.8em}"
+          "</style></head><body>\n<h1>meltsim report: "
+       << escape(name) << "</h1>\n<p>Run folder <code>" << escape(run_dir.string()) << "</code>, meltsim "
+       << escape(version) << ".</p>\n<h2>Key numbers</h2>\n<table>\n";
+  md << "# meltsim report: " << name << "\n\nRun folder `" << run_dir.string() << "`, meltsim " << version
+     << ".\n\n## Key numbers\n\n| | value | unit |\n|---|---|---|\n";
+  for (const auto& [label, value, unit] : rows) {
+    html << "<tr><td>" << escape(label) << "</td><td><b>" << escape(value) << "</b></td><td>" << escape(unit)
+         << "</td></tr>\n";
+    md << "| " << label << " | " << value << " | " << unit << " |\n";
+  }
+  html << "</table>\n<h2>Images</h2>\n";
+  md << "\n## Images\n\n";
+  for (const auto& im : rendered) {
+    html << "<figure><img alt=\"" << im.name << "\" src=\"data:image/png;base64," << base64(slurp(im.file))
+         << "\"><figcaption>" << escape(caption(im.name)) << "</figcaption></figure>\n";
+    md << "![" << im.name << "](images/" << im.file.filename().string() << ")\n\n" << caption(im.name) << "\n\n";
+  }
+  html << "<h2>Scene (as resolved: SI units, defaults filled)</h2>\n<pre>" << escape(scene_text) << "</pre>\n</body></html>\n";
+  md << "## Scene (as resolved: SI units, defaults filled)\n\n```json\n" << scene_text << "\n```\n";
+  for (const auto& [file, text] : {std::pair{files.html, html.str()}, std::pair{files.markdown, md.str()}}) {
+    auto tmp = file;
+    tmp += ".tmp";
+    std::ofstream(tmp, std::ios::binary) << text;
+    std::error_code ec;
+    std::filesystem::rename(tmp, file, ec);
+    if (ec) throw std::runtime_error("cannot write " + file.string() + ": " + ec.message());
+  }
+  return files;
+}
+
+}  // namespace meltsim::postprocess
