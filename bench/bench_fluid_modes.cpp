@@ -20,27 +20,16 @@
 using namespace meltsim;
 
 namespace {
-const char* kScene = R"({
-  "name": "bench-fluid-modes",
-  "geometry": {"kind": "box", "size": ["20 mm", "20 mm", "20 mm"], "walls": {"temperature": "200 degC"}},
-  "particles": {"fill": {"count": 60}, "diameter": "3.5 mm", "temperature": "144.9 degC", "seed": 3},
-  "material": {"base": "pp-moplen-rp210g", "latent_heat": "500 J/kg"},
-  "physics": {"contact": {"youngs_modulus": "1e7 Pa"},
-              "heat": {"convection": {"model": "fixed", "h": 400, "fluid_temperature": "250 degC"}},
-              "melting": {"shells": 5, "r_min": 0.3},
-              "fluid": {"mode": "static", "cell_size": "4 mm",
-                        "outlets": [{"name": "drain", "box": [[0, 0, 0], ["4 mm", "20 mm", "4 mm"]]}]}},
-  "numerics": {"settle_time": "0.05 s", "end_time": "1.5 s", "thermal_interval": 10, "coupling_interval": 40},
-  "output": {"interval": "0.25 s", "vtk": false}
-})";
+// examples/scenes/melting-box.json, 1.5 s by default, output every 0.25 s without VTK files
+const std::string kScene = std::string(MELTSIM_SOURCE_DIR) + "/examples/scenes/melting-box.json";
 
 struct Result {
   double wall = 0, rate = 0, molten = 0, fluid_share = 0, flow_steps = 0, iterations = 0;
 };
 
 Result run(const std::string& mode, double end_time) {
-  solver::Scene scene = solver::resolve_scene(nlohmann::json::parse(kScene), {},
-                                              {"physics.fluid.mode=" + mode, "numerics.end_time=" + std::to_string(end_time)});
+  solver::Scene scene = solver::load_scene(kScene, {"physics.fluid.mode=" + mode, "numerics.end_time=" + std::to_string(end_time),
+                                                    "numerics.coupling_interval=40", "output.interval=0.25", "output.vtk=false"});
   solver::Simulation sim(scene, 1);
   solver::RunObserver quiet;
   const solver::RunSummary s = sim.run(quiet);

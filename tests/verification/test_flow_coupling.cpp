@@ -56,19 +56,10 @@ std::vector<std::vector<double>> read_csv(const fs::path& f) {
 // bottom corner. The books: melt in the field = melted - out (1e-10), alpha in [0, 1] (1e-8), the
 // particles' and the fluid's energy balances, the flow's continuity.
 TEST(FlowCouplingRun, AWholeMeltingRunKeepsTheBooks) {
-  const auto scene = scene_file("melt.json", R"({
-    "geometry": {"kind": "box", "size": ["20 mm", "20 mm", "20 mm"], "walls": {"temperature": "200 degC"}},
-    "particles": {"fill": {"count": 60}, "diameter": "3.5 mm", "temperature": "144.9 degC", "seed": 3},
-    "material": {"base": "pp-moplen-rp210g", "latent_heat": "500 J/kg"},
-    "physics": {"contact": {"youngs_modulus": "1e7 Pa"},
-                "heat": {"convection": {"model": "fixed", "h": 400, "fluid_temperature": "250 degC"}},
-                "melting": {"shells": 5, "r_min": 0.3},
-                "fluid": {"mode": "flow", "cell_size": "4 mm",
-                          "outlets": [{"name": "drain", "box": [[0, 0, 0], ["4 mm", "20 mm", "4 mm"]]}]}},
-    "numerics": {"settle_time": "0.05 s", "end_time": "1.5 s", "thermal_interval": 10, "coupling_interval": 40},
-    "output": {"interval": "0.25 s", "vtk": false}
-  })");
-  const auto s = run_scene(scene, "meltsim_flow_run");
+  const fs::path scene = fs::path(MELTSIM_SOURCE_DIR) / "examples/scenes/melting-box.json";
+  const auto s = run_scene(scene, "meltsim_flow_run",
+                           "--set physics.fluid.mode=flow --set numerics.end_time=1.5 --set numerics.coupling_interval=40 "
+                           "--set output.interval=0.25 --set output.vtk=false");
   ASSERT_EQ(s["status"], "ok") << s["reason"];
   const auto& f = s["fluid"];
   const auto& flow = f["flow"];

@@ -224,18 +224,7 @@ TEST(FluidEnergy, SteadyConductionBetweenTwoWallsIsLinear) {
 // (a small latent heat, so it happens in 3 s); the melt goes to the grid and out through an outlet
 // at the bottom; the books close: in the grid + out = melted, and the fluid's energy balances.
 TEST(FluidRun, MeltBooksCloseOverAWholeMeltingRun) {
-  const auto scene = scene_file("melt.json", R"({
-    "geometry": {"kind": "box", "size": ["20 mm", "20 mm", "20 mm"], "walls": {"temperature": "200 degC"}},
-    "particles": {"fill": {"count": 60}, "diameter": "3.5 mm", "temperature": "144.9 degC", "seed": 3},
-    "material": {"base": "pp-moplen-rp210g", "latent_heat": "500 J/kg"},
-    "physics": {"contact": {"youngs_modulus": "1e7 Pa"},
-                "heat": {"convection": {"model": "fixed", "h": 400, "fluid_temperature": "250 degC"}},
-                "melting": {"shells": 5, "r_min": 0.3},
-                "fluid": {"mode": "static", "cell_size": "4 mm",
-                          "outlets": [{"name": "drain", "box": [[0, 0, 0], ["4 mm", "20 mm", "4 mm"]]}]}},
-    "numerics": {"settle_time": "0.05 s", "end_time": "3 s", "thermal_interval": 10, "coupling_interval": 20},
-    "output": {"interval": "0.5 s"}
-  })");
+  const fs::path scene = fs::path(MELTSIM_SOURCE_DIR) / "examples/scenes/melting-box.json";
   const fs::path out = fs::temp_directory_path() / "meltsim_fluid_run";
   fs::remove_all(out);
   const auto r = meltsim::test::run("run " + scene.string() + " --out " + out.string() + " --quiet --threads 1");

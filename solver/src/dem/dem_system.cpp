@@ -243,6 +243,25 @@ void DemSystem::advance(bool integrate, std::size_t steps) {
   friction_walls_ += power.friction_walls * step_dt;
 }
 
+namespace {
+// A half kick with the drag implicit towards the fluid velocity uf: from u (the velocity after the
+// kick without the drag), v = (u + h r uf) / (1 + h r). Its books: the heat, 1/2 m (1 - keep^2)
+// |u - uf|^2 (the energy lost in the fluid's frame), the kinetic energy change and the impulse.
+struct DragKick {
+  double vx, vy, vz, ix, iy, iz, loss, drag;
+};
+inline DragKick drag_kick(double ux, double uy, double uz, double ufx, double ufy, double ufz, double hr, double keep,
+                          double m) {
+  DragKick k;
+  k.vx = (ux + hr * ufx) * keep, k.vy = (uy + hr * ufy) * keep, k.vz = (uz + hr * ufz) * keep;
+  const double wx = ux - ufx, wy = uy - ufy, wz = uz - ufz;
+  k.loss = 0.5 * m * (1 - keep * keep) * (wx * wx + wy * wy + wz * wz);
+  k.drag = 0.5 * m * (k.vx * k.vx + k.vy * k.vy + k.vz * k.vz - ux * ux - uy * uy - uz * uz);
+  k.ix = m * (k.vx - ux), k.iy = m * (k.vy - uy), k.iz = m * (k.vz - uz);
+  return k;
+}
+}  // namespace
+
 void DemSystem::first_kick(std::size_t lo, std::size_t hi, bool second, ThreadState& ts) {
   // Locals, not members: GCC would reload them in every iteration (they might alias the arrays).
   const double dt = settings_.dt, half = 0.5 * dt;
@@ -294,13 +313,9 @@ void DemSystem::first_kick(std::size_t lo, std::size_t hi, bool second, ThreadSt
         const double bx = half * tx[i] * ii[i], by = half * ty[i] * ii[i], bz = half * tz[i] * ii[i];
         const double hr = half * rate[i], keep = 1.0 / (1.0 + hr);
         const double ux = vx[i] + ax, uy = vy[i] + ay, uz = vz[i] + az;  // without the drag
-        vx[i] = (ux + hr * ufx[i]) * keep, vy[i] = (uy + hr * ufy[i]) * keep, vz[i] = (uz + hr * ufz[i]) * keep;
-        const double wx_ = ux - ufx[i], wy_ = uy - ufy[i], wz_ = uz - ufz[i];
-        loss[i] += 0.5 * ms[i] * (1 - keep * keep) * (wx_ * wx_ + wy_ * wy_ + wz_ * wz_);
-        drag += 0.5 * ms[i] * (vx[i] * vx[i] + vy[i] * vy[i] + vz[i] * vz[i] - ux * ux - uy * uy - uz * uz);
-        const double ix = ms[i] * (vx[i] - ux), iy = ms[i] * (vy[i] - uy), iz = ms[i] * (vz[i] - uz);
-        pjx[i] += ix, pjy[i] += iy, pjz[i] += iz;
-        jx += ix, jy += iy, jz += iz;
+        const DragKick k = drag_kick(ux, uy, uz, ufx[i], ufy[i], ufz[i], hr, keep, ms[i]);
+        vx[i] = k.vx, vy[i] = k.vy, vz[i] = k.vz, loss[i] += k.loss, drag += k.drag;
+        pjx[i] += k.ix, pjy[i] += k.iy, pjz[i] += k.iz, jx += k.ix, jy += k.iy, jz += k.iz;
         wx[i] += bx, wy[i] += by, wz[i] += bz;
         pvx[i] = (vx[i] + ax + hr * ufx[i]) * keep, pvy[i] = (vy[i] + ay + hr * ufy[i]) * keep;
         pvz[i] = (vz[i] + az + hr * ufz[i]) * keep;
@@ -368,13 +383,9 @@ void DemSystem::second_kick(std::size_t lo, std::size_t hi, ThreadState& ts) {
       for (std::size_t i = lo; i < hi; ++i) {
         const double hr = half * rate[i], keep = 1.0 / (1.0 + hr);
         const double ux = vx[i] + half * fx[i] * im[i], uy = vy[i] + half * fy[i] * im[i], uz = vz[i] + half * fz[i] * im[i];
-        vx[i] = (ux + hr * ufx[i]) * keep, vy[i] = (uy + hr * ufy[i]) * keep, vz[i] = (uz + hr * ufz[i]) * keep;
-        const double wx_ = ux - ufx[i], wy_ = uy - ufy[i], wz_ = uz - ufz[i];
-        loss[i] += 0.5 * ms[i] * (1 - keep * keep) * (wx_ * wx_ + wy_ * wy_ + wz_ * wz_);
-        drag += 0.5 * ms[i] * (vx[i] * vx[i] + vy[i] * vy[i] + vz[i] * vz[i] - ux * ux - uy * uy - uz * uz);
-        const double ix = ms[i] * (vx[i] - ux), iy = ms[i] * (vy[i] - uy), iz = ms[i] * (vz[i] - uz);
-        pjx[i] += ix, pjy[i] += iy, pjz[i] += iz;
-        jx += ix, jy += iy, jz += iz;
+        const DragKick k = drag_kick(ux, uy, uz, ufx[i], ufy[i], ufz[i], hr, keep, ms[i]);
+        vx[i] = k.vx, vy[i] = k.vy, vz[i] = k.vz, loss[i] += k.loss, drag += k.drag;
+        pjx[i] += k.ix, pjy[i] += k.iy, pjz[i] += k.iz, jx += k.ix, jy += k.iy, jz += k.iz;
         wx[i] += half * tx[i] * ii[i], wy[i] += half * ty[i] * ii[i], wz[i] += half * tz[i] * ii[i];
       }
       ts.drag += drag;
