@@ -12,6 +12,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <string>
 #include <vector>
@@ -321,4 +322,47 @@ TEST(ShellModelArrays, ParallelAdvanceEqualsSerial) {
     return state;
   };
   EXPECT_EQ(run(false), run(true));
+}
+
+// The batch path for lumped particles (ThermalSystem's common case) gives what advance() gives,
+// bit for bit, for the particles that stay solid, and leaves the others (reaching Tm, molten) to
+// advance(): the same state either way, step after step, through heating and melting.
+TEST(ShellModelArrays, LumpedBatchEqualsAdvance) {
+  const int count = 500;
+  ShellModel one(pp(), 1), batch(pp(), 1);
+  for (int i = 0; i < count; ++i) {
+    const double r = kR0 * (0.5 + 0.5 * (i % 7) / 6.0), t = kT0 + (i % 5);
+    one.add(r, t), batch.add(r, t);
+  }
+  std::vector<double> heat(count), h(count), tf(count), temperature(count), convective(count);
+  std::vector<std::uint8_t> rest(count);
+  int left_to_advance = 0, melting = 0;
+  for (int step = 0; step < 60; ++step) {  // 3 s: heating, then melting
+    const double dt = 0.05;
+    for (int i = 0; i < count; ++i) heat[i] = 1e-3 * (i % 3) * dt, h[i] = kH * (i % 2), tf[i] = kTinf + 20 + (i % 4);
+    const auto sums = batch.advance_lumped(0, count, dt, heat.data(), h.data(), tf.data(), 0.0, temperature.data(),
+                                           convective.data(), rest.data());
+    double convective_one = 0, sensible_one = 0;
+    for (int i = 0; i < count; ++i) {
+      const auto s = one.advance(i, dt, heat[i] / dt, h[i], tf[i]);
+      melting += s.melting;
+      if (rest[i]) {
+        ++left_to_advance;
+        batch.advance(i, dt, heat[i] / dt, h[i], tf[i]);
+        continue;
+      }
+      ASSERT_FALSE(s.melting) << "particle " << i << " step " << step;
+      EXPECT_EQ(temperature[i], one.surface_temperature(i));
+      EXPECT_EQ(convective[i], s.convective);
+      convective_one += s.convective, sensible_one += s.sensible;
+    }
+    EXPECT_NEAR(sums.convective, convective_one, 1e-12 * (1 + std::abs(convective_one)));
+    EXPECT_NEAR(sums.sensible, sensible_one, 1e-12 * (1 + std::abs(sensible_one)));
+    for (int i = 0; i < count; ++i) {
+      ASSERT_EQ(batch.mean_temperature(i), one.mean_temperature(i)) << "particle " << i << " step " << step;
+      ASSERT_EQ(batch.radius(i), one.radius(i)) << "particle " << i << " step " << step;
+    }
+  }
+  EXPECT_GT(melting, 0);          // the run reaches melting
+  EXPECT_GT(left_to_advance, 0);  // and the batch hands those particles on
 }
