@@ -260,6 +260,18 @@ inline DragKick drag_kick(double ux, double uy, double uz, double ufx, double uf
   k.ix = m * (k.vx - ux), k.iy = m * (k.vy - uy), k.iz = m * (k.vz - uz);
   return k;
 }
+// The drift, then the forces reset to the weight plus the external force (buoyancy) of the fluid
+// paths; returns the work of those forces over the drift.
+inline double drift_and_reset(double& x, double& y, double& z, double vx, double vy, double vz, double dt, double m,
+                              const Vec3& g, double ex, double ey, double ez, double& fx, double& fy, double& fz,
+                              double& tx, double& ty, double& tz) {
+  const double dx = dt * vx, dy = dt * vy, dz = dt * vz;
+  x += dx, y += dy, z += dz;
+  const double Fx = m * g.x() + ex, Fy = m * g.y() + ey, Fz = m * g.z() + ez;
+  fx = Fx, fy = Fy, fz = Fz;
+  tx = 0, ty = 0, tz = 0;
+  return Fx * dx + Fy * dy + Fz * dz;
+}
 }  // namespace
 
 void DemSystem::first_kick(std::size_t lo, std::size_t hi, bool second, ThreadState& ts) {
@@ -320,12 +332,8 @@ void DemSystem::first_kick(std::size_t lo, std::size_t hi, bool second, ThreadSt
         pvx[i] = (vx[i] + ax + hr * ufx[i]) * keep, pvy[i] = (vy[i] + ay + hr * ufy[i]) * keep;
         pvz[i] = (vz[i] + az + hr * ufz[i]) * keep;
         pwx[i] = wx[i] + bx, pwy[i] = wy[i] + by, pwz[i] = wz[i] + bz;
-        const double dx = dt * vx[i], dy = dt * vy[i], dz = dt * vz[i];
-        x[i] += dx, y[i] += dy, z[i] += dz;
-        const double Fx = ms[i] * g.x() + ex[i], Fy = ms[i] * g.y() + ey[i], Fz = ms[i] * g.z() + ez[i];
-        work += Fx * dx + Fy * dy + Fz * dz;
-        fx[i] = Fx, fy[i] = Fy, fz[i] = Fz;
-        tx[i] = 0, ty[i] = 0, tz[i] = 0;
+        work += drift_and_reset(x[i], y[i], z[i], vx[i], vy[i], vz[i], dt, ms[i], g, ex[i], ey[i], ez[i], fx[i], fy[i],
+                                fz[i], tx[i], ty[i], tz[i]);
       }
       ts.impulse[0] += jx, ts.impulse[1] += jy, ts.impulse[2] += jz;
     } else {
@@ -347,12 +355,8 @@ void DemSystem::first_kick(std::size_t lo, std::size_t hi, bool second, ThreadSt
         wx[i] += bx, wy[i] += by, wz[i] += bz;
         pvx[i] = (vx[i] + ax) * keep, pvy[i] = (vy[i] + ay) * keep, pvz[i] = (vz[i] + az) * keep;
         pwx[i] = wx[i] + bx, pwy[i] = wy[i] + by, pwz[i] = wz[i] + bz;
-        const double dx = dt * vx[i], dy = dt * vy[i], dz = dt * vz[i];
-        x[i] += dx, y[i] += dy, z[i] += dz;
-        const double Fx = ms[i] * g.x() + ex[i], Fy = ms[i] * g.y() + ey[i], Fz = ms[i] * g.z() + ez[i];
-        work += Fx * dx + Fy * dy + Fz * dz;
-        fx[i] = Fx, fy[i] = Fy, fz[i] = Fz;
-        tx[i] = 0, ty[i] = 0, tz[i] = 0;
+        work += drift_and_reset(x[i], y[i], z[i], vx[i], vy[i], vz[i], dt, ms[i], g, ex[i], ey[i], ez[i], fx[i], fy[i],
+                                fz[i], tx[i], ty[i], tz[i]);
       }
     }
   ts.drag += drag;
