@@ -71,7 +71,7 @@ Command add_run_command(CLI::App& app) {
             if (n <= 0) n = int(std::max(1u, std::thread::hardware_concurrency()));
             solver::Simulation sim(scene, n);  // bad input fails here, before anything is written
             prepare_output_dir(*out);
-            postprocess::RunWriter writer(*out, scene);
+            postprocess::RunWriter writer(*out, scene, sim.part_geometry());
             Console console(*quiet, writer);
             const auto summary = sim.run(console);
             console.done();

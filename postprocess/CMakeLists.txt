@@ -5,6 +5,7 @@ add_library(meltsim_postprocess
   src/run_writer.cpp
   src/particles_writer_vtk.cpp
   src/fluid_writer_vtk.cpp
+  src/parts_writer_vtk.cpp
   src/run_h5.cpp
   src/vtk_write_vtk.cpp
   src/run_folder.cpp

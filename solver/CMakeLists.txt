@@ -34,6 +34,7 @@ add_library(meltsim_solver
   src/fluid/flow_coupling.cpp
   src/fluid/dam_break.cpp
   src/particle_fill.cpp
+  src/melting_analysis.cpp
   src/simulation.cpp
 )
 add_library(meltsim::solver ALIAS meltsim_solver)

@@ -4,6 +4,12 @@
 #include "run_folder.hpp"
 
 #include <vtkActor.h>
+#include <vtkCellData.h>
+#include <vtkCompositeDataSet.h>
+#include <vtkDataSetMapper.h>
+#include <vtkImageData.h>
+#include <vtkInformation.h>
+#include <vtkMultiBlockDataSet.h>
 #include <vtkAxis.h>
 #include <vtkCamera.h>
 #include <vtkChartLegend.h>
@@ -31,6 +37,8 @@
 #include <vtkTextActor.h>
 #include <vtkTextProperty.h>
 #include <vtkWindowToImageFilter.h>
+#include <vtkXMLImageDataReader.h>
+#include <vtkXMLMultiBlockDataReader.h>
 #include <vtkXMLPolyDataReader.h>
 
 #include <algorithm>
@@ -139,12 +147,67 @@ void add_particles(vtkRenderer* renderer, vtkPolyData* poly, vtkLookupTable* lut
   renderer->AddActor(box);
 }
 
-void add_scalar_bar(vtkRenderer* renderer, vtkLookupTable* lut, const RenderOptions& o, double x = 0.84, double width = 0.1) {
+// The mesh parts of one snapshot (a parts_NNNNN.vtm), by name.
+struct Part {
+  std::string name;
+  vtkSmartPointer<vtkPolyData> poly;
+};
+
+std::vector<Part> read_parts(const std::filesystem::path& vtm) {
+  std::vector<Part> parts;
+  if (vtm.empty()) return parts;
+  vtkNew<vtkXMLMultiBlockDataReader> reader;
+  reader->SetFileName(vtm.string().c_str());
+  reader->Update();
+  auto* blocks = vtkMultiBlockDataSet::SafeDownCast(reader->GetOutput());
+  if (reader->GetErrorCode() != 0 || !blocks) throw RenderInputError(vtm.string() + ": not a readable multiblock file");
+  for (unsigned b = 0; b < blocks->GetNumberOfBlocks(); ++b) {
+    auto* poly = vtkPolyData::SafeDownCast(blocks->GetBlock(b));
+    if (!poly) throw RenderInputError(vtm.string() + ": block " + std::to_string(b) + " is missing or not a surface");
+    const char* name = blocks->HasMetaData(b) ? blocks->GetMetaData(b)->Get(vtkCompositeDataSet::NAME()) : nullptr;
+    parts.push_back({name ? name : "part " + std::to_string(b), poly});
+  }
+  return parts;
+}
+
+// A colour per part (by position), named for the captions.
+struct Colour {
+  const char* name;
+  double rgb[3];
+};
+constexpr Colour kPartColours[] = {{"grey", {0.62, 0.64, 0.68}}, {"blue", {0.45, 0.62, 0.88}}, {"orange", {0.95, 0.62, 0.25}},
+                                   {"green", {0.52, 0.76, 0.46}}, {"violet", {0.7, 0.55, 0.85}}};
+const Colour& part_colour(std::size_t k) { return kPartColours[k % (sizeof kPartColours / sizeof kPartColours[0])]; }
+
+// The parts as surfaces; translucent ones (opacity < 1) let the particles inside show.
+void add_parts(vtkRenderer* renderer, const std::vector<Part>& parts, double opacity) {
+  for (std::size_t k = 0; k < parts.size(); ++k) {
+    vtkNew<vtkPolyDataMapper> mapper;
+    mapper->SetInputData(parts[k].poly);
+    mapper->ScalarVisibilityOff();
+    vtkNew<vtkActor> actor;
+    actor->SetMapper(mapper);
+    actor->GetProperty()->SetColor(part_colour(k).rgb[0], part_colour(k).rgb[1], part_colour(k).rgb[2]);
+    actor->GetProperty()->SetOpacity(opacity);
+    renderer->AddActor(actor);
+  }
+  if (opacity < 1) renderer->SetUseDepthPeeling(1), renderer->SetMaximumNumberOfPeels(8);
+}
+
+std::string parts_legend(const std::vector<Part>& parts) {
+  std::string text;
+  for (std::size_t k = 0; k < parts.size(); ++k)
+    text += (k ? ", " : "") + parts[k].name + " (" + part_colour(k).name + ")";
+  return text;
+}
+
+void add_scalar_bar(vtkRenderer* renderer, vtkLookupTable* lut, const RenderOptions& o, double x = 0.84, double width = 0.1,
+                    const char* title = "surface T [degC]", const char* format = "%.1f") {
   vtkNew<vtkScalarBarActor> bar;
   bar->SetLookupTable(lut);
-  bar->SetTitle("surface T [degC]");
+  bar->SetTitle(title);
   bar->SetNumberOfLabels(5);
-  bar->SetLabelFormat("%.1f");
+  bar->SetLabelFormat(format);
   bar->SetPosition(x, 0.1);
   bar->SetWidth(width);
   bar->SetHeight(0.8);
@@ -161,6 +224,13 @@ void add_caption(vtkRenderer* renderer, const std::string& text, int size) {
   caption->GetTextProperty()->SetFontSize(size);
   caption->SetPosition(10, 10);
   renderer->AddActor2D(caption);
+}
+
+// b grown by `margin` of its largest side on every side
+std::array<double, 6> grown(const double* b, double margin) {
+  const double side = std::max({b[1] - b[0], b[3] - b[2], b[5] - b[4]});
+  return {b[0] - margin * side, b[1] + margin * side, b[2] - margin * side,
+          b[3] + margin * side, b[4] - margin * side, b[5] + margin * side};
 }
 
 std::string caption_of(const detail::Snapshot& snap, vtkPolyData* poly) {
@@ -183,12 +253,15 @@ void aim(vtkRenderer* renderer, const double* b, const RenderOptions& o) {
   camera->Elevation(o.elevation);
   camera->OrthogonalizeViewUp();
   renderer->ResetCamera(b);
+  renderer->ResetCameraClippingRange();  // the parts reach beyond b: do not cut them at the near plane
 }
 
 vtkSmartPointer<vtkRenderWindow> offscreen_window(const RenderOptions& o) {
   auto window = vtkSmartPointer<vtkRenderWindow>::New();
   window->SetOffScreenRendering(1);
   window->SetSize(o.width, o.height);
+  window->SetAlphaBitPlanes(1);  // depth peeling for the translucent parts
+  window->SetMultiSamples(0);
   return window;
 }
 
@@ -199,11 +272,14 @@ void particles_image(const std::filesystem::path& run_dir, const std::filesystem
   const auto lut = temperature_colours(p.lo, p.hi);
   vtkNew<vtkRenderer> renderer;
   add_particles(renderer, p.poly, lut);
+  const auto parts = read_parts(detail::companion(snap.file, "parts"));
+  add_parts(renderer, parts, 0.2);
   add_scalar_bar(renderer, lut, o);
-  add_caption(renderer, caption_of(snap, p.poly), std::max(12, o.height / 40));
+  add_caption(renderer, caption_of(snap, p.poly) + (parts.empty() ? "" : "; " + parts_legend(parts)),
+              std::max(12, o.height / 40));
   auto window = offscreen_window(o);
   window->AddRenderer(renderer);
-  aim(renderer, p.poly->GetBounds(), o);
+  aim(renderer, grown(p.poly->GetBounds(), parts.empty() ? 0.0 : 0.15).data(), o);
   write_png(window, file);
 }
 
@@ -240,14 +316,122 @@ void sequence_image(const std::filesystem::path& run_dir, const std::filesystem:
     renderer->SetViewport(x0, y0, x0 + 0.84 / 3, y0 + 0.5);
     window->AddRenderer(renderer);  // first: the camera fits the panel's aspect
     add_particles(renderer, parts[k].poly, lut);
+    const auto walls = read_parts(detail::companion(picked[k].file, "parts"));
+    add_parts(renderer, walls, 0.2);
     add_caption(renderer, caption_of(picked[k], parts[k].poly), font);
-    aim(renderer, bounds, o);
+    aim(renderer, grown(bounds, walls.empty() ? 0.0 : 0.15).data(), o);
   }
   vtkNew<vtkRenderer> legend;  // the scalar bar's strip
   legend->SetViewport(0.84, 0, 1, 1);
   legend->SetBackground(1, 1, 1);
   add_scalar_bar(legend, lut, o, 0.15, 0.6);
   window->AddRenderer(legend);
+  write_png(window, file);
+}
+
+// The mesh parts alone in the last snapshot's pose, opaque, one colour each (named in the caption).
+void geometry_image(const std::filesystem::path& run_dir, const std::filesystem::path& file, const RenderOptions& o) {
+  const auto vtms = detail::snapshot_files(run_dir, "parts");
+  if (vtms.empty()) throw RenderInputError(run_dir.string() + "/vtk: no parts_*.vtm (the scene has no mesh parts)");
+  const auto parts = read_parts(vtms.back());
+  vtkNew<vtkRenderer> renderer;
+  renderer->SetBackground(1, 1, 1);
+  add_parts(renderer, parts, 1.0);
+  double b[6] = {1e300, -1e300, 1e300, -1e300, 1e300, -1e300};
+  for (const auto& p : parts) {
+    const double* pb = p.poly->GetBounds();
+    for (int d = 0; d < 3; ++d) b[2 * d] = std::min(b[2 * d], pb[2 * d]), b[2 * d + 1] = std::max(b[2 * d + 1], pb[2 * d + 1]);
+  }
+  add_caption(renderer, parts_legend(parts), std::max(12, o.height / 40));
+  auto window = offscreen_window(o);
+  window->AddRenderer(renderer);
+  aim(renderer, b, o);
+  write_png(window, file);
+}
+
+// The melt fraction (alpha_melt) of the last fluid snapshot in the vertical plane y = const through
+// the bed (the centre of the last particle snapshot; the grid's centre without particles), seen
+// straight on: one flat cell per grid cell, walls (closed cells) grey.
+void melt_fraction_image(const std::filesystem::path& run_dir, const std::filesystem::path& file, const RenderOptions& o) {
+  const auto vtis = detail::snapshot_files(run_dir, "fluid");
+  if (vtis.empty()) throw RenderInputError(run_dir.string() + "/vtk: no fluid_*.vti (the run had no fluid, physics.fluid)");
+  vtkNew<vtkXMLImageDataReader> reader;
+  reader->SetFileName(vtis.back().string().c_str());
+  reader->Update();
+  vtkImageData* grid = reader->GetOutput();
+  vtkDataArray* alpha = grid->GetCellData()->GetArray("alpha_melt");
+  vtkDataArray* open = grid->GetCellData()->GetArray("open_fraction");
+  if (reader->GetErrorCode() != 0 || !alpha || !open)
+    throw RenderInputError(vtis.back().string() + ": no cell arrays 'alpha_melt' and 'open_fraction'");
+  int dims[3];
+  grid->GetDimensions(dims);
+  const int nx = dims[0] - 1, ny = dims[1] - 1, nz = dims[2] - 1;
+  const double* origin = grid->GetOrigin();
+  const double h = grid->GetSpacing()[1];
+  double y = origin[1] + 0.5 * ny * h;
+  double time = NAN;
+  if (!detail::snapshot_files(run_dir, "particles").empty()) {
+    const auto snap = detail::last_particle_snapshot(run_dir);
+    const Particles p = read_particles(snap.file);
+    if (p.poly->GetNumberOfPoints() > 0) y = 0.5 * (p.poly->GetBounds()[2] + p.poly->GetBounds()[3]);
+    if (detail::companion(snap.file, "fluid") == vtis.back()) time = snap.time;
+  }
+  const int j = std::clamp(int(std::floor((y - origin[1]) / h)), 0, ny - 1);
+  vtkNew<vtkImageData> slice;  // one layer of cells: nx x 1 x nz
+  slice->SetDimensions(nx + 1, 2, nz + 1);
+  slice->SetOrigin(origin[0], origin[1] + j * h, origin[2]);
+  slice->SetSpacing(grid->GetSpacing());
+  vtkNew<vtkDoubleArray> shown;
+  shown->SetName("melt_fraction");
+  shown->SetNumberOfTuples(vtkIdType(nx) * nz);
+  double most = 0;
+  for (int k = 0; k < nz; ++k)
+    for (int i = 0; i < nx; ++i) {
+      const vtkIdType c = i + vtkIdType(nx) * (j + vtkIdType(ny) * k);
+      const double a = alpha->GetTuple1(c);
+      shown->SetValue(i + vtkIdType(nx) * k, open->GetTuple1(c) > 0.5 ? a : NAN);
+      if (open->GetTuple1(c) > 0.5) most = std::max(most, a);
+    }
+  slice->GetCellData()->SetScalars(shown);
+  // air light blue, half melt amber, all melt dark red: an empty cell does not vanish into the page
+  auto lut = vtkSmartPointer<vtkLookupTable>::New();
+  constexpr int kColours = 256;
+  lut->SetNumberOfTableValues(kColours);
+  const double stops[3][3] = {{0.82, 0.9, 1.0}, {1.0, 0.72, 0.25}, {0.55, 0.0, 0.0}};
+  for (int c = 0; c < kColours; ++c) {
+    const double f = 2.0 * c / (kColours - 1);
+    const int seg = std::min(1, int(f));
+    const double w = f - seg;
+    lut->SetTableValue(c, (1 - w) * stops[seg][0] + w * stops[seg + 1][0], (1 - w) * stops[seg][1] + w * stops[seg + 1][1],
+                       (1 - w) * stops[seg][2] + w * stops[seg + 1][2], 1.0);
+  }
+  lut->SetTableRange(0.0, 1.0);
+  lut->SetNanColor(0.55, 0.55, 0.55, 1.0);
+  vtkNew<vtkDataSetMapper> mapper;
+  mapper->SetInputData(slice);
+  mapper->SetScalarModeToUseCellData();
+  mapper->SetLookupTable(lut);
+  mapper->UseLookupTableScalarRangeOn();
+  vtkNew<vtkActor> actor;
+  actor->SetMapper(mapper);
+  vtkNew<vtkRenderer> renderer;
+  renderer->SetBackground(1, 1, 1);
+  renderer->AddActor(actor);
+  add_scalar_bar(renderer, lut, o, 0.86, 0.08, "melt fraction [-]", "%.2f");
+  char when[40] = "", text[200];
+  if (std::isfinite(time)) std::snprintf(when, sizeof when, ", t = %.3f s", time);
+  std::snprintf(text, sizeof text, "melt fraction in the plane y = %.1f mm%s; largest %.3g; grey: walls",
+                1e3 * (origin[1] + (j + 0.5) * h), when, most);
+  add_caption(renderer, text, std::max(12, o.height / 40));
+  auto window = offscreen_window(o);
+  window->AddRenderer(renderer);
+  RenderOptions front = o;
+  front.azimuth = 0, front.elevation = 0;  // straight on: the plane is the picture
+  double b[6];
+  slice->GetBounds(b);
+  aim(renderer, b, front);
+  renderer->GetActiveCamera()->ParallelProjectionOn();
+  renderer->ResetCamera(b);
   write_png(window, file);
 }
 
@@ -303,7 +487,17 @@ void molten_mass_image(const std::filesystem::path& run_dir, const std::filesyst
 }  // namespace
 
 const std::vector<std::string>& image_names() {
-  static const std::vector<std::string> names{"particles", "sequence", "molten_mass"};
+  static const std::vector<std::string> names{"particles", "sequence", "molten_mass", "geometry", "melt_fraction"};
+  return names;
+}
+
+std::vector<std::string> available_images(const std::filesystem::path& run_dir) {
+  std::vector<std::string> names;
+  const bool particles = !detail::snapshot_files(run_dir, "particles").empty();
+  if (particles) names.insert(names.end(), {"particles", "sequence"});
+  if (std::filesystem::exists(run_dir / "timeseries.csv")) names.push_back("molten_mass");
+  if (!detail::snapshot_files(run_dir, "parts").empty()) names.push_back("geometry");
+  if (!detail::snapshot_files(run_dir, "fluid").empty()) names.push_back("melt_fraction");
   return names;
 }
 
@@ -326,17 +520,21 @@ void check_render_inputs(const std::filesystem::path& run_dir, const RenderOptio
   if (!std::filesystem::is_directory(run_dir)) throw RenderInputError(run_dir.string() + ": no such folder");
   if (!std::filesystem::exists(run_dir / "timeseries.csv") && !std::filesystem::exists(run_dir / "vtk"))
     throw RenderInputError(run_dir.string() + ": not a meltsim run folder (no timeseries.csv, no vtk/)");
-  const auto& names = options.images.empty() ? image_names() : options.images;
+  const auto names = options.images.empty() ? available_images(run_dir) : options.images;
   for (const auto& name : names) {
     if (name == "particles" || name == "sequence") detail::last_particle_snapshot(run_dir);
     if (name == "molten_mass") detail::read_timeseries(run_dir);
+    if (name == "geometry" && detail::snapshot_files(run_dir, "parts").empty())
+      throw RenderInputError("--image geometry: " + run_dir.string() + "/vtk has no parts_*.vtm (the scene has no mesh parts)");
+    if (name == "melt_fraction" && detail::snapshot_files(run_dir, "fluid").empty())
+      throw RenderInputError("--image melt_fraction: " + run_dir.string() + "/vtk has no fluid_*.vti (the run had no fluid)");
   }
 }
 
 std::vector<RenderedImage> render_run(const std::filesystem::path& run_dir, const std::filesystem::path& out,
                                       const RenderOptions& options) {
   check_render_inputs(run_dir, options);
-  const auto& names = options.images.empty() ? image_names() : options.images;
+  const auto names = options.images.empty() ? available_images(run_dir) : options.images;
   std::filesystem::create_directories(out);
   std::vector<RenderedImage> done;
   for (const auto& name : names) {
@@ -345,6 +543,8 @@ std::vector<RenderedImage> render_run(const std::filesystem::path& run_dir, cons
     if (name == "particles") particles_image(run_dir, file, options);
     if (name == "sequence") sequence_image(run_dir, file, options);
     if (name == "molten_mass") molten_mass_image(run_dir, file, options);
+    if (name == "geometry") geometry_image(run_dir, file, options);
+    if (name == "melt_fraction") melt_fraction_image(run_dir, file, options);
     done.push_back({name, file, std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count()});
   }
   return done;

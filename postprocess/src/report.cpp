@@ -62,11 +62,13 @@ std::string number(const nlohmann::json& s, const char* key, const char* format,
   return buf;
 }
 
-const char* kCaption[] = {"particles", "Particles at the end of the run, coloured by surface temperature.",
+const char* kCaption[] = {"particles", "Particles at the end of the run, coloured by surface temperature, among the walls.",
                           "sequence", "The bed from the first to the last snapshot, one colour scale.",
-                          "molten_mass", "Molten mass over time: the melted share of the initial solid mass, and Eq. 28."};
+                          "molten_mass", "Molten mass over time: the melted share of the initial solid mass, and Eq. 28.",
+                          "geometry", "The walls (mesh parts) in their pose at the end of the run.",
+                          "melt_fraction", "Melt fraction of the fluid cells in a vertical plane through the bed at the end of the run."};
 std::string caption(const std::string& name) {
-  for (int k = 0; k < 6; k += 2)
+  for (std::size_t k = 0; k < sizeof kCaption / sizeof kCaption[0]; k += 2)
     if (name == kCaption[k]) return kCaption[k + 1];
   return name;
 }
@@ -101,8 +103,21 @@ ReportFiles write_report(const std::filesystem::path& run_dir, const std::filesy
     char w[80];
     std::snprintf(w, sizeof w, "%.3g - %.3g", summary["melting_rate_window_s"][0].get<double>(),
                   summary["melting_rate_window_s"][1].get<double>());
-    rows.insert(rows.begin() + 4, {"melting rate window", w, "s"});
+    const bool steady = summary.value("melting_rate_steady", false);
+    const bool melted = summary.contains("melting_onset_s") && summary["melting_onset_s"].is_number();
+    rows.insert(rows.begin() + 4, {"melting rate window", w, steady ? "s (steady: its halves agree within 20 %)"
+                                                             : melted ? "s (not steady: the rate is still changing)"
+                                                                      : "s (nothing melted)"});
   }
+  rows.insert(rows.begin() + 3, {"onset of melting", summary.contains("melting_onset_s") && summary["melting_onset_s"].is_number()
+                                                         ? number(summary, "melting_onset_s", "%.3g") : "none",
+                                 "s (0.1 % of the solid mass molten)"});
+  if (summary.contains("heat_by_part") && summary["heat_by_part"].is_object())
+    for (const auto& [part, q] : summary["heat_by_part"].items()) {
+      char v[80];
+      std::snprintf(v, sizeof v, "%.4g / %.4g", q.value("conduction_J", 0.0), q.value("friction_J", 0.0));
+      rows.push_back({"heat into the granules from " + part + " (conduction / friction)", v, "J"});
+    }
   const std::string scene_text = scene.dump(2);
 
   ReportFiles files{out / "report.html", out / "report.md"};

@@ -71,6 +71,28 @@ std::vector<Snapshot> particle_snapshots(const std::filesystem::path& run_dir) {
   return out;
 }
 
+namespace {
+const char* extension_of(const std::string& kind) { return kind == "parts" ? ".vtm" : kind == "fluid" ? ".vti" : ".vtp"; }
+}  // namespace
+
+std::vector<std::filesystem::path> snapshot_files(const std::filesystem::path& run_dir, const std::string& kind) {
+  std::vector<std::filesystem::path> files;
+  std::error_code ec;
+  for (const auto& e : std::filesystem::directory_iterator(run_dir / "vtk", ec)) {
+    const auto name = e.path().filename().string();
+    if (name.rfind(kind + "_", 0) == 0 && e.path().extension() == extension_of(kind)) files.push_back(e.path());
+  }
+  std::sort(files.begin(), files.end());
+  return files;
+}
+
+std::filesystem::path companion(const std::filesystem::path& particle_file, const std::string& kind) {
+  std::string name = particle_file.stem().string();  // particles_NNNNN
+  name = kind + name.substr(name.find('_')) + extension_of(kind);
+  const auto file = particle_file.parent_path() / name;
+  return std::filesystem::exists(file) ? file : std::filesystem::path();
+}
+
 Snapshot last_particle_snapshot(const std::filesystem::path& run_dir) { return particle_snapshots(run_dir).back(); }
 
 }  // namespace meltsim::postprocess::detail

@@ -24,4 +24,10 @@ Snapshot last_particle_snapshot(const std::filesystem::path& run_dir);
 // All of them, in file order (the run's order).
 std::vector<Snapshot> particle_snapshots(const std::filesystem::path& run_dir);
 
+// The snapshot files of another kind ("parts" .vtm, "fluid" .vti) in RUNDIR/vtk, in order; empty
+// when the run wrote none.
+std::vector<std::filesystem::path> snapshot_files(const std::filesystem::path& run_dir, const std::string& kind);
+// The file of `kind` written with a particle snapshot (same number), if there is one.
+std::filesystem::path companion(const std::filesystem::path& particle_file, const std::string& kind);
+
 }  // namespace meltsim::postprocess::detail

@@ -34,6 +34,22 @@ void write(hid_t group, const char* name, const std::vector<hsize_t>& dims, cons
   check(status, file);
 }
 
+void write_ints(hid_t group, const char* name, const std::vector<hsize_t>& dims, const std::uint32_t* data,
+                const std::filesystem::path& file) {
+  const hid_t space = H5Screate_simple(int(dims.size()), dims.data(), nullptr);
+  const hid_t set = H5Dcreate2(group, name, H5T_NATIVE_UINT32, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+  const herr_t status = set < 0 ? -1 : H5Dwrite(set, H5T_NATIVE_UINT32, H5S_ALL, H5S_ALL, H5P_DEFAULT, data);
+  if (set >= 0) H5Dclose(set);
+  H5Sclose(space);
+  check(status, file);
+}
+
+hid_t make_group(hid_t parent, const std::string& name, const std::filesystem::path& file) {
+  const hid_t group = H5Gcreate2(parent, name.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+  if (group < 0) throw std::runtime_error("cannot write " + file.string());
+  return group;
+}
+
 std::string group_name(const char* kind, int index) {
   char buf[64];
   std::snprintf(buf, sizeof buf, "/%s/%05d", kind, index);
@@ -41,15 +57,26 @@ std::string group_name(const char* kind, int index) {
 }
 }  // namespace
 
-RunH5::RunH5(const std::filesystem::path& out_dir) : file_(std::make_unique<File>()), dir_(out_dir) {
+RunH5::RunH5(const std::filesystem::path& out_dir, const std::vector<solver::PartGeometry>& parts)
+    : file_(std::make_unique<File>()), dir_(out_dir) {
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);  // errors become exceptions with the file's name, not HDF5's stack
   file_->path = dir_ / "run.h5.part";
   file_->id = H5Fcreate(file_->path.string().c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
   if (file_->id < 0) throw std::runtime_error("cannot create " + file_->path.string());
-  for (const char* g : {"/particles", "/fluid"}) {
-    const hid_t group = H5Gcreate2(file_->id, g, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
-    check(group < 0 ? -1 : H5Gclose(group), file_->path);
+  for (const char* g : {"/particles", "/fluid", "/parts", "/poses", "/timeseries"}) H5Gclose(make_group(file_->id, g, file_->path));
+  for (const auto& part : parts) {
+    const hid_t group = make_group(file_->id, "/parts/" + part.name, file_->path);
+    std::vector<double> xyz;
+    for (const auto& v : part.mesh.vertices) xyz.insert(xyz.end(), {v.x(), v.y(), v.z()});
+    write(group, "vertices", {hsize_t(part.mesh.vertices.size()), 3}, xyz.data(), file_->path);
+    write_ints(group, "triangles", {hsize_t(part.mesh.triangles.size()), 3}, part.mesh.triangles.data()->data(), file_->path);
+    H5Gclose(group);
   }
+}
+
+void RunH5::row(const std::vector<double>& values) {
+  columns_.resize(values.size());
+  for (std::size_t c = 0; c < values.size(); ++c) columns_[c].push_back(values[c]);
 }
 
 RunH5::~RunH5() = default;
@@ -87,12 +114,38 @@ void RunH5::snapshot(const solver::Snapshot& s) {
     write(group, "temperature", dims, f.energy().temperature().data(), file_->path);
     H5Gclose(group);
   }
+  if (!s.parts.empty()) {
+    std::vector<double> poses;
+    std::string names;
+    for (const auto& part : s.parts) {
+      for (int r = 0; r < 4; ++r)
+        for (int c = 0; c < 4; ++c) poses.push_back(part.transform(r, c));
+      names += (names.empty() ? "" : ",") + part.name;
+    }
+    char name[32];
+    std::snprintf(name, sizeof name, "/poses/%05d", s.index);
+    write(file_->id, name, {hsize_t(s.parts.size()), 4, 4}, poses.data(), file_->path);
+    const hid_t set = H5Dopen2(file_->id, name, H5P_DEFAULT);
+    const hid_t type = H5Tcopy(H5T_C_S1);
+    H5Tset_size(type, names.size() + 1);
+    const hid_t space = H5Screate(H5S_SCALAR);
+    const hid_t attr = H5Acreate2(set, "parts", type, space, H5P_DEFAULT, H5P_DEFAULT);
+    const herr_t status = attr < 0 ? -1 : H5Awrite(attr, type, names.c_str());
+    if (attr >= 0) H5Aclose(attr);
+    H5Sclose(space), H5Tclose(type), H5Dclose(set);
+    check(status, file_->path);
+  }
   check(H5Fflush(file_->id, H5F_SCOPE_GLOBAL), file_->path);
   entries_.push_back({s.time_s, s.index, n, s.fluid != nullptr});
 }
 
 void RunH5::finish() {
   if (file_->id < 0) return;
+  const auto names = solver::TimeseriesRow::columns();
+  const hid_t ts = H5Gopen2(file_->id, "/timeseries", H5P_DEFAULT);
+  for (std::size_t c = 0; c < columns_.size() && c < names.size(); ++c)
+    write(ts, names[c].c_str(), {hsize_t(columns_[c].size())}, columns_[c].data(), file_->path);
+  H5Gclose(ts);
   H5Fclose(file_->id);
   file_->id = -1;
   std::error_code ec;

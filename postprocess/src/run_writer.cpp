@@ -1,6 +1,7 @@
 #include <meltsim/postprocess/geometry_outputs.hpp>
 #include <meltsim/postprocess/run_writer.hpp>
 
+#include <algorithm>
 #include <cstdio>
 #include <sstream>
 
@@ -14,10 +15,16 @@ std::string number(double v) {
 }
 }  // namespace
 
-RunWriter::RunWriter(const std::filesystem::path& out_dir, const solver::Scene& scene) : dir_(out_dir) {
+RunWriter::RunWriter(const std::filesystem::path& out_dir, const solver::Scene& scene,
+                     const std::vector<solver::PartGeometry>& parts)
+    : dir_(out_dir), parts_(parts), part_file_(parts.size()), part_pose_(parts.size(), Eigen::Matrix4d::Zero()) {
   vtk_ = scene.resolved["output"]["vtk"];
   if (vtk_) std::filesystem::create_directories(dir_ / "vtk");
-  if (vtk_) h5_ = std::make_unique<RunH5>(dir_);
+  if (vtk_ && !parts_.empty()) {
+    std::filesystem::create_directories(dir_ / "vtk" / "parts");
+    write_parts_vtp(dir_ / "vtk" / "geometry.vtp", parts_);
+  }
+  if (scene.resolved["output"]["hdf5"].get<bool>()) h5_ = std::make_unique<RunH5>(dir_, parts_);
   write_text_atomically(dir_ / "scene.resolved.json", scene.resolved.dump(2) + "\n");
   const auto cols = solver::TimeseriesRow::columns();
   for (std::size_t c = 0; c < cols.size(); ++c) csv_ += (c ? "," : "") + cols[c];
@@ -26,6 +33,7 @@ RunWriter::RunWriter(const std::filesystem::path& out_dir, const solver::Scene& 
 
 void RunWriter::row(const solver::TimeseriesRow& row) {
   const auto v = row.values();
+  if (h5_) h5_->row(v);
   for (std::size_t c = 0; c < v.size(); ++c) csv_ += (c ? "," : "") + number(v[c]);
   csv_ += "\n";
   write_text_atomically(dir_ / "timeseries.csv", csv_);
@@ -40,14 +48,42 @@ void RunWriter::write_collection(const std::string& name, const std::vector<std:
   write_text_atomically(dir_ / "vtk" / name, pvd.str());
 }
 
+// A part at rest is written once and a moving one only when its pose changed: the ring of the
+// apparatus is 78 000 triangles, the particles a few hundred points.
+void RunWriter::write_parts(const solver::Snapshot& s) {
+  char name[64];
+  std::snprintf(name, sizeof name, "parts_%05d.vtm", s.index);
+  std::ostringstream vtm;
+  vtm << "<?xml version=\"1.0\"?>\n<VTKFile type=\"vtkMultiBlockDataSet\" version=\"1.0\">\n  <vtkMultiBlockDataSet>\n";
+  for (std::size_t k = 0; k < parts_.size(); ++k) {
+    const auto& part = parts_[k];
+    const auto pose = std::find_if(s.parts.begin(), s.parts.end(), [&](const auto& p) { return p.name == part.name; });
+    const Eigen::Matrix4d T = pose == s.parts.end() ? Eigen::Matrix4d::Identity() : pose->transform;
+    const bool moving = pose != s.parts.end() && pose->moving;
+    if (part_file_[k].empty() || (moving && T != part_pose_[k])) {
+      char file[160];
+      if (moving) std::snprintf(file, sizeof file, "parts/%s_%05d.vtp", part.name.c_str(), s.index);
+      else std::snprintf(file, sizeof file, "parts/%s.vtp", part.name.c_str());
+      write_part_vtp(dir_ / "vtk" / file, part, T);
+      part_file_[k] = file, part_pose_[k] = T;
+    }
+    vtm << "    <DataSet index=\"" << k << "\" name=\"" << part.name << "\" file=\"" << part_file_[k] << "\"/>\n";
+  }
+  vtm << "  </vtkMultiBlockDataSet>\n</VTKFile>\n";
+  write_text_atomically(dir_ / "vtk" / name, vtm.str());
+  part_snapshots_.emplace_back(s.time_s, name);
+  write_collection("parts.pvd", part_snapshots_);
+}
+
 void RunWriter::snapshot(const solver::Snapshot& s) {
+  if (h5_) h5_->snapshot(s);
   if (!vtk_) return;
+  if (!parts_.empty()) write_parts(s);
   char name[64];
   std::snprintf(name, sizeof name, "particles_%05d.vtp", s.index);
   write_particles_vtp(dir_ / "vtk" / name, s);
   snapshots_.emplace_back(s.time_s, name);
   write_collection("particles.pvd", snapshots_);
-  h5_->snapshot(s);
   if (s.fluid) {
     std::snprintf(name, sizeof name, "fluid_%05d.vti", s.index);
     write_fluid_vti(dir_ / "vtk" / name, *s.fluid);

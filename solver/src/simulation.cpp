@@ -1,6 +1,7 @@
 #include <meltsim/geometry/builder.hpp>
 #include <meltsim/geometry/surface_query.hpp>
 #include <meltsim/solver/fluid/fluid_system.hpp>
+#include <meltsim/solver/melting_analysis.hpp>
 #include <meltsim/solver/particle_fill.hpp>
 #include <meltsim/solver/scene_geometry.hpp>
 #include <meltsim/solver/simulation.hpp>
@@ -42,9 +43,14 @@ json RunSummary::to_json() const {
           {"molten_mass_percent", molten_mass_percent}, {"melting_rate_g_per_min", melting_rate_g_per_min},
           {"melting_rate_window_s", melting_rate_window_s[1] > melting_rate_window_s[0]
                                         ? json::array({melting_rate_window_s[0], melting_rate_window_s[1]}) : json()},
+          {"melting_rate_steady", melting_rate_steady},
+          {"melting_onset_s", melting_onset_s ? json(*melting_onset_s) : json()},
           {"energy_balance_relative_error", energy_balance_relative_error},
           {"modules", modules}, {"not_run", not_run}, {"threads", threads}, {"contact_model", contact_model}};
   if (!fluid.is_null()) j["fluid"] = fluid;
+  json parts = json::object();
+  for (const auto& [name, q] : heat_by_part_J) parts[name] = {{"conduction_J", q[0]}, {"friction_J", q[1]}};
+  j["heat_by_part"] = parts;
   return j;
 }
 
@@ -60,6 +66,7 @@ struct SceneWalls {
   std::vector<geometry::SurfaceQuery> solids;  // for the fill's clearance (body frame = world at t = 0)
   std::vector<std::size_t> solid_walls;        // the wall index of each solid
   std::vector<geometry::Aabb> solid_boxes;     // its bounds in its body frame
+  std::vector<PartGeometry> part_geometry;     // the mesh parts for the outputs
   geometry::Aabb fluid_box;                    // the box the fluid grid covers
   std::vector<std::pair<int, double>> planes;  // box scenes: (axis*2 + side, position)
   std::vector<std::size_t> plane_walls;        // the wall index of each plane
@@ -100,6 +107,7 @@ SceneWalls box_walls(const json& g, double d_max) {
 void add_part(SceneWalls& s, const geometry::Part& part, dem::RigidMotion motion, double temperature, double bin) {
   s.solid_walls.push_back(s.walls.add_mesh(part.name, part.mesh, motion, temperature, bin));
   s.solids.emplace_back(part.mesh);
+  s.part_geometry.push_back({part.name, part.mesh, s.solid_walls.back()});
   geometry::Aabb box;
   for (const auto& v : part.mesh.vertices) box.expand(v);
   s.solid_boxes.push_back(box);
@@ -313,6 +321,7 @@ Simulation::Simulation(const Scene& scene, int threads) : scene_(scene), threads
                                                : stl_walls(scene, bin);
   stamp_ = s.stamp;
   stamp_face0_ = s.stamp_face;
+  part_geometry_ = s.part_geometry;
   if (kind == "melting_apparatus") {
     const json& g = r["geometry"];
     const double depth = g["ring"]["grooves"]["count"].get<int>() > 0 && g["ring"]["grooves"]["pattern"] != "none"
@@ -489,7 +498,7 @@ Snapshot Simulation::make_snapshot(int index) const {
     const Vec3 o = part.motion.to_world(Vec3::Zero());
     for (int c = 0; c < 3; ++c) T.block<3, 1>(0, c) = part.motion.to_world_direction(Vec3::Unit(c));
     T.block<3, 1>(0, 3) = o;
-    s.parts.push_back({part.name, T});
+    s.parts.push_back({part.name, T, part.motion.kind() != dem::RigidMotion::Kind::fixed});
   }
   return s;
 }
@@ -652,15 +661,14 @@ RunSummary Simulation::run(RunObserver& observer) {
   if (thermal_) {
     sum.energy_balance_relative_error =
         thermal_->balance_error(p, dem_->heat_from_walls() + dem_->friction_heat_particles());
-    // The melting rate: the least-squares slope of the molten mass over the last half of the run.
-    const double t_end = molten_history_.empty() ? 0.0 : molten_history_.back().first;
-    double n = 0, st = 0, sm = 0, stt = 0, stm = 0;
-    for (const auto& [t, m] : molten_history_)
-      if (t >= 0.5 * t_end) n += 1, st += t, sm += m, stt += t * t, stm += t * m;
-    if (n >= 2 && n * stt - st * st > 0) {
-      sum.melting_rate_g_per_min = (n * stm - st * sm) / (n * stt - st * st) * 1e3 * 60;
-      sum.melting_rate_window_s[0] = 0.5 * t_end, sum.melting_rate_window_s[1] = t_end;
-    }
+    const auto melting = analyse_melting(molten_history_, total);
+    sum.melting_rate_g_per_min = melting.rate_g_per_min;
+    sum.melting_rate_window_s[0] = melting.window_s[0], sum.melting_rate_window_s[1] = melting.window_s[1];
+    sum.melting_rate_steady = melting.steady;
+    sum.melting_onset_s = melting.onset_s;
+    const auto& walls = dem_->walls();
+    for (std::size_t w = 0; w < walls.size(); ++w)
+      sum.heat_by_part_J.push_back({walls.part(w).name, {dem_->heat_from_wall(w), dem_->friction_heat_from_wall(w)}});
   }
   if (fluid_) {
     const auto& m = fluid_->melt();

@@ -22,4 +22,42 @@ inline std::filesystem::path write_file(const std::string& folder, const std::st
   return dir / name;
 }
 
+// An ASCII STL of the box [x0, x1] x [y0, y1] x [z0, z1] (metres), outward facing.
+inline std::string box_stl(double x0, double y0, double z0, double x1, double y1, double z1) {
+  const double v[8][3] = {{x0, y0, z0}, {x1, y0, z0}, {x1, y1, z0}, {x0, y1, z0},
+                          {x0, y0, z1}, {x1, y0, z1}, {x1, y1, z1}, {x0, y1, z1}};
+  const int t[12][3] = {{0, 2, 1}, {0, 3, 2}, {4, 5, 6}, {4, 6, 7}, {0, 1, 5}, {0, 5, 4},
+                        {1, 2, 6}, {1, 6, 5}, {2, 3, 7}, {2, 7, 6}, {3, 0, 4}, {3, 4, 7}};
+  std::string s = "solid b\n";
+  for (const auto& f : t) {
+    s += "facet normal 0 0 0\nouter loop\n";
+    for (int k : f) s += "vertex " + std::to_string(v[k][0]) + " " + std::to_string(v[k][1]) + " " + std::to_string(v[k][2]) + "\n";
+    s += "endloop\nendfacet\n";
+  }
+  return s + "endsolid b\n";
+}
+
+// A scene of two STL parts written into `dir`: a floor block (40 x 40 x 5 mm, top at z = 0, 200 degC)
+// at rest and a paddle (24 x 4 x 6 mm, 150 degC) turning about z at 60 rpm; 40 granules of 3.5 mm
+// at 140 degC dropped on them; 0.02 s settling, 0.08 s run, a snapshot every 0.01 s. `fluid` is
+// the physics.fluid object. Returns the scene file.
+inline std::filesystem::path floor_and_paddle_scene(const std::filesystem::path& dir, const std::string& fluid) {
+  std::filesystem::create_directories(dir);
+  std::ofstream(dir / "floor.stl") << box_stl(-0.02, -0.02, -0.005, 0.02, 0.02, 0);
+  std::ofstream(dir / "paddle.stl") << box_stl(-0.012, -0.002, 0.002, 0.012, 0.002, 0.008);
+  std::ofstream(dir / "scene.json") << R"({
+    "geometry": {"kind": "stl", "parts": [
+        {"file": "floor.stl", "temperature": "200 degC"},
+        {"file": "paddle.stl", "temperature": "150 degC", "motion": {"rotate": {"axis": [0, 0, 1], "origin": [0, 0, 0], "rpm": 60}}}],
+      "domain": {"box": [[-0.03, -0.03, -0.01], [0.03, 0.03, 0.04]]}},
+    "particles": {"fill": {"count": 40, "region": [[-0.012, -0.012, 0.01], [0.012, 0.012, 0.035]]}, "diameter": "3.5 mm",
+                  "temperature": "140 degC"},
+    "material": {"base": "pp-moplen-rp210g", "latent_heat": "500 J/kg"},
+    "physics": {"contact": {"youngs_modulus": "1e7 Pa"}, "fluid": )" + fluid + R"(},
+    "numerics": {"settle_time": "0.02 s", "end_time": "0.08 s"},
+    "output": {"interval": "0.01 s"}
+  })";
+  return dir / "scene.json";
+}
+
 }  // namespace meltsim::test

@@ -43,4 +43,5 @@ meltsim_add_test(NAME verification_render LABEL verification
   LIBS meltsim::postprocess meltsim::solver VTK::IOImage VTK::CommonDataModel)
 meltsim_add_test(NAME verification_output_files LABEL verification
   SOURCES test_output_files.cpp
-  LIBS nlohmann_json::nlohmann_json VTK::IOXML VTK::CommonDataModel)
+  LIBS nlohmann_json::nlohmann_json VTK::IOXML VTK::CommonDataModel ${HDF5_C_LIBRARIES})
+target_include_directories(verification_output_files PRIVATE ${HDF5_C_INCLUDE_DIRS})

@@ -159,7 +159,10 @@ TEST(Render, BadInput) {
     EXPECT_NE(r.output.find(what), std::string::npos) << "expected '" << what << "' in: " << r.output;
   };
   expect_bad("render " + empty.string(), "not a meltsim run folder");
-  expect_bad("render " + run.string() + " --image nope", "Unknown image 'nope'. Valid: particles, sequence, molten_mass");
+  expect_bad("render " + run.string() + " --image nope",
+             "Unknown image 'nope'. Valid: particles, sequence, molten_mass, geometry, melt_fraction");
+  expect_bad("render " + run.string() + " --image geometry", "no parts_*.vtm");
+  expect_bad("render " + run.string() + " --image melt_fraction", "no fluid_*.vti");
   expect_bad("render " + run.string() + " --size 0x480", "--size");
   expect_bad("render " + run.string() + " --size big", "--size");
   expect_bad("render " + (run / "missing").string(), "no such folder");
@@ -180,7 +183,11 @@ TEST(Render, RunWithOutputImagesRendersThemAndItsReport) {
   NoDisplay no_display;
   const auto r = meltsim::test::run("run " + scene.string() + " --out " + dir.string() + " --quiet");
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  for (const auto& name : postprocess::image_names()) {
+  // a box of planes without a fluid: no geometry and no melt_fraction image
+  const std::vector<std::string> expected{"particles", "sequence", "molten_mass"};
+  EXPECT_EQ(postprocess::available_images(dir), expected);
+  EXPECT_FALSE(fs::exists(dir / "images" / "geometry.png"));
+  for (const auto& name : expected) {
     const Pixels px = read_png(dir / "images" / (name + ".png"));
     EXPECT_EQ(px.width, 1280) << name;
     EXPECT_EQ(px.height, 960) << name;
@@ -204,12 +211,71 @@ TEST(Render, RunWithOutputImagesRendersThemAndItsReport) {
     EXPECT_EQ(px.width, 1280);
     EXPECT_EQ(px.height, 960);
   }
-  EXPECT_EQ(images, int(postprocess::image_names().size()));
-  for (const auto& name : postprocess::image_names())
+  EXPECT_EQ(images, int(expected.size()));
+  for (const auto& name : expected)
     EXPECT_NE(md.find("](images/" + name + ".png)"), std::string::npos) << name;
   const fs::path empty = dir / "nothing";
   fs::create_directories(empty);
   const auto bad = meltsim::test::run("report " + empty.string());
   EXPECT_EQ(bad.exit_code, 2) << bad.output;
   EXPECT_EQ(bad.lines(), 1) << bad.output;
+}
+
+namespace {
+// Pixels of an image that satisfy `is`, in the columns [from, to) (fractions of the width).
+template <class F>
+int count_pixels(const fs::path& file, double from, double to, F is) {
+  vtkNew<vtkPNGReader> png;
+  png->SetFileName(file.string().c_str());
+  png->Update();
+  vtkImageData* im = png->GetOutput();
+  int dims[3];
+  im->GetDimensions(dims);
+  int n = 0;
+  for (int j = 0; j < dims[1]; ++j)
+    for (int i = int(from * dims[0]); i < int(to * dims[0]); ++i) {
+      const auto* c = static_cast<unsigned char*>(im->GetScalarPointer(i, j, 0));
+      n += is(c[0], c[1], c[2]) ? 1 : 0;
+    }
+  return n;
+}
+}  // namespace
+
+// A run with mesh parts and a fluid renders the geometry (both parts in their colours) and the
+// melt-fraction slice: melt put in the left half of the domain shows red on the left only.
+TEST(Render, GeometryAndMeltFractionOfARunWithPartsAndFluid) {
+  const fs::path dir = fs::temp_directory_path() / "meltsim_render_parts";
+  fs::remove_all(dir);
+  const auto scene = meltsim::test::floor_and_paddle_scene(
+      dir, R"({"mode": "static", "cell_size": "4 mm", "initial": [{"box": [[-0.02, -0.02, 0.0], [-0.004, 0.02, 0.008]], "alpha_melt": 1}]})");
+  const auto r = meltsim::test::run("run " + scene.string() + " --out " + (dir / "out").string() + " --quiet");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const std::vector<std::string> all{"particles", "sequence", "molten_mass", "geometry", "melt_fraction"};
+  EXPECT_EQ(postprocess::available_images(dir / "out"), all);
+  NoDisplay no_display;
+  postprocess::VirtualDisplay display;
+  postprocess::RenderOptions o;
+  o.width = 640, o.height = 480;
+  o.azimuth = 0, o.elevation = 0;
+  o.images = {"geometry", "melt_fraction"};
+  const auto images = postprocess::render_run(dir / "out", dir / "images", o);
+  ASSERT_EQ(images.size(), 2u);
+  for (const auto& im : images) {
+    const Pixels px = read_png(im.file);
+    EXPECT_EQ(px.width, 640) << im.name;
+    EXPECT_EQ(px.height, 480) << im.name;
+    EXPECT_GT(px.variance, 100.0) << im.name << ": blank";
+  }
+  // the floor grey and the paddle blue (shaded: the hue, not the exact colour)
+  const auto greyish = [](int r, int g, int b) { return r > 60 && std::abs(r - b) < 25 && std::abs(g - b) < 25 && r < 235; };
+  const auto bluish = [](int r, int g, int b) { return b > r + 40 && b > g + 20; };
+  EXPECT_GT(count_pixels(dir / "images" / "geometry.png", 0, 1, greyish), 2000);
+  EXPECT_GT(count_pixels(dir / "images" / "geometry.png", 0, 1, bluish), 200);
+  // melt (dark red) in the left part of the slice, none right of the centre (the bar is at 86 %)
+  const auto red = [](int r, int g, int b) { return r > 110 && g < 90 && b < 90; };
+  const int left = count_pixels(dir / "images" / "melt_fraction.png", 0.0, 0.42, red);
+  const int right = count_pixels(dir / "images" / "melt_fraction.png", 0.5, 0.84, red);
+  std::printf("melt-fraction slice: %d red pixels on the left, %d on the right\n", left, right);
+  EXPECT_GT(left, 500);
+  EXPECT_EQ(right, 0);
 }

@@ -120,7 +120,8 @@ void DemSystem::advance(bool integrate, std::size_t steps) {
     threads_.resize(threads);
     ranges_.clear();
   }
-  for (auto& ts : threads_) ts.loads.resize(walls_.size());
+  for (auto& ts : threads_) ts.loads.resize(walls_.size()), ts.wall_heat.assign(walls_.size(), {0.0, 0.0});
+  wall_heat_.resize(walls_.size(), {0.0, 0.0});
   const bool first_rebuild = !integrate || !list_.built_for(p_);
   if (ranges_.size() != std::size_t(threads) + 1 || ranges_.back() != p_.size()) {
     if (first_rebuild) {  // no list for these particles yet: an even split until the rebuild below
@@ -188,6 +189,11 @@ void DemSystem::advance(bool integrate, std::size_t steps) {
       std::fill(ts.loads.begin(), ts.loads.end(), WallLoad{});
       ts.power += kernel_->walls(p_, ts.contacts.data(), ts.contacts.size(), settings_.particle_wall, heat,
                                  wall_temperature_.data(), dt, ts.loads.data());
+      if (kernel_->heat() && integrate) {
+        const double share = heat.friction ? heat.pw_particle_share : 0.0;
+        for (std::size_t w = 0; w < ts.loads.size(); ++w)
+          ts.wall_heat[w][0] += ts.loads[w].heat * dt, ts.wall_heat[w][1] += share * ts.loads[w].dissipation * dt;
+      }
       const double t3 = omp_get_wtime();
       ts.busy += t3 - busy_from;
 #pragma omp barrier
@@ -241,6 +247,9 @@ void DemSystem::advance(bool integrate, std::size_t steps) {
   heat_walls_ += power.wall_conduction * step_dt;
   friction_particles_ += power.friction_particles * step_dt;
   friction_walls_ += power.friction_walls * step_dt;
+  for (const auto& ts : threads_)
+    for (std::size_t w = 0; w < wall_heat_.size(); ++w)
+      wall_heat_[w][0] += ts.wall_heat[w][0], wall_heat_[w][1] += ts.wall_heat[w][1];
 }
 
 namespace {

@@ -1,9 +1,15 @@
 #pragma once
 // Report images of a run folder (what `meltsim run` wrote), rendered off-screen with VTK:
-//   particles    the last snapshot's particles as spheres of their diameter, coloured by surface
-//                temperature (degC, scalar bar), in the outline of the bed
-//   molten_mass  molten mass over time (timeseries.csv: molten_mass_percent and zeta_eq28_percent),
-//                a VTK chart with titled axes
+//   particles     the last snapshot's particles as spheres of their diameter, coloured by surface
+//                 temperature (degC, scalar bar), in the outline of the bed and among the mesh parts
+//                 (translucent, in their pose of that snapshot)
+//   sequence      six snapshots from first to last in one picture, one colour scale
+//   molten_mass   molten mass over time (timeseries.csv: molten_mass_percent and zeta_eq28_percent),
+//                 a VTK chart with titled axes
+//   geometry      the mesh parts alone (last pose), one colour each
+//   melt_fraction the fluid's melt fraction in the vertical plane y = const through the bed (the
+//                 prechamber of the apparatus), walls grey
+// Without a list, render_run renders those the folder has the files for (available_images).
 // Debian's VTK renders only through X: hold a VirtualDisplay (display.hpp) while rendering.
 #include <filesystem>
 #include <stdexcept>
@@ -25,6 +31,9 @@ struct RenderOptions {
 
 // The images render_run knows, in the order it renders them.
 const std::vector<std::string>& image_names();
+// Those of them run_dir has the outputs for (no geometry without mesh parts, no melt_fraction
+// without a fluid).
+std::vector<std::string> available_images(const std::filesystem::path& run_dir);
 
 struct RenderedImage {
   std::string name;

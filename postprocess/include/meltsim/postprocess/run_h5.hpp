@@ -1,6 +1,9 @@
 #pragma once
 // run.h5 + run.xmf: every snapshot's particles and fluid cells in one HDF5 file, with an XDMF file
-// that ParaView opens as a time series. Written to run.h5.part during the run and renamed at the
+// that ParaView opens as a time series. Also in run.h5: the mesh parts in their body frame
+// (/parts/NAME/vertices, /parts/NAME/triangles), their poses per snapshot (/poses/NNNNN: parts x 4 x 4,
+// body -> world, attribute `parts` the names in order) and the time series (/timeseries/COLUMN,
+// the columns of timeseries.csv). Written to run.h5.part during the run and renamed at the
 // end (with the .xmf written then), so run.h5 is never half-written.
 #include <meltsim/solver/simulation.hpp>
 
@@ -12,9 +15,10 @@ namespace meltsim::postprocess {
 
 class RunH5 {
  public:
-  explicit RunH5(const std::filesystem::path& out_dir);
+  RunH5(const std::filesystem::path& out_dir, const std::vector<solver::PartGeometry>& parts = {});
   ~RunH5();
   void snapshot(const solver::Snapshot& s);  // throws std::runtime_error naming the file
+  void row(const std::vector<double>& values);  // one row of timeseries.csv, written at finish()
   void finish();                              // closes, renames, writes run.xmf
 
  private:
@@ -29,6 +33,7 @@ class RunH5 {
   };
   std::vector<Entry> entries_;
   std::array<int, 3> cells_{0, 0, 0};
+  std::vector<std::vector<double>> columns_;  // the time series, per column
   double origin_[3] = {0, 0, 0}, h_ = 0;
 };
 

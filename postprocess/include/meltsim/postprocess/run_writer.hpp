@@ -2,8 +2,10 @@
 // The files of `meltsim run` (shared/SCENE.md): scene.resolved.json, timeseries.csv (rewritten
 // atomically at every row, so it can be read while the run goes on), particle snapshots for
 // ParaView (vtk/particles_NNNNN.vtp + vtk/particles.pvd; with a fluid vtk/fluid_NNNNN.vti +
-// vtk/fluid.pvd), run.h5 + run.xmf (the same snapshots for ParaView's XDMF reader), and at the end particles_final.csv and
-// summary.json.
+// vtk/fluid.pvd; with mesh parts vtk/geometry.vtp in the body frame and vtk/parts.pvd: per snapshot
+// a multiblock vtk/parts_NNNNN.vtm of the parts in their pose, a part at rest written once, a
+// moving one whenever its pose changed), run.h5 + run.xmf (the same snapshots for ParaView's XDMF
+// reader), and at the end particles_final.csv and summary.json.
 #include <meltsim/postprocess/run_h5.hpp>
 #include <meltsim/solver/scene.hpp>
 #include <meltsim/solver/simulation.hpp>
@@ -16,7 +18,9 @@ namespace meltsim::postprocess {
 
 class RunWriter : public solver::RunObserver {
  public:
-  RunWriter(const std::filesystem::path& out_dir, const solver::Scene& scene);
+  // parts: the scene's mesh parts (Simulation::part_geometry()); they must outlive the writer.
+  RunWriter(const std::filesystem::path& out_dir, const solver::Scene& scene,
+            const std::vector<solver::PartGeometry>& parts = {});
   void row(const solver::TimeseriesRow& row) override;
   void snapshot(const solver::Snapshot& s) override;
   // particles_final.csv and summary.json (with `extra` keys merged in).
@@ -27,12 +31,21 @@ class RunWriter : public solver::RunObserver {
 
  private:
   void write_collection(const std::string& name, const std::vector<std::pair<double, std::string>>& files);
+  void write_parts(const solver::Snapshot& s);
   std::filesystem::path dir_;
   bool vtk_ = true;
   std::unique_ptr<RunH5> h5_;  // run.h5 + run.xmf (with output.vtk)
   std::string csv_;
-  std::vector<std::pair<double, std::string>> snapshots_, fluid_snapshots_;  // time, file (relative to vtk/)
+  std::vector<std::pair<double, std::string>> snapshots_, fluid_snapshots_, part_snapshots_;  // time, file (in vtk/)
+  const std::vector<solver::PartGeometry>& parts_;
+  std::vector<std::string> part_file_;           // per part: its last written file (in vtk/)
+  std::vector<Eigen::Matrix4d> part_pose_;       // and the pose it holds
 };
+
+// All mesh parts in their body frame, cell array `part` (index into field data `part_names`).
+void write_parts_vtp(const std::filesystem::path& file, const std::vector<solver::PartGeometry>& parts);
+// One part in pose T (body -> world), with field data `part_name` and `transform` (16, row-major).
+void write_part_vtp(const std::filesystem::path& file, const solver::PartGeometry& part, const Eigen::Matrix4d& T);
 
 // Writes a particle snapshot as VTK XML PolyData (position, velocity, diameter, temperature, id).
 void write_particles_vtp(const std::filesystem::path& file, const solver::Snapshot& s);

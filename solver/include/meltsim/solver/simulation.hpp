@@ -10,6 +10,8 @@
 #include <nlohmann/json.hpp>
 
 #include <memory>
+#include <array>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -48,8 +50,16 @@ struct Snapshot {
   struct PartPose {
     std::string name;
     Eigen::Matrix4d transform;  // body -> world
+    bool moving = false;        // its motion is not `fixed` (the pose can change)
   };
   std::vector<PartPose> parts;
+};
+
+// A mesh part's surface in its body frame (= the world at t = 0); Snapshot::parts has its pose.
+struct PartGeometry {
+  std::string name;
+  geometry::TriangleMesh mesh;
+  std::size_t wall = 0;  // its index in the DEM walls
 };
 
 struct RunSummary {
@@ -61,6 +71,11 @@ struct RunSummary {
   double solid_mass_initial_kg = 0, solid_mass_final_kg = 0, molten_mass_percent = 0;
   double melting_rate_g_per_min = 0, energy_balance_relative_error = 0;
   double melting_rate_window_s[2] = {0, 0};  // the window the rate is the slope over
+  bool melting_rate_steady = false;           // the window passed the steadiness test (melting_analysis.hpp)
+  std::optional<double> melting_onset_s;      // empty: nothing melted
+  // Per wall part: heat conducted into the particles (J) and the frictional heat the particles got
+  // at its contacts (J); they sum to heat_walls_J and heat_friction_J's wall share.
+  std::vector<std::pair<std::string, std::array<double, 2>>> heat_by_part_J;
   std::vector<std::string> modules;
   std::vector<std::string> not_run;  // physics the scene asks for that this version does not have
   int threads = 1;
@@ -98,6 +113,7 @@ class Simulation {
   const fluid::FluidSystem* fluid() const { return fluid_.get(); }
   Snapshot snapshot() const { return make_snapshot(-1); }  // the current state
   double dt() const { return dt_; }
+  const std::vector<PartGeometry>& part_geometry() const { return part_geometry_; }
   const std::vector<std::string>& warnings() const { return warnings_; }
 
  private:
@@ -130,6 +146,7 @@ class Simulation {
   double time0_ = 0;             // DEM time when end_time starts counting (after settling)
   std::vector<std::string> warnings_;
   std::vector<std::string> modules_, not_run_;
+  std::vector<PartGeometry> part_geometry_;
 };
 
 }  // namespace meltsim::solver

@@ -74,6 +74,9 @@ class DemSystem {
   double heat_from_walls() const { return heat_walls_; }
   double friction_heat_particles() const { return friction_particles_; }
   double friction_heat_walls() const { return friction_walls_; }
+  // The same per wall part w: conducted from it, and the particles' frictional heat at its contacts.
+  double heat_from_wall(std::size_t w) const { return w < wall_heat_.size() ? wall_heat_[w][0] : 0.0; }
+  double friction_heat_from_wall(std::size_t w) const { return w < wall_heat_.size() ? wall_heat_[w][1] : 0.0; }
   // Where each thread's time went so far (s), for performance work: the first half kick, the
   // barrier and the one-thread section (neighbour list, walls), the forces, the wait for the other
   // threads' forces, the ghost sums and the second half kick.
@@ -105,6 +108,7 @@ class DemSystem {
     PhaseTimes phase;
     std::vector<WallContact> contacts;
     std::vector<WallLoad> loads;
+    std::vector<std::array<double, 2>> wall_heat;  // J per wall part this advance(): conducted, friction
     std::vector<double> ghost;  // 7 n: forces and heat on particles of later threads' ranges
   };
 
@@ -126,6 +130,7 @@ class DemSystem {
   std::size_t steps_ = 0, lost_ = 0, particle_steps_ = 0;
   double lost_mass_ = 0, dissipated_ = 0, gravity_work_ = 0, drag_work_ = 0;
   double heat_walls_ = 0, friction_particles_ = 0, friction_walls_ = 0;
+  std::vector<std::array<double, 2>> wall_heat_;  // J per wall part so far: conducted, friction
   std::vector<double> wall_temperature_;
   LostParticle fastest_lost_;
 };
