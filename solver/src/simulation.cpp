@@ -428,6 +428,12 @@ Simulation::Simulation(const Scene& scene, int threads) : scene_(scene), threads
     coupling_interval_ = num["coupling_interval"];
     modules_.push_back("fluid");
   }
+  double hottest = std::max({temperature_, mat["melting_temperature"].get<double>(),
+                             heat_options(phys["heat"])["convection"]["fluid_temperature"].get<double>()});
+  for (double t : dem_->particles().temperature) hottest = std::max(hottest, t);
+  for (std::size_t w = 0; w < dem_->walls().size(); ++w)
+    if (std::isfinite(dem_->walls().part(w).temperature)) hottest = std::max(hottest, dem_->walls().part(w).temperature);
+  temperature_limit_ = hottest + 1000.0;
 }
 
 
@@ -460,7 +466,8 @@ TimeseriesRow Simulation::make_row() const {
     row.latent_heat_J = b.latent;
     row.sensible_heat_J = b.sensible;
     row.heat_friction_walls_J = dem_->friction_heat_walls();
-    row.energy_balance_relative_error = thermal_->balance_error(p, row.heat_walls_J + row.heat_friction_J);
+    row.energy_balance_relative_error =
+        thermal_->balance_error(p, row.heat_walls_J + row.heat_friction_J + (fluid_ ? fluid_->drag_heat_to_particles() : 0.0));
     // without a fluid grid all melt leaves
     row.melt_out_kg = fluid_ ? fluid_->melt().out() : b.melted_mass;
   } else {
@@ -518,6 +525,35 @@ void Simulation::check_health() const {
                   lost.id, lost.time - time0_, lost.speed, lost.position.x(), lost.position.y(), lost.position.z(),
                   dem_->lost(), initial_count_, dt_, 100 * dt_ / rayleigh_);
     throw RunFailure(buf);
+  }
+  // No source in a scene heats anything far past its hottest wall, granule or gas: a temperature
+  // beyond that (or a non-finite one) is an unstable heat exchange, stopped before it spreads.
+  const double hot = temperature_limit_, cold = 0.0;
+  for (std::size_t i = 0; i < p.size(); ++i)
+    if (!(p.temperature[i] > cold && p.temperature[i] < hot)) {
+      char buf[400];
+      std::snprintf(buf, sizeof buf,
+                    "numerical blow-up: particle %u at t = %.6g s (step %zu) has a surface temperature of %.4g K at "
+                    "(%.4g, %.4g, %.4g) m; likely cause: an unstable heat exchange (numerics.thermal_interval too long "
+                    "for its contacts, or the fluid energy below)",
+                    p.id[i], dem_->time() - time0_, dem_->steps(), p.temperature[i], p.x[i], p.y[i], p.z[i]);
+      throw RunFailure(buf);
+    }
+  if (fluid_) {
+    const auto& T = fluid_->energy().temperature();
+    const auto& g = fluid_->grid();
+    for (std::size_t c = 0; c < T.size(); ++c)
+      if (fluid_->open_fraction()[c] > 0 && !(T[c] > cold && T[c] < hot)) {
+        const auto [i, j, k] = g.ijk(c);
+        const Vec3 x = g.center(i, j, k);
+        char buf[400];
+        std::snprintf(buf, sizeof buf,
+                      "numerical blow-up: fluid cell (%d, %d, %d) at (%.4g, %.4g, %.4g) m has a temperature of %.4g K at "
+                      "t = %.6g s; likely cause: the melt/air flow moves more through a nearly closed cell than it holds "
+                      "(walls or particles moving fast through the grid: a shorter numerics.coupling_interval helps)",
+                      i, j, k, x.x(), x.y(), x.z(), T[c], dem_->time() - time0_);
+        throw RunFailure(buf);
+      }
   }
   for (std::size_t i = 0; i < p.size(); ++i) {
     const double v2 = p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i];
@@ -597,9 +633,9 @@ RunSummary Simulation::run(RunObserver& observer) {
         const double since = (k % thermal_interval_ == 0 ? thermal_interval_ : k % thermal_interval_) * dt_;
         heat::FluidExchange exchange;
         if (fluid_) {  // convection sees the gas temperature of the particle's cell
-          const auto& q = dem_->particles();
-          gas_temperature_.resize(q.size());
-          for (std::size_t i = 0; i < q.size(); ++i) gas_temperature_[i] = fluid_->temperature_at(Vec3(q.x[i], q.y[i], q.z[i]));
+          thermal_->convective_conductances(dem_->particles(), conductance_);
+          for (double& g : conductance_) g *= since;
+          fluid_->exchange_temperatures(dem_->particles(), conductance_, gas_temperature_);
           exchange = {&gas_temperature_, &melted_, &convective_};
         }
         const std::size_t gone = thermal_->update(dem_->particles(), since, molten_, exchange);
@@ -660,7 +696,8 @@ RunSummary Simulation::run(RunObserver& observer) {
       total > 0 ? (thermal_ ? 100 * molten_mass() / total : 100 * (1 - sum.solid_mass_final_kg / total)) : 0.0;
   if (thermal_) {
     sum.energy_balance_relative_error =
-        thermal_->balance_error(p, dem_->heat_from_walls() + dem_->friction_heat_particles());
+        thermal_->balance_error(p, dem_->heat_from_walls() + dem_->friction_heat_particles() +
+                                       (fluid_ ? fluid_->drag_heat_to_particles() : 0.0));
     const auto melting = analyse_melting(molten_history_, total);
     sum.melting_rate_g_per_min = melting.rate_g_per_min;
     sum.melting_rate_window_s[0] = melting.window_s[0], sum.melting_rate_window_s[1] = melting.window_s[1];
@@ -676,7 +713,8 @@ RunSummary Simulation::run(RunObserver& observer) {
     sum.fluid = {{"mode", fluid_->flow() ? "flow" : "static"}, {"cell_size_m", g.h}, {"cells", {g.nx, g.ny, g.nz}},
                  {"open_cells", fluid_->open_cells()}, {"open_volume_m3", fluid_->open_volume()},
                  {"melt_mass_kg", m.mass()}, {"melt_initial_kg", m.initial()}, {"melted_in_kg", m.melted_in()},
-                 {"melt_out_kg", m.out()}, {"melt_balance_relative_error", m.balance_error()},
+                 {"melt_out_kg", m.out()}, {"melt_out_of_reach_kg", m.out_of_reach()}, {"melt_moved_kg", m.moved()},
+                 {"melt_balance_relative_error", m.balance_error()},
                  {"alpha_melt_max", max_alpha_}, {"open_fraction_updates", fluid_->mask_updates()}};
     const auto& e = fluid_->energy();
     double t_mean = 0, v = 0;
@@ -690,7 +728,7 @@ RunSummary Simulation::run(RunObserver& observer) {
     sum.fluid["energy"] = {{"stored_J", e.stored()}, {"from_walls_J", e.books().walls},
                            {"from_particles_J", e.books().particles}, {"melt_in_J", e.books().melt_in},
                            {"melt_out_J", e.books().melt_out}, {"displaced_J", e.books().displaced},
-                           {"drag_heat_J", e.books().drag},
+                           {"drag_heat_J", e.books().drag}, {"drag_heat_to_particles_J", fluid_->drag_heat_to_particles()},
                            {"balance_relative_error", e.balance_error()}};
     if (const auto* flow = fluid_->flow()) {
       // Newton's third law: the drag impulse the particles received against the momentum the flow's
@@ -707,6 +745,10 @@ RunSummary Simulation::run(RunObserver& observer) {
                            {"drag_impulse_relative_mismatch", (jp + jf + jw).norm() / scale}};
     }
   }
+  if (fluid_ && fluid_->melt().out_of_reach() > 0)
+    observer.warning(fmt("%.3g g of melt formed in pockets cut off from the fluid domain (granules under a wall) and left "
+                         "it (counted in melt_out_kg; summary.json: fluid.melt_out_of_reach_kg)",
+                         fluid_->melt().out_of_reach() * 1e3));
   if (dem_->lost()) {
     const auto& f = dem_->fastest_lost();
     char buf[300];

@@ -45,3 +45,6 @@ meltsim_add_test(NAME verification_output_files LABEL verification
   SOURCES test_output_files.cpp
   LIBS nlohmann_json::nlohmann_json VTK::IOXML VTK::CommonDataModel ${HDF5_C_LIBRARIES})
 target_include_directories(verification_output_files PRIVATE ${HDF5_C_INCLUDE_DIRS})
+meltsim_add_test(NAME verification_apparatus_run LABEL verification
+  SOURCES test_apparatus_run.cpp
+  LIBS nlohmann_json::nlohmann_json VTK::IOXML VTK::CommonDataModel)

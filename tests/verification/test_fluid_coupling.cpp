@@ -146,6 +146,27 @@ TEST(MeltField, NoRoomLeftStopsWithAMessage) {
   EXPECT_THROW(melt.settle({1.0f, 1.0f}, {1.0, 1.0}, {0, 0}), std::runtime_error);
 }
 
+// A granule that got under a wall melts in a pocket cut off from the fluid domain (here one
+// nearly closed cell behind a closed one): what does not fit leaves the books as melt_out (and
+// out_of_reach) instead of stopping the run; the domain's own melt stays.
+TEST(MeltField, APocketsOverflowLeavesTheDomain) {
+  const auto g = grid(10, 1, 1, 1e-3);
+  fluid::MeltField melt(g, 750, Vec3(0, 0, -9.81));
+  std::vector<float> open(g.cells(), 1.0f);
+  open[8] = 0.0f, open[9] = 0.01f;  // cell 9: a pocket with 1 % of a cell of room
+  const std::vector<double> eps(g.cells(), 1.0);
+  const std::vector<std::uint8_t> outlet(g.cells(), 0);
+  const double kg = 750 * g.cell_volume();
+  melt.add(0, 0.5 * kg);
+  melt.add(9, 0.1 * kg);
+  melt.settle(open, eps, outlet);
+  EXPECT_NEAR(melt.out_of_reach(), 0.09 * kg, 1e-8 * kg);  // open fractions are floats
+  EXPECT_DOUBLE_EQ(melt.out(), melt.out_of_reach());
+  EXPECT_NEAR(melt.alpha(9), 1.0, 1e-12);
+  EXPECT_NEAR(melt.alpha(0), 0.5, 1e-12);
+  EXPECT_LT(melt.balance_error(), 1e-14);
+}
+
 namespace {
 meltsim::geometry::TriangleMesh cube(const Vec3& lo, const Vec3& hi) {
   meltsim::geometry::TriangleMesh m;
@@ -263,10 +284,13 @@ TEST(FluidRun, MeltBooksCloseOverAWholeMeltingRun) {
   for (std::string x; std::getline(ss, x, ',');) v.push_back(std::stod(x));
   EXPECT_NEAR(v[16], f["melt_out_kg"].get<double>(), 1e-12);
   EXPECT_NEAR(v[15] * 753, f["melt_mass_kg"].get<double>(), 1e-9);
-  // the kinetic energy the drag took (timeseries drag_work_J) is the fluid's drag heat
-  std::printf("drag: work on the granules %.4g J, heat in the fluid %.4g J\n", v[21], f["energy"]["drag_heat_J"].get<double>());
+  // the kinetic energy the drag took (timeseries drag_work_J) is the drag heat: the granules' (and
+  // the fluid's, of granules that melted away before it was collected)
+  const double drag_heat = f["energy"]["drag_heat_J"].get<double>() + f["energy"]["drag_heat_to_particles_J"].get<double>();
+  std::printf("drag: work on the granules %.4g J, heat %.4g J (%.4g J into the granules)\n", v[21], drag_heat,
+              f["energy"]["drag_heat_to_particles_J"].get<double>());
   EXPECT_LT(v[21], 0.0);
-  EXPECT_NEAR(f["energy"]["drag_heat_J"].get<double>() / -v[21], 1.0, 1e-9);
+  EXPECT_NEAR(drag_heat / -v[21], 1.0, 1e-9);
 
   // run.h5 + run.xmf: every dataset the XDMF file names exists in run.h5 with the dimensions it states
   ASSERT_TRUE(fs::exists(out / "run.h5"));

@@ -19,27 +19,38 @@ void FluidEnergy::advect(const std::array<std::vector<double>, 3>& phi, const st
   const double cl = props_.melt_density * props_.melt_heat_capacity, cg = props_.gas_density * props_.gas_heat_capacity;
   dMelt_.assign(T_.size(), 0.0);
   dRoom_.assign(T_.size(), 0.0);
+  dOut_.assign(T_.size(), 0.0);
   std::fill(dH_.begin(), dH_.end(), 0.0);
-  for (int d = 0; d < 3; ++d) {
-    const auto n = g.face_counts(d);
-    for (int k = 0; k < n[2]; ++k)
-      for (int j = 0; j < n[1]; ++j)
-        for (int i = 0; i < n[0]; ++i) {
-          const int at[3] = {i, j, k};
-          if (at[d] == 0 || at[d] == n[d] - 1) continue;  // the grid's sides: no flow through them
-          const double F = phi[d][g.face_index(d, i, j, k)] * dt;
-          if (F == 0) continue;
-          int lo[3] = {i, j, k};
-          --lo[d];
-          const std::size_t a = g.index(lo[0], lo[1], lo[2]), b = g.index(i, j, k);
-          const std::size_t up = F > 0 ? a : b, down = F > 0 ? b : a;
-          const double v = std::abs(F), melt = v * std::clamp(alpha[up], 0.0, 1.0);
-          const double heat = (melt * cl + (v - melt) * cg) * (T_[up] - t_ref_);
-          dMelt_[up] -= melt, dMelt_[down] += melt;
-          dRoom_[up] -= v, dRoom_[down] += v;
-          dH_[up] -= heat, dH_[down] += heat;
-        }
-  }
+  // Each interior face once: f(d, lower cell, upper cell, volume through it in dt, upwind >0: lower)
+  const auto faces = [&](auto&& f) {
+    for (int d = 0; d < 3; ++d) {
+      const auto n = g.face_counts(d);
+      for (int k = 0; k < n[2]; ++k)
+        for (int j = 0; j < n[1]; ++j)
+          for (int i = 0; i < n[0]; ++i) {
+            const int at[3] = {i, j, k};
+            if (at[d] == 0 || at[d] == n[d] - 1) continue;  // the grid's sides: no flow through them
+            const double F = phi[d][g.face_index(d, i, j, k)] * dt;
+            if (F == 0) continue;
+            int lo[3] = {i, j, k};
+            --lo[d];
+            f(g.index(lo[0], lo[1], lo[2]), g.index(i, j, k), F);
+          }
+    }
+  };
+  // The flow's time step counts whole cells, but a cell holds only its room (open and between the
+  // particles): where the upwind fluxes would take out more than that, the heat they carry is
+  // scaled down to the content (the volumes are the flow's). The same heat arrives downstream.
+  faces([&](std::size_t a, std::size_t b, double F) { dOut_[F > 0 ? a : b] += std::abs(F); });
+  faces([&](std::size_t a, std::size_t b, double F) {
+    const std::size_t up = F > 0 ? a : b, down = F > 0 ? b : a;
+    const double v = std::abs(F), melt = v * std::clamp(alpha[up], 0.0, 1.0);
+    const double limit = dOut_[up] > room_[up] ? std::max(room_[up], 0.0) / dOut_[up] : 1.0;
+    const double heat = limit * (melt * cl + (v - melt) * cg) * (T_[up] - t_ref_);
+    dMelt_[up] -= melt, dMelt_[down] += melt;
+    dRoom_[up] -= v, dRoom_[down] += v;
+    dH_[up] -= heat, dH_[down] += heat;
+  });
   for (std::size_t c = 0; c < T_.size(); ++c) {
     if (dRoom_[c] == 0 && dH_[c] == 0) continue;
     const double H = capacity(c) * (T_[c] - t_ref_) + dH_[c];

@@ -275,7 +275,7 @@ void FluidSystem::particle_forces(dem::Particles& p) {
   const auto& fp = settings_.properties;
   const Vec3 g = settings_.gravity;
   if (flow_) {
-    for (std::size_t i = 0; i < p.size(); ++i) collect_drag_heat(p, i);
+    for (std::size_t i = 0; i < p.size(); ++i) drag_heat_into_particle(p, i);
     flow_->particle_drag(p, eps_, *drag_);
     for (std::size_t i = 0; i < p.size(); ++i) {
       const double a = std::clamp(flow_->alpha(flow_->fluid_cell(Vec3(p.x[i], p.y[i], p.z[i]))), 0.0, 1.0);
@@ -286,7 +286,7 @@ void FluidSystem::particle_forces(dem::Particles& p) {
     return;
   }
   for (std::size_t i = 0; i < p.size(); ++i) {
-    collect_drag_heat(p, i);
+    drag_heat_into_particle(p, i);
     const std::size_t c = cell_at(Vec3(p.x[i], p.y[i], p.z[i]));
     const double a = melt_.alpha(c);
     const double rho = a * fp.melt_density + (1 - a) * fp.gas_density;
@@ -299,6 +299,11 @@ void FluidSystem::particle_forces(dem::Particles& p) {
   }
 }
 
+void FluidSystem::drag_heat_into_particle(dem::Particles& p, std::size_t i) {
+  if (p.drag_loss[i] > 0) p.heat[i] += p.drag_loss[i], drag_heat_particles_ += p.drag_loss[i];
+  p.drag_loss[i] = 0;
+}
+
 void FluidSystem::collect_drag_heat(dem::Particles& p, std::size_t i) {
   // the kinetic energy the drag took since the last collection heats the fluid around the particle
   if (p.drag_loss[i] > 0) energy_.add_drag_heat(fluid_cell_near(Vec3(p.x[i], p.y[i], p.z[i])), p.drag_loss[i]);
@@ -306,6 +311,24 @@ void FluidSystem::collect_drag_heat(dem::Particles& p, std::size_t i) {
 }
 
 double FluidSystem::temperature_at(const Vec3& where) const { return energy_.temperature(fluid_cell_near(where)); }
+
+void FluidSystem::exchange_temperatures(const dem::Particles& p, const std::vector<double>& conductance_dt,
+                                        std::vector<double>& gas_temperature) {
+  const std::size_t cells = settings_.grid.cells();
+  exchange_g_.assign(cells, 0.0), exchange_gt_.assign(cells, 0.0);
+  exchange_cell_.resize(p.size());
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const std::size_t c = fluid_cell_near(Vec3(p.x[i], p.y[i], p.z[i]));
+    exchange_cell_[i] = c;
+    exchange_g_[c] += conductance_dt[i], exchange_gt_[c] += conductance_dt[i] * p.temperature[i];
+  }
+  gas_temperature.resize(p.size());
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const std::size_t c = exchange_cell_[i];
+    const double C = energy_.heat_capacity(c), T = energy_.temperature(c);
+    gas_temperature[i] = C + exchange_g_[c] > 0 ? (C * T + exchange_gt_[c]) / (C + exchange_g_[c]) : T;
+  }
+}
 
 std::size_t FluidSystem::open_cells() const {
   return std::size_t(std::count_if(open_.begin(), open_.end(), [](float f) { return f >= 0.5f; }));

@@ -112,13 +112,16 @@ void MeltField::spill(std::size_t from, double surplus, const std::vector<std::u
     for_neighbours(from, push);
   else
     push(low);
+  double reached = room_[from];  // the room of the region the melt can reach
   while (surplus > 0 && !heap_.empty()) {
     std::pop_heap(heap_.begin(), heap_.end(), later);
     const std::size_t c = heap_.back().cell;
     heap_.pop_back();
+    reached += room_[c];
     if (outlet[c]) {
       volume_[c] += surplus;  // drained by settle()
       transfers_.push_back({std::uint32_t(from), std::uint32_t(c), surplus});
+      moved_ += surplus * density_;
       return;
     }
     const double free = room_[c] - volume_[c];
@@ -126,14 +129,23 @@ void MeltField::spill(std::size_t from, double surplus, const std::vector<std::u
       const double put = std::min(free, surplus);
       volume_[c] += put;
       surplus -= put;
+      moved_ += put * density_;
       transfers_.push_back({std::uint32_t(from), std::uint32_t(c), put});
     }
     for_neighbours(c, push);
   }
-  if (surplus > 0) {
-    volume_[from] += surplus;  // keep the books before stopping the run
-    throw std::runtime_error("the fluid domain has no room left for the melt (alpha_melt would exceed 1)");
+  if (surplus <= 0) return;
+  // A pocket (less room than a hundredth of the domain's): its overflow leaves the domain, as it
+  // would through the gap that cut it off. The domain itself full: stop.
+  double total = 0;
+  for (double r : room_) total += r;
+  if (reached < 0.01 * total) {
+    transfers_.push_back({std::uint32_t(from), kOut, surplus});
+    out_ += surplus * density_, out_of_reach_ += surplus * density_;
+    return;
   }
+  volume_[from] += surplus;  // keep the books before stopping the run
+  throw std::runtime_error("the fluid domain has no room left for the melt (alpha_melt would exceed 1)");
 }
 
 }  // namespace meltsim::solver::fluid

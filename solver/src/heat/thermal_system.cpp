@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <numbers>
 #include <stdexcept>
 #include <string>
 
@@ -34,6 +35,19 @@ ThermalSystem::ThermalSystem(dem::Particles& p, ThermalSettings settings)
 
 ThermalSystem::~ThermalSystem() { p_.unfollow(this); }
 
+double ThermalSystem::h(const dem::Particles& p, std::size_t i) const {
+  if (!s_.convection) return 0.0;
+  ConvectionInput in = s_.gas;
+  in.diameter = 2 * p.radius[i];
+  in.speed = std::sqrt(p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i]);  // gas at rest
+  return s_.convection->h(in);
+}
+
+void ThermalSystem::convective_conductances(const dem::Particles& p, std::vector<double>& out) const {
+  out.resize(p.size());
+  for (std::size_t i = 0; i < p.size(); ++i) out[i] = h(p, i) * 4 * std::numbers::pi * p.radius[i] * p.radius[i];
+}
+
 std::size_t ThermalSystem::update(dem::Particles& p, double dt, std::vector<std::uint8_t>& molten,
                                   const FluidExchange& fluid) {
   const std::size_t n = p.size();
@@ -47,13 +61,7 @@ std::size_t ThermalSystem::update(dem::Particles& p, double dt, std::vector<std:
     double contact = 0, convection = 0, sensible = 0, latent = 0, removal = 0, melted = 0;
     std::size_t count = 0;
   };
-  const auto h_of = [&](std::size_t i) {
-    if (!s_.convection) return 0.0;
-    ConvectionInput in = s_.gas;
-    in.diameter = 2 * p.radius[i];
-    in.speed = std::sqrt(p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i]);  // gas at rest
-    return s_.convection->h(in);
-  };
+  const auto h_of = [&](std::size_t i) { return h(p, i); };
   // one particle, q J of contact heat
   const auto one = [&](std::size_t i, double q, double h, Sums& sum) {
     const ShellStep st = model_.advance(i, dt, q / dt, h, gas_i ? gas_i[i] : s_.gas_temperature);

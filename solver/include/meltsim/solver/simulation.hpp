@@ -132,6 +132,7 @@ class Simulation {
   double fluid_seconds_ = 0;                      // wall time in the couplings                          // the largest alpha_melt after any coupling
   std::vector<double> melted_, convective_;       // per particle in the last thermal update: kg melted, J from the gas
   std::vector<double> gas_temperature_;           // K, the fluid around each particle
+  std::vector<double> conductance_;               // J/K per particle: h A times the thermal interval
   bool conduction_ = false, friction_heating_ = false;
   int thermal_interval_ = 1;
   std::vector<std::uint8_t> molten_;
@@ -139,6 +140,7 @@ class Simulation {
   int threads_ = 1;
   double dt_ = 0, rayleigh_ = 0, settle_ = 0, end_ = 0, interval_ = 0;
   double temperature_ = 293.15;
+  double temperature_limit_ = 0;  // K: the hottest wall, granule, gas or melt plus 1000 K (check_health)
   double initial_mass_ = 0;
   std::size_t initial_count_ = 0;
   int stamp_ = -1;               // wall index of the servo stamp, if any

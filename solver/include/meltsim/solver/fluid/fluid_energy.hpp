@@ -60,6 +60,7 @@ class FluidEnergy {
 
   double temperature(std::size_t cell) const { return T_[cell]; }
   const std::vector<double>& temperature() const { return T_; }
+  double heat_capacity(std::size_t c) const { return capacity(c); }  // J/K of the cell's gas and melt
   double stored() const;  // J relative to T_ref
   const FluidEnergyBooks& books() const { return books_; }
   // |stored - initial - sum of the books| / (|initial| + sum of |books| + tiny)
@@ -78,7 +79,7 @@ class FluidEnergy {
   Grid grid_;
   FluidProperties props_;
   double t_ref_;
-  std::vector<double> T_, room_, melt_, dH_, dMelt_, dRoom_;
+  std::vector<double> T_, room_, melt_, dH_, dMelt_, dRoom_, dOut_;
   double initial_ = 0;
   bool started_ = false;
   FluidEnergyBooks books_;

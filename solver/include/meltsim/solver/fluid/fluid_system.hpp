@@ -63,14 +63,24 @@ class FluidSystem {
   // Heat (J) a particle at `where` gave to the fluid (convection), and the fluid temperature there.
   void add_heat(const geometry::Vec3& where, double joules);
   double temperature_at(const geometry::Vec3& where) const;
+  // The gas temperature each particle should exchange with over the next thermal update: its
+  // cell's temperature after an implicit (backward Euler) exchange with every particle in it,
+  // (C T + sum G_i T_i) / (C + sum G_i), with G_i (J/K) the particle's convective conductance times
+  // the interval. Between the cell's and the particles' temperatures however small the cell: an
+  // explicit exchange with a cell nearly closed by walls or particles overshoots and grows.
+  void exchange_temperatures(const dem::Particles& p, const std::vector<double>& conductance_dt,
+                             std::vector<double>& gas_temperature);
   // The fluid's forces on the particles until the next coupling: the drag rate c / m of each
   // particle from its cell's mixture and void fraction (static: towards rest; flow: towards its
   // cell's fluid velocity, Particles::fluid_v*), and buoyancy (the hydrostatic pressure gradient
   // of the cell's mixture, -rho_f V_p g). Collects the heat of the drag since the last call
-  // (Particles::drag_loss) into the fluid.
+  // (Particles::drag_loss) into the particles (Particles::heat): the shear is in the film around
+  // the granule, and a cell's gas and melt can be a thousandth of a granule's heat capacity where
+  // walls and particles nearly close it (a source there would heat it by thousands of kelvin).
   void particle_forces(dem::Particles& p);
-  // The drag heat of particle i now (before it melts away).
+  // The drag heat of particle i now, into its cell's fluid (before it melts away).
   void collect_drag_heat(dem::Particles& p, std::size_t i);
+  double drag_heat_to_particles() const { return drag_heat_particles_; }  // J so far
 
   const Grid& grid() const { return settings_.grid; }
   const std::vector<float>& open_fraction() const { return open_; }
@@ -93,6 +103,10 @@ class FluidSystem {
   int solid_at(const geometry::Vec3& x) const;  // the solid there, -1 none
   std::size_t cell_at(const geometry::Vec3& x) const;  // nearest cell (clamped)
   std::size_t fluid_cell_near(const geometry::Vec3& x) const;  // that cell or a neighbour with fluid
+  void drag_heat_into_particle(dem::Particles& p, std::size_t i);
+  double drag_heat_particles_ = 0;
+  std::vector<double> exchange_g_, exchange_gt_;  // exchange_temperatures(): per cell sum G, sum G T
+  std::vector<std::size_t> exchange_cell_;
 
   FluidSettings settings_;
   std::vector<FluidSolid> solids_;

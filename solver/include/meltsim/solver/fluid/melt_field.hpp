@@ -25,7 +25,9 @@ class MeltField {
   // flow conserves the melt).
   void assign(const std::vector<double>& volume) { volume_ = volume; }
   // Moves melt from one cell to another (mode flow: out of a cell that turned solid).
-  void move(std::size_t from, std::size_t to, double volume) { volume_[from] -= volume, volume_[to] += volume; }
+  void move(std::size_t from, std::size_t to, double volume) {
+    volume_[from] -= volume, volume_[to] += volume, moved_ += volume * density_;
+  }
   // Room per cell (m^3): open fraction x void fraction x cell volume. Spills surplus, then removes
   // what reached an outlet. Throws std::runtime_error when the fluid domain has no room left.
   // `through` (optional, mode flow): the melt may also run through cells with through[c] > 0 that
@@ -39,7 +41,13 @@ class MeltField {
   double mass() const { return total_volume() * density_; }  // kg in the grid
   double melted_in() const { return melted_in_; }    // kg added by melting so far
   double initial() const { return initial_ * density_; }  // kg there at the start
-  double out() const { return out_; }                // kg that left through outlets
+  double out() const { return out_; }                // kg that left through outlets (and out_of_reach())
+  // kg that formed in a pocket cut off from the fluid domain (a granule that got under a wall, a
+  // gap the walls close) and overflowed it: counted as out, it leaves the books as through an outlet.
+  double out_of_reach() const { return out_of_reach_; }
+  // kg moved from one cell to another so far (spilled, pushed out by particles or walls): the
+  // melt's transport in mode static.
+  double moved() const { return moved_; }
   // |initial + melted - in the grid - out| / max(initial + melted, tiny): the melt book.
   double balance_error() const;
   double max_alpha() const;
@@ -59,7 +67,7 @@ class MeltField {
   double density_;
   geometry::Vec3 down_;
   std::vector<double> volume_, room_;
-  double melted_in_ = 0, initial_ = 0, out_ = 0;
+  double melted_in_ = 0, initial_ = 0, out_ = 0, out_of_reach_ = 0, moved_ = 0;
   // The spill's search, kept between calls (no allocation per step): visit stamps and a heap.
   std::vector<std::uint32_t> stamp_;
   std::uint32_t visit_ = 0;

@@ -58,6 +58,9 @@ class ThermalSystem final : public dem::ParticleFollower {
   std::size_t update(dem::Particles& p, double dt, std::vector<std::uint8_t>& molten,
                      const FluidExchange& fluid = FluidExchange());
 
+  // Per particle its convective conductance h A (W/K) at the current state, as update() uses it.
+  void convective_conductances(const dem::Particles& p, std::vector<double>& out) const;
+
   const ShellModel& shells() const { return model_; }
   const ThermalBooks& books() const { return books_; }
   // Energy balance: stored now (enthalpy + contact heat not yet consumed + what left) minus stored
@@ -72,6 +75,7 @@ class ThermalSystem final : public dem::ParticleFollower {
   void remove(const std::vector<std::uint8_t>& flags) override;
 
  private:
+  double h(const dem::Particles& p, std::size_t i) const;  // W/(m^2 K), the convection model's
   dem::Particles& p_;
   ThermalSettings s_;
   ShellModel model_;

@@ -1,0 +1,115 @@
+// The shipped apparatus scene end to end, shortened for CI: every mechanism of the melting
+// apparatus acts and shows in the outputs — the stamp presses the bed to its force, the ring turns
+// at its speed, the walls heat the granules, granules melt, and the melt is transported in the
+// fluid grid — with the books closed. To melt within 1 s of process time the bed is 4 g (198
+// granules, two to three layers) under a stamp that starts 25 mm above the ring, the granules start
+// at 143 degC (2 K below melting); everything else is examples/scenes/apparatus.json.
+#include "../support/files.hpp"
+#include "../support/run_command.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <vtkDataArray.h>
+#include <vtkFieldData.h>
+#include <vtkNew.h>
+#include <vtkPolyData.h>
+#include <vtkXMLPolyDataReader.h>
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <map>
+#include <regex>
+#include <sstream>
+
+namespace fs = std::filesystem;
+
+namespace {
+std::map<std::string, std::vector<double>> read_csv(const fs::path& file) {
+  std::istringstream in(meltsim::test::slurp(file));
+  std::string line, cell;
+  std::getline(in, line);
+  std::vector<std::string> names;
+  for (std::istringstream h(line); std::getline(h, cell, ',');) names.push_back(cell);
+  std::map<std::string, std::vector<double>> out;
+  while (std::getline(in, line)) {
+    std::istringstream r(line);
+    for (std::size_t c = 0; std::getline(r, cell, ',') && c < names.size(); ++c) out[names[c]].push_back(std::stod(cell));
+  }
+  return out;
+}
+
+// The ring's rotation about x (rad) in a parts multiblock, from its file's `transform`.
+double ring_angle(const fs::path& vtk, const std::string& vtm) {
+  const std::string text = meltsim::test::slurp(vtk / vtm);
+  std::smatch m;
+  if (!std::regex_search(text, m, std::regex(R"re(name="ring" file="([^"]+)")re"))) return NAN;
+  vtkNew<vtkXMLPolyDataReader> reader;
+  reader->SetFileName((vtk / m[1].str()).string().c_str());
+  reader->Update();
+  vtkDataArray* t = reader->GetOutput()->GetFieldData()->GetArray("transform");
+  if (!t) return NAN;
+  double T[16];
+  t->GetTuple(0, T);
+  return std::atan2(T[9], T[5]);  // row-major: R(2,1), R(1,1)
+}
+}  // namespace
+
+TEST(ApparatusRun, StampRingHeatMeltingAndMeltTransportAllAct) {
+  const fs::path out = fs::temp_directory_path() / "meltsim_apparatus_run";
+  fs::remove_all(out);
+  const std::string scene = std::string(MELTSIM_SOURCE_DIR) + "/examples/scenes/apparatus.json";
+  const auto r = meltsim::test::run("run " + scene + " --out " + out.string() + " --quiet --threads 1" +
+                                    " --set \"particles.fill.mass=4 g\" --set \"particles.temperature=143 degC\"" +
+                                    " --set \"geometry.stamp.position=25 mm\" --set \"numerics.settle_time=0.1 s\"" +
+                                    " --set numerics.end_time=1.0 --set \"output.interval=0.1 s\" --set output.images=false");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto s = nlohmann::json::parse(meltsim::test::slurp(out / "summary.json"));
+  const auto ts = read_csv(out / "timeseries.csv");
+  ASSERT_EQ(s["status"], "ok");
+  const auto& force = ts.at("stamp_force_N");
+  std::printf("stamp %.1f -> %.1f N; mean T %.3f -> %.3f K; molten %.3f %% (onset %.3f s, %.3g g/min); melt moved %.3g g, "
+              "in the grid %.3g g; ring heat %.3g J\n",
+              force.front(), force.back(), ts.at("mean_temperature_K").front(), ts.at("mean_temperature_K").back(),
+              s["molten_mass_percent"].get<double>(), s["melting_onset_s"].get<double>(),
+              s["melting_rate_g_per_min"].get<double>(), s["fluid"]["melt_moved_kg"].get<double>() * 1e3,
+              s["fluid"]["melt_mass_kg"].get<double>() * 1e3, s["heat_by_part"]["ring"]["conduction_J"].get<double>());
+
+  // the stamp: from no contact to its force
+  EXPECT_EQ(force.front(), 0.0);
+  EXPECT_NEAR(force.back(), 1000.0, 50.0);
+  EXPECT_LT(ts.at("stamp_position_m").back(), 0.010);  // it came down from 25 mm onto the bed
+
+  // the ring: turned at 3 rpm between the first and the last snapshot
+  const auto frames = meltsim::test::slurp(out / "vtk" / "parts.pvd");
+  std::vector<std::pair<double, std::string>> list;
+  const std::regex entry(R"re(timestep="([^"]+)"[^>]*file="([^"]+)")re");
+  for (auto it = std::sregex_iterator(frames.begin(), frames.end(), entry); it != std::sregex_iterator(); ++it)
+    list.emplace_back(std::stod((*it)[1].str()), (*it)[2].str());
+  ASSERT_GE(list.size(), 5u);
+  const double turned = ring_angle(out / "vtk", list.back().second) - ring_angle(out / "vtk", list.front().second);
+  const double omega = 3 * 2 * M_PI / 60;
+  EXPECT_NEAR(std::abs(turned), omega * (list.back().first - list.front().first), 1e-3);
+
+  // heating: the ring conducts into the granules, their mean temperature rises
+  EXPECT_GT(s["heat_by_part"]["ring"]["conduction_J"].get<double>(), 0.1);
+  EXPECT_GT(ts.at("mean_temperature_K").back(), ts.at("mean_temperature_K").front() + 0.1);
+  EXPECT_GT(ts.at("heat_walls_J").back(), 0.1);
+
+  // melting: an onset, molten mass that grows
+  ASSERT_TRUE(s["melting_onset_s"].is_number());
+  EXPECT_GT(s["molten_mass_percent"].get<double>(), 0.5);
+  EXPECT_GT(ts.at("molten_mass_percent").back(), ts.at("molten_mass_percent")[ts.at("molten_mass_percent").size() / 2]);
+
+  // the melt in the fluid grid, moved between cells (spilled, pushed by granules and the ring)
+  const auto& f = s["fluid"];
+  EXPECT_GT(f["melt_mass_kg"].get<double>(), 0.0);
+  EXPECT_GT(f["melt_moved_kg"].get<double>(), 0.0);
+  EXPECT_GT(ts.at("melt_volume_m3").back(), 0.0);
+
+  // the books
+  EXPECT_LT(s["energy_balance_relative_error"].get<double>(), 1e-9);
+  EXPECT_LT(f["melt_balance_relative_error"].get<double>(), 1e-12);
+  EXPECT_LT(f["energy"]["balance_relative_error"].get<double>(), 1e-9);
+}
