@@ -32,6 +32,7 @@ add_compile_options(-fno-math-errno)
 add_subdirectory(geometry)
 add_subdirectory(solver)
 add_subdirectory(postprocess)
+add_subdirectory(studies)
 add_subdirectory(app)
 
 if(MELTSIM_BUILD_TESTS)

@@ -33,6 +33,7 @@ Command add_materials_command(CLI::App& app);
 Command add_run_command(CLI::App& app);
 Command add_render_command(CLI::App& app);
 Command add_report_command(CLI::App& app);
+Command add_study_command(CLI::App& app);
 
 // Creates `dir` (and parents) and checks that files can be written there.
 void prepare_output_dir(const std::string& dir);

@@ -38,7 +38,7 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   std::vector<Command> commands{add_geometry_command(app), add_check_command(app), add_materials_command(app),
                                add_run_command(app), add_render_command(app),
-                               add_report_command(app)};
+                               add_report_command(app), add_study_command(app)};
   if (argc > 1 && argv[1][0] != '-') {
     bool known = false;
     std::string names;

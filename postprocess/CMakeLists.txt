@@ -11,6 +11,8 @@ add_library(meltsim_postprocess
   src/display.cpp
   src/render_vtk.cpp
   src/report.cpp
+  src/html.cpp
+  src/chart_vtk.cpp
 )
 add_library(meltsim::postprocess ALIAS meltsim_postprocess)
 target_include_directories(meltsim_postprocess PUBLIC include)

@@ -1,5 +1,7 @@
 #include <meltsim/postprocess/report.hpp>
 
+#include <meltsim/postprocess/html.hpp>
+
 #include <nlohmann/json.hpp>
 
 #include <array>
@@ -19,40 +21,6 @@ nlohmann::json read_json(const std::filesystem::path& file) {
   } catch (const nlohmann::json::exception& e) {
     throw RenderInputError(file.string() + ": not valid JSON (" + e.what() + ")");
   }
-}
-
-std::string slurp(const std::filesystem::path& file) {
-  std::ifstream in(file, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-std::string base64(const std::string& bytes) {
-  static const char* table = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-  std::string out;
-  out.reserve((bytes.size() + 2) / 3 * 4);
-  for (std::size_t i = 0; i < bytes.size(); i += 3) {
-    const unsigned b0 = (unsigned char)bytes[i], b1 = i + 1 < bytes.size() ? (unsigned char)bytes[i + 1] : 0,
-                   b2 = i + 2 < bytes.size() ? (unsigned char)bytes[i + 2] : 0;
-    const unsigned v = b0 << 16 | b1 << 8 | b2;
-    out += table[v >> 18 & 63], out += table[v >> 12 & 63];
-    out += i + 1 < bytes.size() ? table[v >> 6 & 63] : '=';
-    out += i + 2 < bytes.size() ? table[v & 63] : '=';
-  }
-  return out;
-}
-
-std::string escape(const std::string& s) {
-  std::string out;
-  for (char c : s) {
-    if (c == '<') out += "&lt;";
-    else if (c == '>') out += "&gt;";
-    else if (c == '&') out += "&amp;";
-    else if (c == '"') out += "&quot;";
-    else out += c;
-  }
-  return out;
 }
 
 std::string number(const nlohmann::json& s, const char* key, const char* format, double scale = 1) {
@@ -107,28 +75,28 @@ ReportFiles write_report(const std::filesystem::path& run_dir, const std::filesy
 
   ReportFiles files{out / "report.html", out / "report.md"};
   std::ostringstream html, md;
-  html << "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>meltsim report: " << escape(name)
+  html << "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>meltsim report: " << html_escape(name)
        << "</title>\n<style>body{font-family:sans-serif;max-width:60em;margin:2em auto;color:#222}"
           "table{border-collapse:collapse}td{padding:.2em 1em .2em 0;border-bottom:1px solid #ddd}"
           "img{max-width:100%;border:1px solid #ccc}pre{background:#f6f6f6;padding:1em;overflow:auto;font-size:.8em}"
           "</style></head><body>\n<h1>meltsim report: "
-       << escape(name) << "</h1>\n<p>Run folder <code>" << escape(run_dir.string()) << "</code>, meltsim "
-       << escape(version) << ".</p>\n<h2>Key numbers</h2>\n<table>\n";
+       << html_escape(name) << "</h1>\n<p>Run folder <code>" << html_escape(run_dir.string()) << "</code>, meltsim "
+       << html_escape(version) << ".</p>\n<h2>Key numbers</h2>\n<table>\n";
   md << "# meltsim report: " << name << "\n\nRun folder `" << run_dir.string() << "`, meltsim " << version
      << ".\n\n## Key numbers\n\n| | value | unit |\n|---|---|---|\n";
   for (const auto& [label, value, unit] : rows) {
-    html << "<tr><td>" << escape(label) << "</td><td><b>" << escape(value) << "</b></td><td>" << escape(unit)
+    html << "<tr><td>" << html_escape(label) << "</td><td><b>" << html_escape(value) << "</b></td><td>" << html_escape(unit)
          << "</td></tr>\n";
     md << "| " << label << " | " << value << " | " << unit << " |\n";
   }
   html << "</table>\n<h2>Images</h2>\n";
   md << "\n## Images\n\n";
   for (const auto& im : rendered) {
-    html << "<figure><img alt=\"" << im.name << "\" src=\"data:image/png;base64," << base64(slurp(im.file))
-         << "\"><figcaption>" << escape(caption(im.name)) << "</figcaption></figure>\n";
+    html << "<figure><img alt=\"" << im.name << "\" src=\"data:image/png;base64," << base64(read_bytes(im.file))
+         << "\"><figcaption>" << html_escape(caption(im.name)) << "</figcaption></figure>\n";
     md << "![" << im.name << "](images/" << im.file.filename().string() << ")\n\n" << caption(im.name) << "\n\n";
   }
-  html << "<h2>Scene (as resolved: SI units, defaults filled)</h2>\n<pre>" << escape(scene_text) << "</pre>\n</body></html>\n";
+  html << "<h2>Scene (as resolved: SI units, defaults filled)</h2>\n<pre>" << html_escape(scene_text) << "</pre>\n</body></html>\n";
   md << "## Scene (as resolved: SI units, defaults filled)\n\n```json\n" << scene_text << "\n```\n";
   for (const auto& [file, text] : {std::pair{files.html, html.str()}, std::pair{files.markdown, md.str()}}) {
     auto tmp = file;
