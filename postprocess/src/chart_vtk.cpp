@@ -18,6 +18,7 @@
 #include <vtkWindowToImageFilter.h>
 
 #include <algorithm>
+#include <cmath>
 
 namespace meltsim::postprocess {
 
@@ -53,12 +54,24 @@ void write_chart_png(const Chart& c, const std::filesystem::path& file) {
   vtkAxis* left = chart->GetAxis(vtkAxis::LEFT);
   bottom->SetTitle(c.x_title);
   left->SetTitle(c.y_title);
+  // Fixed ranges with a margin: markers at the ends of the data stay inside the plot.
+  double lo[2] = {1e300, 1e300}, hi[2] = {-1e300, -1e300};
+  for (const auto& s : c.series)
+    for (std::size_t i = 0; i < s.x.size(); ++i)
+      lo[0] = std::min(lo[0], s.x[i]), hi[0] = std::max(hi[0], s.x[i]), lo[1] = std::min(lo[1], s.y[i]),
+      hi[1] = std::max(hi[1], s.y[i]);
+  for (int a = 0; a < 2; ++a) {
+    if (lo[a] > hi[a]) lo[a] = 0, hi[a] = 1;  // no data: an empty chart with its titles
+    const double pad = hi[a] > lo[a] ? 0.06 * (hi[a] - lo[a]) : std::max(0.5, 0.1 * std::abs(lo[a]));
+    vtkAxis* axis = a == 0 ? bottom : left;
+    axis->SetBehavior(vtkAxis::FIXED);
+    axis->SetRange(lo[a] - pad, hi[a] + pad);
+  }
   if (!c.x_labels.empty()) {
     vtkNew<vtkDoubleArray> at;
     vtkNew<vtkStringArray> labels;
     for (std::size_t k = 0; k < c.x_labels.size(); ++k) at->InsertNextValue(double(k)), labels->InsertNextValue(c.x_labels[k]);
     bottom->SetCustomTickPositions(at, labels);
-    bottom->SetBehavior(vtkAxis::FIXED);
     bottom->SetRange(-0.5, double(c.x_labels.size()) - 0.5);
   }
   chart->SetShowLegend(c.series.size() > 1);

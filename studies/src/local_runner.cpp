@@ -16,7 +16,7 @@ std::string describe(const CaseResult& r) {
   if (r.status == "ok") {
     std::string rate = r.melting_rate_g_per_min ? "" : "no rate";
     if (r.melting_rate_g_per_min) std::snprintf(text, sizeof text, "%.3g g/min", *r.melting_rate_g_per_min), rate = text;
-    std::snprintf(text, sizeof text, "ok, %s, %.0f s", rate.c_str(), r.wall_time_s.value_or(0));
+    std::snprintf(text, sizeof text, "ok, %s, %.3g s", rate.c_str(), r.wall_time_s.value_or(0));
     return text;
   }
   return r.status + (r.reason.empty() ? "" : ": " + r.reason);

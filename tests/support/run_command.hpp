@@ -17,8 +17,9 @@ struct CommandResult {
   }
 };
 
-inline CommandResult run(const std::string& args) {
-  const std::string cmd = std::string(MELTSIM_BINARY) + " " + args + " 2>&1";
+// Any shell command line.
+inline CommandResult run_command(const std::string& command) {
+  const std::string cmd = command + " 2>&1";
   CommandResult r;
   FILE* pipe = popen(cmd.c_str(), "r");
   if (!pipe) return r;
@@ -29,6 +30,9 @@ inline CommandResult run(const std::string& args) {
   r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   return r;
 }
+
+// The meltsim binary with these arguments.
+inline CommandResult run(const std::string& args) { return run_command(std::string(MELTSIM_BINARY) + " " + args); }
 
 inline std::string source(const std::string& relative) { return std::string(MELTSIM_SOURCE_DIR) + "/" + relative; }
 

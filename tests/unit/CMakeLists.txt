@@ -10,3 +10,6 @@ meltsim_add_test(NAME unit_cli LABEL unit
 meltsim_add_test(NAME unit_dem LABEL unit
   SOURCES test_dem_core.cpp test_mesh_wall.cpp test_convection.cpp
   LIBS meltsim::solver)
+meltsim_add_test(NAME unit_study LABEL unit
+  SOURCES test_study.cpp
+  LIBS meltsim::studies)

@@ -44,3 +44,8 @@ meltsim_add_test(NAME verification_render LABEL verification
 meltsim_add_test(NAME verification_output_files LABEL verification
   SOURCES test_output_files.cpp
   LIBS nlohmann_json::nlohmann_json VTK::IOXML VTK::CommonDataModel)
+meltsim_add_test(NAME verification_study_command LABEL verification
+  SOURCES test_study_command.cpp
+  LIBS nlohmann_json::nlohmann_json)
+# Empty when mpirun is missing: the MPI test skips, saying so.
+target_compile_definitions(verification_study_command PRIVATE MELTSIM_MPIRUN="${MELTSIM_MPIRUN}")
