@@ -73,19 +73,27 @@ std::size_t collect(const studies::Study& study, const StudyOptions& o, const st
   return study.cases.size() - ok;
 }
 
-int run_study(const StudyOptions& o) {
-  const bool farm = studies::launched_by_mpirun() && !o.list && !o.only_case && o.export_to.empty();
-  std::optional<studies::MpiSession> mpi;
-  if (farm) mpi.emplace();
-  const bool lead = !mpi || mpi->rank() == 0;
-  std::optional<studies::Study> loaded;
-  try {
-    loaded = load(o);
-  } catch (const UsageError&) {
-    if (lead) throw;  // every rank reads the same files: rank 0 speaks for all
-    return int(kBadInput);
+// --export slurm: the job script for the cases still to run.
+int export_slurm(const studies::Study& study, const StudyOptions& o, const studies::Plan& plan) {
+  if (plan.to_run.empty()) {
+    std::printf("%s: all %zu cases are finished; nothing to export (meltsim study %s --out %s collects them)\n",
+                study.name.c_str(), study.cases.size(), o.study.c_str(), o.out.c_str());
+    return int(kOk);
   }
-  const auto& study = *loaded;
+  studies::SlurmOptions slurm;
+  slurm.out = std::filesystem::absolute(o.out).lexically_normal();
+  slurm.executable = std::filesystem::read_symlink("/proc/self/exe");
+  slurm.threads = o.threads > 0 ? o.threads : 1;
+  slurm.sbatch = o.sbatch;
+  const auto script = studies::write_slurm_script(study, plan.to_run, slurm);
+  std::printf("%s: %zu of %zu cases in the job array %s\nsubmit:  sbatch %s\nthen:    meltsim study %s --out %s  "
+              "(collects results.csv and the plots)\n",
+              study.name.c_str(), plan.to_run.size(), study.cases.size(), studies::index_ranges(plan.to_run).c_str(),
+              script.c_str(), o.study.c_str(), o.out.c_str());
+  return int(kOk);
+}
+
+studies::RunOptions run_options(const StudyOptions& o, const studies::Study& study) {
   studies::RunOptions run;
   run.out = o.out;
   run.jobs = o.jobs;
@@ -98,63 +106,82 @@ int run_study(const StudyOptions& o) {
     run.only = {*o.only_case};
     run.jobs = 1;
   }
+  return run;
+}
+
+void write_study_record(const studies::Study& study, const StudyOptions& o) {
+  prepare_output_dir(o.out);
+  postprocess::write_text_atomically(std::filesystem::path(o.out) / "study.json", studies::study_record(study).dump(2) + "\n");
+}
+
+// One machine: --list, --export, --case or the whole study, --jobs cases at a time.
+int run_here(const StudyOptions& o) {
+  const auto study = load(o);
+  const auto run = run_options(o, study);
   if (o.list) {
     list_cases(study, run);
     return int(kOk);
   }
-  if (lead) {
-    prepare_output_dir(o.out);
-    postprocess::write_text_atomically(std::filesystem::path(o.out) / "study.json", studies::study_record(study).dump(2) + "\n");
-  }
+  write_study_record(study, o);
   auto plan = studies::plan_study(study, run);
-
-  if (!o.export_to.empty()) {
-    if (plan.to_run.empty()) {
-      std::printf("%s: all %zu cases are finished; nothing to export (meltsim study %s --out %s collects them)\n",
-                  study.name.c_str(), study.cases.size(), o.study.c_str(), o.out.c_str());
-      return int(kOk);
-    }
-    studies::SlurmOptions slurm;
-    slurm.out = std::filesystem::absolute(o.out).lexically_normal();
-    slurm.executable = std::filesystem::read_symlink("/proc/self/exe");
-    slurm.threads = o.threads > 0 ? o.threads : 1;
-    slurm.sbatch = o.sbatch;
-    const auto script = studies::write_slurm_script(study, plan.to_run, slurm);
-    std::printf("%s: %zu of %zu cases in the job array %s\nsubmit:  sbatch %s\nthen:    meltsim study %s --out %s  "
-                "(collects results.csv and the plots)\n",
-                study.name.c_str(), plan.to_run.size(), study.cases.size(), studies::index_ranges(plan.to_run).c_str(),
-                script.c_str(), o.study.c_str(), o.out.c_str());
-    return int(kOk);
-  }
-
+  if (!o.export_to.empty()) return export_slurm(study, o, plan);
   if (o.only_case) {  // one array task: run it (unless finished), no results.csv
     studies::Progress progress(1);
     const auto& c = study.cases[*o.only_case];
-    if (plan.to_run.empty()) {
-      progress.skipped(c, plan.results[c.index]);
-    } else {
-      studies::run_local(study, run, plan, progress);
-    }
+    if (plan.to_run.empty()) progress.skipped(c, plan.results[c.index]);
+    else studies::run_local(study, run, plan, progress);
     return plan.results[c.index].status == "ok" ? int(kOk) : int(kFailed);
   }
-
   studies::Progress progress(study.cases.size());
-  if (lead)
-    for (const auto& c : study.cases)
-      if (plan.results[c.index].skipped) progress.skipped(c, plan.results[c.index]);
-  if (mpi) {
-    const int threads = studies::threads_per_case(o.threads, studies::local_ranks(), std::thread::hardware_concurrency());
-    try {
-      studies::run_farm(study, run, plan, progress, *mpi, threads);
-    } catch (const std::exception& e) {
-      std::fprintf(stderr, "error: rank %d: %s\n", mpi->rank(), e.what());  // MpiSession ends the other ranks
-      throw;
-    }
-    if (!lead) return int(kOk);
-  } else {
-    studies::run_local(study, run, plan, progress);
-  }
+  for (const auto& c : study.cases)
+    if (plan.results[c.index].skipped) progress.skipped(c, plan.results[c.index]);
+  studies::run_local(study, run, plan, progress);
   return collect(study, o, plan) == 0 ? int(kOk) : int(kFailed);
+}
+
+// Under mpirun: every rank reads the study, rank 0 writes the folder and leads the farm.
+int run_farm(const StudyOptions& o) {
+  studies::MpiSession mpi;
+  const bool lead = mpi.rank() == 0;
+  std::optional<studies::Study> study;
+  std::optional<studies::Plan> plan;
+  studies::RunOptions run;
+  // Set-up errors on any rank end every rank with one exit code, before any case runs.
+  int code = int(kOk);
+  std::string error;
+  try {
+    study = load(o);
+    run = run_options(o, *study);
+    if (lead) write_study_record(*study, o);
+    plan = studies::plan_study(*study, run);
+  } catch (const UsageError& e) {
+    code = int(kBadInput), error = e.what();
+  } catch (const std::exception& e) {
+    code = int(kFailed), error = e.what();
+  }
+  const int lead_code = mpi.max(lead ? code : 0), all = mpi.max(code);
+  // Every rank reads the same files: rank 0 speaks for all, the others only for what it did not see.
+  if (code != int(kOk) && (lead || lead_code == int(kOk)))
+    std::fprintf(stderr, "error: %s%s\n", lead ? "" : ("rank " + std::to_string(mpi.rank()) + ": ").c_str(), error.c_str());
+  if (all != int(kOk)) return all;
+  studies::Progress progress(study->cases.size());
+  if (lead)
+    for (const auto& c : study->cases)
+      if (plan->results[c.index].skipped) progress.skipped(c, plan->results[c.index]);
+  const int threads = studies::threads_per_case(o.threads, studies::local_ranks(), std::thread::hardware_concurrency());
+  try {
+    studies::run_farm(*study, run, *plan, progress, mpi, threads);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "error: rank %d: %s\n", mpi.rank(), e.what());  // leaving, MpiSession ends the other ranks
+    throw;
+  }
+  return lead ? (collect(*study, o, *plan) == 0 ? int(kOk) : int(kFailed)) : int(kOk);
+}
+
+int run_study(const StudyOptions& o) {
+  // The farm only for running the whole study: --list, --export and --case (a Slurm array task) stay local.
+  const bool farm = studies::launched_by_mpirun() && !o.list && !o.only_case && o.export_to.empty();
+  return farm ? run_farm(o) : run_here(o);
 }
 
 }  // namespace

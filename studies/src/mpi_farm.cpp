@@ -45,7 +45,7 @@ MpiSession::MpiSession() {
                            "reconfigure); run meltsim study without mpirun");
 }
 MpiSession::~MpiSession() = default;
-bool MpiSession::all(bool ok) const { return ok; }
+int MpiSession::max(int value) const { return value; }
 void run_farm(const Study&, const RunOptions&, Plan&, Progress&, const MpiSession&, int) {
   throw std::runtime_error("this meltsim was built without MPI");
 }
@@ -160,10 +160,10 @@ MpiSession::~MpiSession() {
   MPI_Finalize();
 }
 
-bool MpiSession::all(bool ok) const {
-  int mine = ok ? 1 : 0, every = 0;
-  MPI_Allreduce(&mine, &every, 1, MPI_INT, MPI_MIN, MPI_COMM_WORLD);
-  return every == 1;
+int MpiSession::max(int value) const {
+  int all = 0;
+  MPI_Allreduce(&value, &all, 1, MPI_INT, MPI_MAX, MPI_COMM_WORLD);
+  return all;
 }
 
 void run_farm(const Study& study, const RunOptions& options, Plan& plan, Progress& progress, const MpiSession& mpi,

@@ -9,6 +9,7 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <fstream>
 #include <sstream>
 #include <vector>
 
@@ -118,6 +119,43 @@ TEST(StudyCommand, TwoCasesRunThenOnlyTheDeletedOneReruns) {
   const auto again = csv(f.out / "results.csv");
   EXPECT_EQ(again[1], rows[1]) << "the skipped case's row, wall time included, comes from its summary";
   EXPECT_EQ(without_wall_time(again), without_wall_time(rows)) << "the rerun case gives the same numbers";
+
+  // A crashed run leaves its folder without summary.json: it reruns, the finished one is skipped.
+  fs::remove(f.out / rows[1][0] / "summary.json");
+  const auto third = run(cmd + " --no-plots");
+  ASSERT_EQ(third.exit_code, 0) << third.output;
+  EXPECT_NE(third.output.find(rows[1][0] + ": started"), std::string::npos) << third.output;
+  EXPECT_NE(third.output.find(rows[2][0] + ": skipped"), std::string::npos) << third.output;
+}
+
+TEST(StudyCommand, OnsetOfMeltingFromTheSummaryWhenItHasOne) {
+  const StudyFiles f("onset", kStudy);
+  const std::string cmd = "study " + f.study.string() + " --out " + f.out.string() + " --jobs 2 --threads 1 --no-plots";
+  ASSERT_EQ(run(cmd).exit_code, 0);
+  // melting_onset_s: a number is copied, null or absent gives an empty cell.
+  for (const auto& [name, onset] : {std::pair{"fluid_temperature-200degC", nlohmann::json(0.125)},
+                                    std::pair{"fluid_temperature-250degC", nlohmann::json()}}) {
+    const fs::path file = f.out / name / "summary.json";
+    auto summary = nlohmann::json::parse(slurp(file));
+    summary["melting_onset_s"] = onset;
+    std::ofstream(file) << summary.dump(2);
+  }
+  ASSERT_EQ(run(cmd).exit_code, 0);
+  const auto rows = csv(f.out / "results.csv");
+  ASSERT_EQ(rows.size(), 3u);
+  EXPECT_EQ(rows[1][4], "0.125");
+  EXPECT_EQ(rows[2][4], "");
+}
+
+TEST(StudyCommand, ShippedStudiesExpandAndValidate) {
+  for (const auto& [file, cases] : {std::pair{"grooves-speed.json", 12}, std::pair{"shells.json", 5},
+                                    std::pair{"speed.json", 3}, std::pair{"convergence.json", 4}}) {
+    const auto r = run("study " + meltsim::test::source(std::string("examples/studies/") + file) +
+                       " --out /tmp/meltsim_study_shipped --list");
+    EXPECT_EQ(r.exit_code, 0) << file << "\n" << r.output;
+    EXPECT_EQ(r.lines(), 1 + cases) << file << "\n" << r.output;
+  }
+  EXPECT_FALSE(fs::exists("/tmp/meltsim_study_shipped"));
 }
 
 TEST(StudyCommand, AFailedCaseIsReportedAndTheRestRuns) {

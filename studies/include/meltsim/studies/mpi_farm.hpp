@@ -24,8 +24,8 @@ class MpiSession {
   MpiSession& operator=(const MpiSession&) = delete;
   int rank() const { return rank_; }
   int size() const { return size_; }
-  // Whether every rank succeeded (collective): rank 0 reports a failure for all.
-  bool all(bool ok) const;
+  // The largest of every rank's `value` (collective): e.g. one exit code for all ranks.
+  int max(int value) const;
 
  private:
   int rank_ = 0, size_ = 1;
