@@ -24,7 +24,7 @@ struct StudyOptions {
   std::string study, out, export_to;
   int jobs = int(std::max(1u, std::thread::hardware_concurrency()));
   int threads = 0;
-  bool list = false, rerun_failed = false, no_plots = false;
+  bool list = false, collect = false, rerun_failed = false, no_plots = false;
   std::optional<std::size_t> only_case;
   std::vector<std::string> sbatch;
 };
@@ -111,7 +111,7 @@ studies::RunOptions run_options(const StudyOptions& o, const studies::Study& stu
 
 void write_study_record(const studies::Study& study, const StudyOptions& o) {
   prepare_output_dir(o.out);
-  postprocess::write_text_atomically(std::filesystem::path(o.out) / "study.json", studies::study_record(study).dump(2) + "\n");
+  postprocess::write_text_atomically(std::filesystem::path(o.out) / "study.resolved.json", studies::study_record(study).dump(2) + "\n");
 }
 
 // One machine: --list, --export, --case or the whole study, --jobs cases at a time.
@@ -135,7 +135,7 @@ int run_here(const StudyOptions& o) {
   studies::Progress progress(study.cases.size());
   for (const auto& c : study.cases)
     if (plan.results[c.index].skipped) progress.skipped(c, plan.results[c.index]);
-  studies::run_local(study, run, plan, progress);
+  if (!o.collect) studies::run_local(study, run, plan, progress);
   return collect(study, o, plan) == 0 ? int(kOk) : int(kFailed);
 }
 
@@ -179,8 +179,9 @@ int run_farm(const StudyOptions& o) {
 }
 
 int run_study(const StudyOptions& o) {
-  // The farm only for running the whole study: --list, --export and --case (a Slurm array task) stay local.
-  const bool farm = studies::launched_by_mpirun() && !o.list && !o.only_case && o.export_to.empty();
+  // The farm only for running the whole study: --list, --collect, --export and --case (a Slurm
+  // array task) stay local.
+  const bool farm = studies::launched_by_mpirun() && !o.list && !o.collect && !o.only_case && o.export_to.empty();
   return farm ? run_farm(o) : run_here(o);
 }
 
@@ -194,6 +195,8 @@ Command add_study_command(CLI::App& app) {
   cmd->add_option("--jobs,-j", o->jobs, "Cases at a time")->check(CLI::PositiveNumber)->capture_default_str();
   cmd->add_option("--threads,-t", o->threads, "Threads per case (default: max(1, cores / jobs))")->check(CLI::NonNegativeNumber);
   cmd->add_flag("--list", o->list, "Print the cases and whether they are finished; run nothing");
+  cmd->add_flag("--collect", o->collect,
+                "Only collect results.csv and the plots from the finished cases (e.g. while a Slurm array runs); run nothing");
   cmd->add_option("--case", o->only_case, "Run only this case (its index in --list; for job arrays); no results.csv");
   cmd->add_option("--export", o->export_to, "Write a job script instead of running: slurm (DIR/study.sbatch)")
       ->check(CLI::IsMember({"slurm"}));

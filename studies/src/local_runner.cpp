@@ -68,7 +68,9 @@ void Progress::skipped(const Case& c, const CaseResult& r) {
 }
 
 void run_local(const Study& study, const RunOptions& options, Plan& plan, Progress& progress) {
-  const int threads = threads_per_case(options.threads, options.jobs, std::thread::hardware_concurrency());
+  // Fewer cases than jobs: the cores go to the cases there are.
+  const int jobs = std::max(1, std::min<int>(options.jobs, int(plan.to_run.size())));
+  const int threads = threads_per_case(options.threads, jobs, std::thread::hardware_concurrency());
   std::atomic<std::size_t> next{0};
   std::exception_ptr error;
   std::mutex error_mutex;
@@ -92,7 +94,7 @@ void run_local(const Study& study, const RunOptions& options, Plan& plan, Progre
     }
   };
   std::vector<std::thread> pool;
-  for (int j = 0; j < std::max(1, std::min<int>(options.jobs, int(plan.to_run.size()))); ++j) pool.emplace_back(worker);
+  for (int j = 0; j < jobs; ++j) pool.emplace_back(worker);
   for (auto& t : pool) t.join();
   if (error) std::rethrow_exception(error);
 }

@@ -16,25 +16,25 @@ namespace meltsim::studies {
 using postprocess::html_escape;
 
 bool is_study_folder(const std::filesystem::path& dir) {
-  return std::filesystem::exists(dir / "study.json") && std::filesystem::exists(dir / "results.csv");
+  return std::filesystem::exists(dir / "study.resolved.json") && std::filesystem::exists(dir / "results.csv");
 }
 
 StudyReportFiles write_study_report(const std::filesystem::path& dir, const std::filesystem::path& out,
                                     const std::string& version) {
-  std::ifstream in(dir / "study.json");
-  if (!in) throw StudyError((dir / "study.json").string() + ": not found (is " + dir.string() + " a study folder?)");
+  std::ifstream in(dir / "study.resolved.json");
+  if (!in) throw StudyError((dir / "study.resolved.json").string() + ": not found (is " + dir.string() + " a study folder?)");
   nlohmann::json record;
   try {
     record = nlohmann::json::parse(in);
   } catch (const nlohmann::json::exception& e) {
-    throw StudyError((dir / "study.json").string() + ": not valid JSON");
+    throw StudyError((dir / "study.resolved.json").string() + ": not valid JSON");
   }
   const ResultsTable table = read_results(dir / "results.csv");
   std::vector<std::string> labels;
   for (const auto& p : record.value("parameters", nlohmann::json::array())) labels.push_back(p.value("label", p.value("key", "?")));
   if (labels.size() != table.parameters())
     throw StudyError((dir / "results.csv").string() + ": " + std::to_string(table.parameters()) +
-                     " parameter columns, study.json varies " + std::to_string(labels.size()));
+                     " parameter columns, study.resolved.json varies " + std::to_string(labels.size()));
   std::filesystem::create_directories(out);
   const auto plots = write_rate_plots(table, labels, out / "images");
 

@@ -102,7 +102,7 @@ TEST(StudyCommand, TwoCasesRunThenOnlyTheDeletedOneReruns) {
   const auto scene = nlohmann::json::parse(slurp(f.out / rows[1][0] / "scene.json"));
   EXPECT_EQ(scene["physics"]["heat"]["convection"]["fluid_temperature"], "200 degC");
   EXPECT_TRUE(fs::exists(f.out / "plots/rate_vs_fluid_temperature.png"));
-  EXPECT_TRUE(fs::exists(f.out / "study.json"));
+  EXPECT_TRUE(fs::exists(f.out / "study.resolved.json"));
 
   const fs::path kept = f.out / rows[1][0] / "summary.json";
   const auto kept_time = fs::last_write_time(kept);
@@ -211,13 +211,24 @@ TEST(StudyCommand, SlurmArrayTasksRunOneCaseEachThenTheStudyCollects) {
   EXPECT_TRUE(fs::exists(f.out / "fluid_temperature-250degC/summary.json"));
   EXPECT_FALSE(fs::exists(f.out / "fluid_temperature-200degC"));
   EXPECT_FALSE(fs::exists(f.out / "results.csv")) << "array tasks leave results.csv to the collecting run";
+  // While the array runs: what is finished so far, running nothing.
+  const auto partial = run(study + " --collect --no-plots");
+  EXPECT_EQ(partial.exit_code, 1) << partial.output;
+  EXPECT_FALSE(fs::exists(f.out / "fluid_temperature-200degC"));
+  const auto rows = csv(f.out / "results.csv");
+  ASSERT_EQ(rows.size(), 3u);
+  EXPECT_EQ(rows[1][2], "missing");
+  EXPECT_EQ(rows[2][2], "ok");
   // A new export only holds what is left.
   ASSERT_EQ(run(study + " --export slurm").exit_code, 0);
   EXPECT_NE(slurp(f.out / "study.sbatch").find("#SBATCH --array=0\n"), std::string::npos);
   const auto collect = run(study + " --threads 1 --no-plots");
   ASSERT_EQ(collect.exit_code, 0) << collect.output;
   EXPECT_NE(collect.output.find("fluid_temperature-250degC: skipped"), std::string::npos) << collect.output;
-  EXPECT_EQ(csv(f.out / "results.csv").size(), 3u);
+  const auto all = csv(f.out / "results.csv");
+  ASSERT_EQ(all.size(), 3u);
+  EXPECT_EQ(all[1][2], "ok");
+  EXPECT_EQ(all[2], rows[2]);
   EXPECT_EQ(run(study + " --case 2").exit_code, 2);
 }
 

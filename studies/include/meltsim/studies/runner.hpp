@@ -46,7 +46,8 @@ class Progress {
   std::mutex mutex_;
 };
 
-// Runs plan.to_run, options.jobs at a time, and fills their results into plan.results.
+// Runs plan.to_run, options.jobs at a time (threads per case from the jobs that run: fewer cases
+// than jobs get more threads each), and fills their results into plan.results.
 void run_local(const Study& study, const RunOptions& options, Plan& plan, Progress& progress);
 
 }  // namespace meltsim::studies

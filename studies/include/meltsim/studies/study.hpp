@@ -55,7 +55,7 @@ void validate_cases(const Study& study);
 // (material files, STL parts) made absolute, so that it runs from the case folder.
 nlohmann::json case_scene(const Study& study, const Case& c);
 
-// The study as meltsim study writes it into OUT/study.json (for the report and for people).
+// The study as meltsim study writes it into OUT/study.resolved.json (for the report and for people).
 nlohmann::json study_record(const Study& study);
 
 }  // namespace meltsim::studies

@@ -8,14 +8,14 @@
 
 namespace meltsim::studies {
 
-// A folder that meltsim study wrote (study.json and results.csv).
+// A folder that meltsim study wrote (study.resolved.json and results.csv).
 bool is_study_folder(const std::filesystem::path& dir);
 
 struct StudyReportFiles {
   std::filesystem::path html, markdown;
 };
 
-// Throws StudyError for a folder without study.json or results.csv; needs an X display.
+// Throws StudyError for a folder without study.resolved.json or results.csv; needs an X display.
 StudyReportFiles write_study_report(const std::filesystem::path& study_dir, const std::filesystem::path& out,
                                     const std::string& version);
 
