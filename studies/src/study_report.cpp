@@ -8,12 +8,26 @@
 
 #include <nlohmann/json.hpp>
 
+#include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <sstream>
 
 namespace meltsim::studies {
 
 using postprocess::html_escape;
+
+namespace {
+// Result numbers for reading (results.csv keeps them all): four significant digits.
+std::string shown(const std::string& cell, bool result_column) {
+  char* end = nullptr;
+  const double v = std::strtod(cell.c_str(), &end);
+  if (!result_column || cell.empty() || *end != '\0') return cell;
+  char text[40];
+  std::snprintf(text, sizeof text, "%.4g", v);
+  return text;
+}
+}  // namespace
 
 bool is_study_folder(const std::filesystem::path& dir) {
   return std::filesystem::exists(dir / "study.resolved.json") && std::filesystem::exists(dir / "results.csv");
@@ -73,7 +87,10 @@ StudyReportFiles write_study_report(const std::filesystem::path& dir, const std:
   for (const auto& row : table.rows) {
     html << "<tr>";
     md << "|";
-    for (const auto& c : row) html << "<td>" << html_escape(c) << "</td>", md << " " << c << " |";
+    for (std::size_t k = 0; k < row.size(); ++k) {
+      const std::string c = shown(row[k], k > table.parameters());
+      html << "<td>" << html_escape(c) << "</td>", md << " " << c << " |";
+    }
     html << "</tr>\n";
     md << "\n";
   }
