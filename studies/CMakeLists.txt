@@ -21,4 +21,5 @@ if(MPI_C_FOUND)
   target_link_libraries(meltsim_studies PRIVATE MPI::MPI_C)
   set_source_files_properties(src/mpi_farm.cpp PROPERTIES COMPILE_DEFINITIONS "MELTSIM_WITH_MPI=1;OMPI_SKIP_MPICXX=1;MPICH_SKIP_MPICXX=1")
 endif()
-find_program(MELTSIM_MPIRUN NAMES mpirun mpiexec HINTS ${MPIEXEC_EXECUTABLE})
+# For the test of the farm (skipped without it).
+find_program(MELTSIM_MPIRUN NAMES mpirun mpiexec)
