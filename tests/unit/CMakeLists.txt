@@ -13,3 +13,6 @@ meltsim_add_test(NAME unit_dem LABEL unit
 meltsim_add_test(NAME unit_study LABEL unit
   SOURCES test_study.cpp
   LIBS meltsim::studies)
+meltsim_add_test(NAME unit_melting_analysis LABEL unit
+  SOURCES test_melting_analysis.cpp
+  LIBS meltsim::solver)
