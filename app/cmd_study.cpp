@@ -172,7 +172,7 @@ int run_farm(const StudyOptions& o) {
   try {
     studies::run_farm(*study, run, *plan, progress, mpi, threads);
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "error: rank %d: %s\n", mpi.rank(), e.what());  // leaving, MpiSession ends the other ranks
+    std::fprintf(stderr, "error: rank %d: %s\n", mpi.rank(), e.what());  // leaving: MpiSession ends the other ranks
     throw;
   }
   return lead ? (collect(*study, o, *plan) == 0 ? int(kOk) : int(kFailed)) : int(kOk);
@@ -182,6 +182,7 @@ int run_study(const StudyOptions& o) {
   // The farm only for running the whole study: --list, --collect, --export and --case (a Slurm
   // array task) stay local.
   const bool farm = studies::launched_by_mpirun() && !o.list && !o.collect && !o.only_case && o.export_to.empty();
+  studies::stop_cases_on_signals();  // a stopped study (Ctrl-C, kill, scancel, an MPI abort) stops its cases
   return farm ? run_farm(o) : run_here(o);
 }
 

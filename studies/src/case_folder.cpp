@@ -7,7 +7,10 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <array>
+#include <atomic>
 #include <cerrno>
+#include <csignal>
 #include <cstring>
 #include <fstream>
 #include <sstream>
@@ -41,7 +44,52 @@ std::string last_log_line(const std::filesystem::path& dir) {
     if (!line.empty()) last = line;
   return last;
 }
+
+// The children running now, for stop_running_cases (a signal handler: no locks, no allocation).
+std::array<std::atomic<pid_t>, 1024> running{};
+
+void remember(pid_t pid) {
+  for (auto& slot : running) {
+    pid_t empty = 0;
+    if (slot.compare_exchange_strong(empty, pid)) return;
+  }
+}
+
+void forget(pid_t pid) {
+  for (auto& slot : running) {
+    pid_t mine = pid;
+    if (slot.compare_exchange_strong(mine, 0)) return;
+  }
+}
+
+void on_signal(int sig) {
+  stop_running_cases();
+  std::signal(sig, SIG_DFL);
+  std::raise(sig);
+}
 }  // namespace
+
+void stop_running_cases() {
+  for (auto& slot : running)
+    if (const pid_t pid = slot.load(); pid > 0) ::kill(pid, SIGTERM);
+}
+
+void stop_cases_on_signals() {
+  for (int sig : {SIGTERM, SIGINT, SIGHUP}) std::signal(sig, on_signal);
+}
+
+std::optional<int> wait_case(pid_t pid, bool block) {
+  int status = 0;
+  for (;;) {
+    const pid_t r = ::waitpid(pid, &status, block ? 0 : WNOHANG);
+    if (r == pid) break;
+    if (r == 0) return std::nullopt;  // still running
+    if (errno == EINTR) continue;
+    throw std::runtime_error("waitpid " + std::to_string(pid) + ": " + std::strerror(errno));
+  }
+  forget(pid);
+  return status;
+}
 
 std::filesystem::path case_dir(const std::filesystem::path& out, const Case& c) { return out / c.name; }
 
@@ -99,6 +147,7 @@ pid_t start_case(const Study& study, const Case& c, const std::filesystem::path&
   const int err = posix_spawn(&pid, exe.c_str(), &files, nullptr, argv.data(), environ);
   posix_spawn_file_actions_destroy(&files);
   if (err != 0) throw std::runtime_error("cannot start " + exe + " for case " + c.name + ": " + std::strerror(err));
+  remember(pid);
   return pid;
 }
 

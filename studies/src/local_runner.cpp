@@ -1,10 +1,7 @@
 #include <meltsim/studies/runner.hpp>
 
-#include <sys/wait.h>
-
 #include <algorithm>
 #include <atomic>
-#include <cerrno>
 #include <exception>
 #include <thread>
 
@@ -81,10 +78,7 @@ void run_local(const Study& study, const RunOptions& options, Plan& plan, Progre
       try {
         progress.started(c, threads);
         const pid_t pid = start_case(study, c, options.out, threads, options.executable);
-        int status = 0;
-        while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {
-        }
-        plan.results[c.index] = finish_case(case_dir(options.out, c), status);
+        plan.results[c.index] = finish_case(case_dir(options.out, c), *wait_case(pid));
         progress.finished(c, plan.results[c.index]);
       } catch (...) {
         std::lock_guard lock(error_mutex);

@@ -3,9 +3,6 @@
 
 #include <nlohmann/json.hpp>
 
-#include <sys/wait.h>
-
-#include <cerrno>
 #include <chrono>
 #include <cstdlib>
 #include <deque>
@@ -86,10 +83,7 @@ void work(const Study& study, const RunOptions& options, int threads) {
     if (index < 0) return;
     const Case& c = study.cases[std::size_t(index)];
     const pid_t pid = start_case(study, c, options.out, threads, options.executable);
-    int status = 0;
-    while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {
-    }
-    report = to_json(c.index, finish_case(case_dir(options.out, c), status)).dump();
+    report = to_json(c.index, finish_case(case_dir(options.out, c), *wait_case(pid))).dump();
   }
 }
 
@@ -110,10 +104,9 @@ void lead(const Study& study, const RunOptions& options, Plan& plan, Progress& p
       busy = true;
     }
     if (own > 0) {
-      int status = 0;
-      if (waitpid(own, &status, WNOHANG) == own) {
+      if (const auto status = wait_case(own, false)) {
         const Case& c = study.cases[own_case];
-        plan.results[own_case] = finish_case(case_dir(options.out, c), status);
+        plan.results[own_case] = finish_case(case_dir(options.out, c), *status);
         progress.finished(c, plan.results[own_case], where(0));
         own = -1, busy = true;
       }
@@ -155,8 +148,9 @@ MpiSession::MpiSession() {
 }
 
 MpiSession::~MpiSession() {
-  // Left by an exception on one rank: the others may wait for it, so end them all.
-  if (std::uncaught_exceptions() > 0 && size_ > 1) MPI_Abort(MPI_COMM_WORLD, 1);
+  // Left by an exception on one rank: the others may wait for it, so end them all (their signal
+  // handlers stop their cases; this rank stops its own).
+  if (std::uncaught_exceptions() > 0 && size_ > 1) stop_running_cases(), MPI_Abort(MPI_COMM_WORLD, 1);
   MPI_Finalize();
 }
 

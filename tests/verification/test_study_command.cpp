@@ -93,6 +93,9 @@ TEST(StudyCommand, TwoCasesRunThenOnlyTheDeletedOneReruns) {
   for (int i : {1, 2}) {
     EXPECT_EQ(rows[i][2], "ok");
     EXPECT_GT(std::stod(rows[i][3]), 0) << "melting rate";
+    ASSERT_FALSE(rows[i][4].empty()) << "melting_onset_s: the runs melt";
+    EXPECT_GT(std::stod(rows[i][4]), 0) << "onset";
+    EXPECT_LT(std::stod(rows[i][4]), 0.3) << "onset";
     EXPECT_GT(std::stod(rows[i][5]), 0) << "molten mass";
     EXPECT_LT(std::stod(rows[i][5]), 100) << "molten mass";
     EXPECT_GT(std::stod(rows[i][6]), 0) << "wall time";
@@ -230,6 +233,39 @@ TEST(StudyCommand, SlurmArrayTasksRunOneCaseEachThenTheStudyCollects) {
   EXPECT_EQ(all[1][2], "ok");
   EXPECT_EQ(all[2], rows[2]);
   EXPECT_EQ(run(study + " --case 2").exit_code, 2);
+}
+
+TEST(StudyCommand, AStoppedStudyStopsItsCases) {
+  // Cases of 20 s process time (several seconds each); SIGTERM to the study once both run.
+  const StudyFiles f("stop", R"({"scene": "scene.json", "set": {"numerics.end_time": "20 s"},
+    "grid": {"physics.melting.shells": [2, 3]}})");
+  // sh stop.sh MELTSIM STUDY OUT: prints "study <exit status>" and "state <pid> <state letter>" per case.
+  const auto script = meltsim::test::write_file(f.dir.filename().string(), "stop.sh", R"sh(
+"$1" study "$2" --out "$3" --jobs 2 --threads 1 --no-plots > /dev/null 2>&1 &
+pid=$!
+for i in $(seq 100); do [ -f "$3/shells-2/log.txt" ] && [ -f "$3/shells-3/log.txt" ] && break; sleep 0.1; done
+sleep 0.2
+cases=$(pgrep -P $pid)
+kill -TERM $pid
+wait $pid
+echo "study $?"
+sleep 0.5
+# Killed cases may linger as zombies (their parent is gone); running ones are R or S.
+for c in $cases; do echo "state $c $(sed -n 's/^State:[[:space:]]*\(.\).*/\1/p' /proc/$c/status 2>/dev/null)"; done
+)sh");
+  const auto r = meltsim::test::run_command("sh " + script.string() + " " + MELTSIM_BINARY + " " + f.study.string() + " " +
+                                            f.out.string());
+  EXPECT_NE(r.output.find("study 143"), std::string::npos) << "ended by SIGTERM:\n" << r.output;
+  std::istringstream lines(r.output);
+  int cases = 0;
+  for (std::string line; std::getline(lines, line);)
+    if (line.rfind("state ", 0) == 0) {
+      ++cases;
+      const char state = line.back();
+      EXPECT_TRUE(state == 'Z' || state == ' ') << "a case still runs: " << line;
+    }
+  EXPECT_EQ(cases, 2) << r.output;
+  EXPECT_FALSE(fs::exists(f.out / "shells-2/summary.json"));
 }
 
 TEST(StudyCommand, ListPrintsTheCasesAndRunsNothing) {

@@ -32,7 +32,18 @@ std::optional<CaseResult> finished_result(const Study& study, const Case& c, con
 pid_t start_case(const Study& study, const Case& c, const std::filesystem::path& out, int threads,
                  const std::filesystem::path& executable);
 
-// The result after the child ended with `wait_status` (from waitpid).
+// Waits for a child of start_case: its wait status (blocking), or nullopt while it runs (`block`
+// false). A child that ended is no longer stopped by stop_running_cases.
+std::optional<int> wait_case(pid_t pid, bool block = true);
+
+// SIGTERM to every case child still running (async-signal-safe): so that a study that is
+// stopped (a signal, an MPI abort) does not leave its cases running on.
+void stop_running_cases();
+// Installs handlers for SIGTERM, SIGINT and SIGHUP that stop the running cases, then end the
+// process by the same signal.
+void stop_cases_on_signals();
+
+// The result after the child ended with `wait_status` (from wait_case).
 CaseResult finish_case(const std::filesystem::path& dir, int wait_status);
 
 // The result as summary.json says (status missing without one).
