@@ -3,6 +3,7 @@
 #include "cli.hpp"
 
 #include <meltsim/postprocess/display.hpp>
+#include <meltsim/postprocess/geometry_outputs.hpp>
 #include <meltsim/studies/mpi_farm.hpp>
 #include <meltsim/studies/plots.hpp>
 #include <meltsim/studies/results.hpp>
@@ -10,8 +11,7 @@
 #include <meltsim/studies/slurm_export.hpp>
 #include <meltsim/studies/study.hpp>
 
-#include <meltsim/postprocess/geometry_outputs.hpp>
-
+#include <algorithm>
 #include <cstdio>
 #include <optional>
 #include <thread>

@@ -4,10 +4,10 @@
 #include <meltsim/solver/scene.hpp>
 #include <meltsim/solver/scene_geometry.hpp>
 
+#include <algorithm>
 #include <fstream>
 #include <map>
 #include <set>
-#include <sstream>
 
 namespace meltsim::studies {
 

@@ -183,6 +183,26 @@ TEST(StudyCommand, AFailedCaseIsReportedAndTheRestRuns) {
   EXPECT_NE(rerun.output.find("dt-auto: skipped"), std::string::npos) << rerun.output;
 }
 
+TEST(StudyCommand, ACaseThatEndsWithoutSummaryIsCrashedAndRerunsNextTime) {
+  // A time step above the stability limit passes the study's checks (a scene check) but stops the
+  // run before it writes anything (exit 2): that case crashed, the other runs.
+  const StudyFiles f("crashed", R"({"scene": "scene.json", "zip": {"numerics.dt": ["auto", "1e-3 s"]}})");
+  const std::string cmd = "study " + f.study.string() + " --out " + f.out.string() + " --jobs 2 --threads 1 --no-plots";
+  const auto r = run(cmd);
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("dt-1e-3s: crashed: ended without summary.json (exit code 2): error: numerics.dt"),
+            std::string::npos)
+      << r.output;
+  const auto rows = csv(f.out / "results.csv");
+  ASSERT_EQ(rows.size(), 3u);
+  EXPECT_EQ(rows[1][2], "ok");
+  EXPECT_EQ(rows[2][2], "crashed");
+  EXPECT_EQ(rows[2][3], "");
+  const auto again = run(cmd);
+  EXPECT_NE(again.output.find("dt-auto: skipped"), std::string::npos) << again.output;
+  EXPECT_NE(again.output.find("dt-1e-3s: started"), std::string::npos) << again.output;
+}
+
 TEST(StudyCommand, MpiFarmGivesTheSameResultsAsTheLocalRun) {
   if (std::string(MELTSIM_MPIRUN).empty()) GTEST_SKIP() << "mpirun was not found at configure time (install openmpi-bin)";
   const StudyFiles f("mpi", kStudy);
