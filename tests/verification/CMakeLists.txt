@@ -48,3 +48,8 @@ target_include_directories(verification_output_files PRIVATE ${HDF5_C_INCLUDE_DI
 meltsim_add_test(NAME verification_apparatus_run LABEL verification
   SOURCES test_apparatus_run.cpp
   LIBS nlohmann_json::nlohmann_json VTK::IOXML VTK::CommonDataModel)
+meltsim_add_test(NAME verification_study_command LABEL verification
+  SOURCES test_study_command.cpp
+  LIBS nlohmann_json::nlohmann_json)
+# Empty when mpirun is missing: the MPI test skips, saying so.
+target_compile_definitions(verification_study_command PRIVATE MELTSIM_MPIRUN="${MELTSIM_MPIRUN}")
