@@ -23,11 +23,29 @@ void check(herr_t status, const std::filesystem::path& file) {
   if (status < 0) throw std::runtime_error("cannot write " + file.string());
 }
 
+// Dataset creation: zlib (deflate 4, shuffled) in one chunk for datasets of 1024 values and more,
+// contiguous below (a chunk's index costs more than it saves there).
+struct Compressed {
+  hid_t id = H5P_DEFAULT;
+  explicit Compressed(const std::vector<hsize_t>& dims) {
+    hsize_t n = 1;
+    for (auto d : dims) n *= d;
+    if (n < 1024) return;
+    id = H5Pcreate(H5P_DATASET_CREATE);
+    H5Pset_chunk(id, int(dims.size()), dims.data());
+    H5Pset_shuffle(id);
+    H5Pset_deflate(id, 4);
+  }
+  ~Compressed() {
+    if (id != H5P_DEFAULT) H5Pclose(id);
+  }
+};
+
 // A dataset of doubles with the given dimensions under `group`.
 void write(hid_t group, const char* name, const std::vector<hsize_t>& dims, const double* data,
            const std::filesystem::path& file) {
   const hid_t space = H5Screate_simple(int(dims.size()), dims.data(), nullptr);
-  const hid_t set = H5Dcreate2(group, name, H5T_NATIVE_DOUBLE, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+  const hid_t set = H5Dcreate2(group, name, H5T_NATIVE_DOUBLE, space, H5P_DEFAULT, Compressed(dims).id, H5P_DEFAULT);
   const herr_t status = set < 0 ? -1 : H5Dwrite(set, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, data);
   if (set >= 0) H5Dclose(set);
   H5Sclose(space);
@@ -37,7 +55,7 @@ void write(hid_t group, const char* name, const std::vector<hsize_t>& dims, cons
 void write_ints(hid_t group, const char* name, const std::vector<hsize_t>& dims, const std::uint32_t* data,
                 const std::filesystem::path& file) {
   const hid_t space = H5Screate_simple(int(dims.size()), dims.data(), nullptr);
-  const hid_t set = H5Dcreate2(group, name, H5T_NATIVE_UINT32, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+  const hid_t set = H5Dcreate2(group, name, H5T_NATIVE_UINT32, space, H5P_DEFAULT, Compressed(dims).id, H5P_DEFAULT);
   const herr_t status = set < 0 ? -1 : H5Dwrite(set, H5T_NATIVE_UINT32, H5S_ALL, H5S_ALL, H5P_DEFAULT, data);
   if (set >= 0) H5Dclose(set);
   H5Sclose(space);
