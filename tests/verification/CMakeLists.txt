@@ -40,7 +40,7 @@ meltsim_add_test(NAME verification_flow_coupling LABEL verification
   LIBS meltsim::solver nlohmann_json::nlohmann_json)
 meltsim_add_test(NAME verification_render LABEL verification
   SOURCES test_render.cpp
-  LIBS meltsim::postprocess meltsim::solver VTK::IOImage VTK::CommonDataModel)
+  LIBS meltsim::studies meltsim::postprocess meltsim::solver VTK::IOImage VTK::CommonDataModel)
 meltsim_add_test(NAME verification_output_files LABEL verification
   SOURCES test_output_files.cpp
   LIBS nlohmann_json::nlohmann_json VTK::IOXML VTK::CommonDataModel ${HDF5_C_LIBRARIES})

@@ -7,6 +7,7 @@
 #include <meltsim/postprocess/render.hpp>
 #include <meltsim/postprocess/run_writer.hpp>
 #include <meltsim/solver/dem/particles.hpp>
+#include <meltsim/studies/plots.hpp>
 
 #include <vtkImageData.h>
 #include <vtkNew.h>
@@ -278,4 +279,40 @@ TEST(Render, GeometryAndMeltFractionOfARunWithPartsAndFluid) {
   std::printf("melt-fraction slice: %d red pixels on the left, %d on the right\n", left, right);
   EXPECT_GT(left, 500);
   EXPECT_EQ(right, 0);
+}
+
+// A study's plot of the melting rate against a varied parameter: titled axes with the unit the
+// study wrote, one series per combination of the other parameters holding the rates of the cases
+// that ran (a failed case left out), and a PNG of the requested size that is not blank.
+TEST(Render, StudyRatePlotHasTitledAxesAndTheCases) {
+  studies::ResultsTable t;
+  t.header = {"case", "geometry.ring.rpm", "geometry.ring.grooves.count", "status", "melting_rate_g_per_min",
+              "melting_onset_s", "molten_mass_percent", "wall_time_s"};
+  t.rows = {{"rpm-1_grooves-8", "1 rpm", "8", "ok", "1.5", "6", "5", "10"},
+            {"rpm-2_grooves-8", "2 rpm", "8", "ok", "2.5", "5", "7", "10"},
+            {"rpm-3_grooves-8", "3 rpm", "8", "failed", "", "", "", "3"},
+            {"rpm-1_grooves-17", "1 rpm", "17", "ok", "1.8", "6", "6", "10"},
+            {"rpm-2_grooves-17", "2 rpm", "17", "ok", "2.9", "5", "8", "10"},
+            {"rpm-3_grooves-17", "3 rpm", "17", "ok", "3.7", "4", "9", "10"}};
+  const auto chart = studies::rate_chart(t, {"rpm", "grooves"}, 0);
+  EXPECT_EQ(chart.x_title, "geometry.ring.rpm [rpm]");
+  EXPECT_EQ(chart.y_title, "melting rate [g/min]");
+  ASSERT_EQ(chart.series.size(), 2u);  // 8 and 17 grooves
+  std::size_t points = 0;
+  for (const auto& s : chart.series) {
+    points += s.x.size();
+    for (std::size_t i = 0; i < s.x.size(); ++i) EXPECT_TRUE(s.x[i] >= 1 && s.x[i] <= 3) << s.name;
+  }
+  EXPECT_EQ(points, 5u);  // the failed case has no rate
+  const fs::path file = fs::temp_directory_path() / "meltsim_render_test" / "rate_vs_rpm.png";
+  fs::create_directories(file.parent_path());
+  NoDisplay no_display;
+  postprocess::VirtualDisplay display;
+  auto sized = chart;
+  sized.width = 640, sized.height = 480;
+  postprocess::write_chart_png(sized, file);
+  const Pixels px = read_png(file);
+  EXPECT_EQ(px.width, 640);
+  EXPECT_EQ(px.height, 480);
+  EXPECT_GT(px.variance, 100.0);
 }
