@@ -7,6 +7,7 @@
 #include <meltsim/solver/simulation.hpp>
 
 #include <omp.h>
+#include <sys/resource.h>
 
 #include <chrono>
 #include <cmath>
@@ -39,6 +40,7 @@ json RunSummary::to_json() const {
           {"settle_time_s", settle_time_s}, {"steps", steps}, {"dt_s", dt_s}, {"rayleigh_fraction", rayleigh_fraction},
           {"particles_initial", particles_initial}, {"particles_final", particles_final},
           {"particles_lost", particles_lost}, {"particle_steps_per_s", particle_steps_per_s},
+          {"peak_memory_mb", peak_memory_mb},
           {"solid_mass_initial_kg", solid_mass_initial_kg}, {"solid_mass_final_kg", solid_mass_final_kg},
           {"molten_mass_percent", molten_mass_percent}, {"melting_rate_g_per_min", melting_rate_g_per_min},
           {"melting_rate_window_s", melting_rate_window_s[1] > melting_rate_window_s[0]
@@ -685,6 +687,8 @@ RunSummary Simulation::run(RunObserver& observer) {
   }
   const auto& p = dem_->particles();
   sum.wall_time_s = elapsed();
+  rusage usage{};
+  if (getrusage(RUSAGE_SELF, &usage) == 0) sum.peak_memory_mb = double(usage.ru_maxrss) / 1024;  // Linux: kB
   sum.simulated_time_s = std::max(0.0, dem_->time() - time0_);
   sum.steps = dem_->steps();
   sum.particles_final = p.size();

@@ -51,6 +51,8 @@ TEST(RunCommand, ShortBoxRunWritesTheContractFiles) {
   EXPECT_EQ(summary["particles_initial"], 200);
   EXPECT_EQ(summary["particles_lost"], 0);
   EXPECT_EQ(summary["threads"], 2);
+  EXPECT_GT(summary["peak_memory_mb"].get<double>(), 1.0);  // the process' resident peak: a binary this size
+  EXPECT_LT(summary["peak_memory_mb"].get<double>(), 2000.0);
   EXPECT_NEAR(summary["simulated_time_s"].get<double>(), 0.05, summary["dt_s"].get<double>());
   EXPECT_GT(summary["particle_steps_per_s"].get<double>(), 0);
   const std::string csv = slurp(out / "timeseries.csv");

@@ -68,6 +68,7 @@ struct RunSummary {
   double wall_time_s = 0, simulated_time_s = 0, settle_time_s = 0, dt_s = 0, rayleigh_fraction = 0;
   std::size_t steps = 0, particles_initial = 0, particles_final = 0, particles_lost = 0;
   double particle_steps_per_s = 0;
+  double peak_memory_mb = 0;  // the process' peak resident memory (the geometry build included)
   double solid_mass_initial_kg = 0, solid_mass_final_kg = 0, molten_mass_percent = 0;
   double melting_rate_g_per_min = 0, energy_balance_relative_error = 0;
   double melting_rate_window_s[2] = {0, 0};  // the window the rate is the slope over
