@@ -16,3 +16,6 @@ meltsim_add_test(NAME unit_study LABEL unit
 meltsim_add_test(NAME unit_melting_analysis LABEL unit
   SOURCES test_melting_analysis.cpp
   LIBS meltsim::solver)
+meltsim_add_test(NAME unit_no_allocation LABEL unit
+  SOURCES test_no_allocation.cpp
+  LIBS meltsim::solver OpenMP::OpenMP_CXX)

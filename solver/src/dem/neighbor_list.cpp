@@ -7,6 +7,15 @@
 
 namespace meltsim::solver::dem {
 
+namespace {
+// Room for n with a quarter to spare: the pair count moves up and down a little from rebuild to
+// rebuild, and growing to the exact size would allocate at every new maximum.
+template <class V>
+void reserve_for(V& v, std::size_t n) {
+  if (v.capacity() < n) v.reserve(n + n / 4);
+}
+}  // namespace
+
 NeighborList::NeighborList(const geometry::Aabb& domain, double skin, int history_per_pair, int sort_every)
     : domain_(domain), skin_(skin), stride_(history_per_pair), sort_every_(sort_every) {
   if (!(skin > 0)) throw std::invalid_argument("neighbour skin must be > 0");
@@ -62,12 +71,17 @@ std::size_t NeighborList::remove(Particles& p, const std::vector<std::uint8_t>& 
 }
 
 void NeighborList::sort_by_cell(Particles& p) {
+  // A counting sort by cell (stable: within a cell the particles keep their order); std::stable_sort
+  // would allocate its buffer at every re-sort.
   const std::size_t n = p.size();
+  const int cells = nx_ * ny_ * nz_;
   particle_cell_.resize(n);
-  for (std::size_t i = 0; i < n; ++i) particle_cell_[i] = cell_of(p.x[i], p.y[i], p.z[i]);
+  cell_start_.assign(cells + 1, 0);
+  for (std::size_t i = 0; i < n; ++i) ++cell_start_[(particle_cell_[i] = cell_of(p.x[i], p.y[i], p.z[i])) + 1];
+  std::partial_sum(cell_start_.begin(), cell_start_.end(), cell_start_.begin());
+  fill_.assign(cell_start_.begin(), cell_start_.end() - 1);
   order_.resize(n);
-  std::iota(order_.begin(), order_.end(), 0u);
-  std::stable_sort(order_.begin(), order_.end(), [&](auto a, auto b) { return particle_cell_[a] < particle_cell_[b]; });
+  for (std::size_t i = 0; i < n; ++i) order_[std::size_t(fill_[particle_cell_[i]]++)] = std::uint32_t(i);
   p.permute(order_);
 }
 
@@ -105,6 +119,7 @@ void NeighborList::build(const Particles& p) {
     std::sort(j.begin() + start[i], j.end());
     start[i + 1] = std::uint32_t(j.size());
   }
+  reserve_for(first, j.size());
   first.resize(j.size());
   for (std::size_t i = 0; i < n; ++i) std::fill(first.begin() + start[i], first.begin() + start[i + 1], std::uint32_t(i));
 }
@@ -126,6 +141,8 @@ void NeighborList::save_history(const Particles& p) {
 }
 
 void NeighborList::restore_history(const Particles& p) {
+  reserve_for(history, j.size() * std::size_t(stride_));
+  reserve_for(live, j.size());
   history.assign(j.size() * std::size_t(stride_), 0.0);
   live.assign(j.size(), 0);
   if (saved_.empty()) return;

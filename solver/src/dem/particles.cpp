@@ -27,7 +27,7 @@ std::size_t compact(std::vector<T>& v, const std::vector<std::uint8_t>& remove, 
 }
 }  // namespace
 
-std::vector<std::vector<double>*> Particles::doubles() {
+std::array<std::vector<double>*, Particles::kDoubles> Particles::doubles() {
   return {&x, &y, &z, &vx, &vy, &vz, &wx, &wy, &wz, &fx, &fy, &fz, &tx, &ty, &tz, &pvx, &pvy, &pvz, &pwx, &pwy, &pwz,
           &radius, &mass, &inv_mass, &inv_inertia, &temperature, &heat, &drag_rate, &fext_x, &fext_y, &fext_z, &drag_loss,
           &fluid_vx, &fluid_vy, &fluid_vz, &drag_jx, &drag_jy, &drag_jz};
@@ -76,14 +76,12 @@ void Particles::detach(std::vector<double>* array) {
 void Particles::permute(const std::vector<std::uint32_t>& order) {
   for (auto* f : followers_) f->permute(order);
   for (auto* v : doubles()) apply_order(*v, order, scratch_);
-  std::vector<std::uint32_t> ids(id.size());
-  for (std::size_t k = 0; k < order.size(); ++k) ids[k] = id[order[k]];
-  id.swap(ids);
-  for (const auto& a : attached_) {
-    scratch_.resize(a.array->size());
+  apply_order(id, order, id_scratch_);
+  for (auto& a : attached_) {
+    a.scratch.resize(a.array->size());
     for (std::size_t k = 0; k < order.size(); ++k)
-      for (int s = 0; s < a.stride; ++s) scratch_[k * a.stride + s] = (*a.array)[order[k] * a.stride + s];
-    a.array->swap(scratch_);
+      for (int s = 0; s < a.stride; ++s) a.scratch[k * a.stride + s] = (*a.array)[order[k] * a.stride + s];
+    a.array->swap(a.scratch);
   }
 }
 

@@ -39,6 +39,12 @@ void Walls::attach(Particles& p, int history_per_contact, double skin) {
   std::uint32_t max_id = 0;
   for (auto id : p.id) max_id = std::max(max_id, id);
   candidates_.assign(parts_.size(), std::vector<Candidates>(max_id + 1));
+  // Room for the candidates a particle usually has, so that the step does not grow them (a
+  // particle that meets more triangles than this still gets them, at the cost of one allocation).
+  constexpr std::size_t kTypical = 24;  // the apparatus ring: about 17 a particle
+  for (std::size_t w = 0; w < parts_.size(); ++w)
+    if (!parts_[w].is_plane())
+      for (auto& c : candidates_[w]) c.triangles.reserve(kTypical);
 }
 
 void Walls::refresh(const Particles& p) {

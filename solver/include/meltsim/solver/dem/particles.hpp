@@ -2,6 +2,7 @@
 // Particles as a structure of arrays: one vector per component, so per-particle loops vectorise and
 // threads touch disjoint memory. Other modules (heat, shells) keep their own per-particle arrays and
 // attach them, so that re-sorting and removal keep every array in step.
+#include <array>
 #include <cstdint>
 #include <vector>
 
@@ -64,14 +65,17 @@ struct Particles {
   std::size_t remove(const std::vector<std::uint8_t>& remove);
 
  private:
-  std::vector<std::vector<double>*> doubles();  // every built-in per-particle double array
+  static constexpr int kDoubles = 38;
+  std::array<std::vector<double>*, kDoubles> doubles();  // every built-in per-particle double array
   struct Attached {
     std::vector<double>* array;
     int stride;
+    std::vector<double> scratch;  // its own: swapped with the array at every permute, never regrown
   };
   std::vector<Attached> attached_;
   std::vector<ParticleFollower*> followers_;
-  std::vector<double> scratch_;
+  std::vector<double> scratch_;          // for the built-in arrays (all of one size)
+  std::vector<std::uint32_t> id_scratch_;
   std::uint32_t next_id_ = 0;
 };
 
