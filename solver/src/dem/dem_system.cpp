@@ -162,12 +162,26 @@ void DemSystem::advance(bool integrate, std::size_t steps) {
       if (integrate)
         for (const auto& s : threads_) rebuild = rebuild || s.worst > list_.rebuild_limit2();
       if (rebuild) {
+        // Lost particles are looked for when the list is rebuilt: between rebuilds none moves more
+        // than half a skin, and the domain has a margin. The pair search and the history hand-over
+        // run on every thread, each over an even share of the particles.
 #pragma omp single
         {
-          // Lost particles are looked for when the list is rebuilt: between rebuilds none moves more
-          // than half a skin, and the domain has a margin.
           remove_lost();
-          list_.update(p_, true);
+          list_.rebuild_prepare(p_, threads);
+        }
+        {
+          const std::size_t count = p_.size(), from = count * t / threads, to = count * (t + 1) / threads;
+          list_.rebuild_pairs(p_, from, to, t);
+#pragma omp barrier
+#pragma omp single
+          list_.rebuild_join(p_);
+          list_.rebuild_restore(p_, from, to);
+#pragma omp barrier
+        }
+#pragma omp single
+        {
+          list_.rebuild_finish(p_);
           walls_.refresh(p_);
           balance(threads);
           if (!integrate) {  // the initial state: forces start from the weight

@@ -45,6 +45,15 @@ bool NeighborList::needs_rebuild(const Particles& p) const {
 
 bool NeighborList::update(Particles& p, bool force) {
   if (!force && !needs_rebuild(p)) return false;
+  rebuild_prepare(p, 1);
+  rebuild_pairs(p, 0, p.size(), 0);
+  rebuild_join(p);
+  rebuild_restore(p, 0, p.size());
+  rebuild_finish(p);
+  return true;
+}
+
+void NeighborList::rebuild_prepare(Particles& p, int parts) {
   const double r_max = p.size() ? *std::max_element(p.radius.begin(), p.radius.end()) : skin_;
   cell_ = 2 * r_max + skin_;
   const geometry::Vec3 ext = domain_.size();
@@ -56,11 +65,86 @@ bool NeighborList::update(Particles& p, bool force) {
   if (!saved_pending_) save_history(p);
   saved_pending_ = false;
   if (sort_every_ > 0 && rebuilds_ % sort_every_ == 0) sort_by_cell(p);
-  build(p);
-  restore_history(p);
+  // the cells: particles by cell (CSR)
+  const std::size_t n = p.size();
+  const int cells = nx_ * ny_ * nz_;
+  cell_start_.assign(cells + 1, 0);
+  particle_cell_.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    particle_cell_[i] = cell_of(p.x[i], p.y[i], p.z[i]);
+    ++cell_start_[particle_cell_[i] + 1];
+  }
+  std::partial_sum(cell_start_.begin(), cell_start_.end(), cell_start_.begin());
+  cell_particles_.resize(n);
+  fill_.assign(cell_start_.begin(), cell_start_.end() - 1);
+  for (std::size_t i = 0; i < n; ++i) cell_particles_[fill_[particle_cell_[i]]++] = int(i);
+  parts_ = std::max(1, parts);
+  if (part_j_.size() < std::size_t(parts_)) part_j_.resize(std::size_t(parts_));
+  count_.resize(n);
+}
+
+void NeighborList::rebuild_pairs(const Particles& p, std::size_t lo, std::size_t hi, int part) {
+  auto& out = part_j_[std::size_t(part)];
+  out.clear();
+  for (std::size_t i = lo; i < hi; ++i) {
+    const std::size_t from = out.size();
+    const int c = particle_cell_[i];
+    const int cx = c % nx_, cy = (c / nx_) % ny_, cz = c / (nx_ * ny_);
+    for (int kz = std::max(0, cz - 1); kz <= std::min(nz_ - 1, cz + 1); ++kz)
+      for (int ky = std::max(0, cy - 1); ky <= std::min(ny_ - 1, cy + 1); ++ky)
+        for (int kx = std::max(0, cx - 1); kx <= std::min(nx_ - 1, cx + 1); ++kx) {
+          const int nc = (kz * ny_ + ky) * nx_ + kx;
+          for (int s = cell_start_[nc]; s < cell_start_[nc + 1]; ++s) {
+            const auto k = std::size_t(cell_particles_[s]);
+            if (k <= i) continue;
+            const double dx = p.x[i] - p.x[k], dy = p.y[i] - p.y[k], dz = p.z[i] - p.z[k];
+            const double cut = p.radius[i] + p.radius[k] + skin_;
+            if (dx * dx + dy * dy + dz * dz < cut * cut) out.push_back(std::uint32_t(k));
+          }
+        }
+    // Neighbours in index order: the force loop then walks memory forwards.
+    std::sort(out.begin() + std::ptrdiff_t(from), out.end());
+    count_[i] = std::uint32_t(out.size() - from);
+  }
+}
+
+void NeighborList::rebuild_join(const Particles& p) {
+  const std::size_t n = p.size();
+  start.resize(n + 1);
+  start[0] = 0;
+  for (std::size_t i = 0; i < n; ++i) start[i + 1] = start[i] + count_[i];
+  const std::size_t pairs = start[n];
+  reserve_for(j, pairs);
+  j.clear();
+  for (int t = 0; t < parts_; ++t) j.insert(j.end(), part_j_[t].begin(), part_j_[t].end());  // ascending ranges
+  reserve_for(first, pairs);
+  first.resize(pairs);
+  reserve_for(history, pairs * std::size_t(stride_));
+  reserve_for(live, pairs);
+  history.resize(pairs * std::size_t(stride_));
+  live.resize(pairs);
+}
+
+void NeighborList::rebuild_restore(const Particles& p, std::size_t lo, std::size_t hi) {
+  for (std::size_t i = lo; i < hi; ++i) std::fill(first.begin() + start[i], first.begin() + start[i + 1], std::uint32_t(i));
+  std::fill(history.begin() + std::ptrdiff_t(start[lo]) * stride_, history.begin() + std::ptrdiff_t(start[hi]) * stride_, 0.0);
+  std::fill(live.begin() + start[lo], live.begin() + start[hi], std::uint8_t(0));
+  if (saved_.empty()) return;
+  for (std::size_t i = lo; i < hi; ++i)
+    for (std::uint32_t k = start[i]; k < start[i + 1]; ++k) {
+      const std::uint64_t a = p.id[i], b = p.id[j[k]];
+      const std::uint64_t key = a < b ? (a << 32 | b) : (b << 32 | a);
+      auto it = std::lower_bound(saved_.begin(), saved_.end(), key, [](const Saved& s, std::uint64_t v) { return s.key < v; });
+      if (it == saved_.end() || it->key != key) continue;
+      const double sign = a < b ? 1.0 : -1.0;
+      for (int s = 0; s < stride_; ++s) history[std::size_t(k) * stride_ + s] = sign * saved_history_[it->offset + s];
+      live[k] = 1;
+    }
+}
+
+void NeighborList::rebuild_finish(const Particles& p) {
   x0_ = p.x, y0_ = p.y, z0_ = p.z;
   ++rebuilds_;
-  return true;
 }
 
 std::size_t NeighborList::remove(Particles& p, const std::vector<std::uint8_t>& flags) {
@@ -85,45 +169,6 @@ void NeighborList::sort_by_cell(Particles& p) {
   p.permute(order_);
 }
 
-void NeighborList::build(const Particles& p) {
-  const std::size_t n = p.size();
-  const int cells = nx_ * ny_ * nz_;
-  cell_start_.assign(cells + 1, 0);
-  particle_cell_.resize(n);
-  for (std::size_t i = 0; i < n; ++i) {
-    particle_cell_[i] = cell_of(p.x[i], p.y[i], p.z[i]);
-    ++cell_start_[particle_cell_[i] + 1];
-  }
-  std::partial_sum(cell_start_.begin(), cell_start_.end(), cell_start_.begin());
-  cell_particles_.resize(n);
-  fill_.assign(cell_start_.begin(), cell_start_.end() - 1);
-  for (std::size_t i = 0; i < n; ++i) cell_particles_[fill_[particle_cell_[i]]++] = int(i);
-  start.assign(n + 1, 0);
-  j.clear();
-  for (std::size_t i = 0; i < n; ++i) {
-    const int c = particle_cell_[i];
-    const int cx = c % nx_, cy = (c / nx_) % ny_, cz = c / (nx_ * ny_);
-    for (int kz = std::max(0, cz - 1); kz <= std::min(nz_ - 1, cz + 1); ++kz)
-      for (int ky = std::max(0, cy - 1); ky <= std::min(ny_ - 1, cy + 1); ++ky)
-        for (int kx = std::max(0, cx - 1); kx <= std::min(nx_ - 1, cx + 1); ++kx) {
-          const int nc = (kz * ny_ + ky) * nx_ + kx;
-          for (int s = cell_start_[nc]; s < cell_start_[nc + 1]; ++s) {
-            const auto k = std::size_t(cell_particles_[s]);
-            if (k <= i) continue;
-            const double dx = p.x[i] - p.x[k], dy = p.y[i] - p.y[k], dz = p.z[i] - p.z[k];
-            const double cut = p.radius[i] + p.radius[k] + skin_;
-            if (dx * dx + dy * dy + dz * dz < cut * cut) j.push_back(std::uint32_t(k));
-          }
-        }
-    // Neighbours in index order: the force loop then walks memory forwards.
-    std::sort(j.begin() + start[i], j.end());
-    start[i + 1] = std::uint32_t(j.size());
-  }
-  reserve_for(first, j.size());
-  first.resize(j.size());
-  for (std::size_t i = 0; i < n; ++i) std::fill(first.begin() + start[i], first.begin() + start[i + 1], std::uint32_t(i));
-}
-
 void NeighborList::save_history(const Particles& p) {
   saved_.clear();
   saved_history_.clear();
@@ -138,24 +183,6 @@ void NeighborList::save_history(const Particles& p) {
       for (int s = 0; s < stride_; ++s) saved_history_.push_back(sign * h[s]);
     }
   std::sort(saved_.begin(), saved_.end(), [](const Saved& x, const Saved& y) { return x.key < y.key; });
-}
-
-void NeighborList::restore_history(const Particles& p) {
-  reserve_for(history, j.size() * std::size_t(stride_));
-  reserve_for(live, j.size());
-  history.assign(j.size() * std::size_t(stride_), 0.0);
-  live.assign(j.size(), 0);
-  if (saved_.empty()) return;
-  for (std::size_t i = 0; i < p.size(); ++i)
-    for (std::uint32_t k = start[i]; k < start[i + 1]; ++k) {
-      const std::uint64_t a = p.id[i], b = p.id[j[k]];
-      const std::uint64_t key = a < b ? (a << 32 | b) : (b << 32 | a);
-      auto it = std::lower_bound(saved_.begin(), saved_.end(), key, [](const Saved& s, std::uint64_t v) { return s.key < v; });
-      if (it == saved_.end() || it->key != key) continue;
-      const double sign = a < b ? 1.0 : -1.0;
-      for (int s = 0; s < stride_; ++s) history[std::size_t(k) * stride_ + s] = sign * saved_history_[it->offset + s];
-      live[k] = 1;
-    }
 }
 
 }  // namespace meltsim::solver::dem

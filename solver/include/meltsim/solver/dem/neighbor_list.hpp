@@ -19,6 +19,16 @@ class NeighborList {
 
   // Rebuilds if needed (or if `force`); may re-sort `p`. Returns true when it rebuilt.
   bool update(Particles& p, bool force = false);
+  // The same rebuild in steps, for a team of `parts` threads (update() runs them in a row):
+  // prepare (one thread: the grid, the history saved, a re-sort, the cells), pairs of particles
+  // [lo, hi) into part `part` (every thread its own range, ascending with the part), join (one
+  // thread: the list), restore [lo, hi) (every thread: the history of its range's pairs), finish
+  // (one thread). The list is the same as update()'s, pair for pair.
+  void rebuild_prepare(Particles& p, int parts);
+  void rebuild_pairs(const Particles& p, std::size_t lo, std::size_t hi, int part);
+  void rebuild_join(const Particles& p);
+  void rebuild_restore(const Particles& p, std::size_t lo, std::size_t hi);
+  void rebuild_finish(const Particles& p);
   // True when a particle has moved more than skin / 2 since the last build (or the count changed).
   bool stale(const Particles& p) const { return needs_rebuild(p); }
   // The same test split over threads: the largest squared displacement of particles [lo, hi) since
@@ -44,9 +54,7 @@ class NeighborList {
  private:
   bool needs_rebuild(const Particles& p) const;
   void sort_by_cell(Particles& p);
-  void build(const Particles& p);
   void save_history(const Particles& p);
-  void restore_history(const Particles& p);
   int cell_of(double x, double y, double z) const;
 
   geometry::Aabb domain_;
@@ -63,6 +71,9 @@ class NeighborList {
     std::uint64_t key;  // lower id << 32 | higher id
     std::size_t offset;
   };
+  std::vector<std::vector<std::uint32_t>> part_j_;  // rebuild_pairs(): each part's neighbours, in particle order
+  std::vector<std::uint32_t> count_;                // and per particle how many
+  int parts_ = 1;                                   // parts of the rebuild under way
   std::vector<Saved> saved_;
   std::vector<double> saved_history_;
   bool saved_pending_ = false;  // history saved by remove(), not yet restored
