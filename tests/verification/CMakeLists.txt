@@ -53,3 +53,6 @@ meltsim_add_test(NAME verification_study_command LABEL verification
   LIBS nlohmann_json::nlohmann_json)
 # Empty when mpirun is missing: the MPI test skips, saying so.
 target_compile_definitions(verification_study_command PRIVATE MELTSIM_MPIRUN="${MELTSIM_MPIRUN}")
+meltsim_add_test(NAME verification_bad_input LABEL verification
+  SOURCES test_bad_input.cpp
+  LIBS nlohmann_json::nlohmann_json)

@@ -42,6 +42,8 @@ json find_material(const std::string& reference, const std::filesystem::path& di
       return json::parse(s.str());
     } catch (const json::parse_error& e) {
       throw SceneError(key_path, file.string() + ": invalid JSON (byte " + std::to_string(e.byte) + ")");
+    } catch (const json::exception& e) {  // a number out of range
+      throw SceneError(key_path, file.string() + ": invalid JSON (" + std::string(e.what()) + ")");
     }
   }
   return shipped_material(reference, key_path);

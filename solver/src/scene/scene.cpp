@@ -4,6 +4,7 @@
 #include "schema_resolver.hpp"
 #include "suggest.hpp"
 
+#include <algorithm>
 #include <array>
 #include <fstream>
 #include <sstream>
@@ -45,6 +46,22 @@ json parse_json(const std::string& text, const std::string& origin) {
     const auto at = what.find("syntax error");
     if (at != std::string::npos) what = what.substr(at);
     throw SceneError("", origin + ":" + std::to_string(line) + ":" + std::to_string(column) + ": invalid JSON (" + what + ")");
+  } catch (const json::exception& e) {
+    // A number out of range (1e999): nlohmann says which literal but not where; find it.
+    std::string what = e.what();
+    if (const auto at = what.find("] "); at != std::string::npos) what = what.substr(at + 2);
+    std::string where;
+    const auto q0 = what.find('\''), q1 = what.rfind('\'');
+    if (q0 != std::string::npos && q1 > q0) {
+      const auto pos = text.find(what.substr(q0 + 1, q1 - q0 - 1));
+      if (pos != std::string::npos) {
+        const std::size_t line = 1 + std::size_t(std::count(text.begin(), text.begin() + std::ptrdiff_t(pos), '\n'));
+        const auto nl = text.rfind('\n', pos);
+        const std::size_t column = pos - (nl == std::string::npos ? std::size_t(0) : nl + 1) + 1;
+        where = ":" + std::to_string(line) + ":" + std::to_string(column);
+      }
+    }
+    throw SceneError("", origin + where + ": invalid JSON (" + what + ")");
   }
 }
 
@@ -108,6 +125,8 @@ void apply_override(json& document, const std::string& assignment) {
     value = json::parse(text);
   } catch (const json::parse_error&) {
     value = text;  // not JSON: a plain string such as "5.5 mm" or helical
+  } catch (const json::exception&) {
+    throw SceneError(key, "--set " + assignment + ": the number is out of range");
   }
   json* node = &document;
   std::stringstream parts(key);
