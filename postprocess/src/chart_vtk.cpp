@@ -1,13 +1,14 @@
 // x-y charts with VTK, off-screen (needs an X display: display.hpp).
 #include <meltsim/postprocess/chart.hpp>
 
+#include "vtk_write.hpp"
+
 #include <vtkAxis.h>
 #include <vtkChartXY.h>
 #include <vtkContextScene.h>
 #include <vtkContextView.h>
 #include <vtkDoubleArray.h>
 #include <vtkNew.h>
-#include <vtkPNGWriter.h>
 #include <vtkPlot.h>
 #include <vtkPlotPoints.h>
 #include <vtkRenderWindow.h>
@@ -15,7 +16,6 @@
 #include <vtkStringArray.h>
 #include <vtkTable.h>
 #include <vtkTextProperty.h>
-#include <vtkWindowToImageFilter.h>
 
 #include <algorithm>
 #include <cmath>
@@ -80,23 +80,7 @@ void write_chart_png(const Chart& c, const std::filesystem::path& file) {
   for (vtkAxis* a : {bottom, left}) a->GetTitleProperties()->SetFontSize(font), a->GetLabelProperties()->SetFontSize(font);
   chart->GetTitleProperties()->SetFontSize(font + 2);
 
-  vtkRenderWindow* window = view->GetRenderWindow();
-  window->Render();
-  vtkNew<vtkWindowToImageFilter> grab;
-  grab->SetInput(window);
-  grab->ReadFrontBufferOff();
-  grab->Update();
-  auto tmp = file;
-  tmp += ".tmp";
-  vtkNew<vtkPNGWriter> png;
-  png->SetFileName(tmp.string().c_str());
-  png->SetInputConnection(grab->GetOutputPort());
-  png->Write();
-  std::error_code ec;
-  if (png->GetErrorCode() != 0 || (std::filesystem::rename(tmp, file, ec), ec)) {
-    std::filesystem::remove(tmp, ec);
-    throw std::runtime_error("cannot write " + file.string());
-  }
+  detail::write_window_png(view->GetRenderWindow(), file);
 }
 
 }  // namespace meltsim::postprocess

@@ -2,6 +2,7 @@
 #include <meltsim/postprocess/render.hpp>
 
 #include "run_folder.hpp"
+#include "vtk_write.hpp"
 
 #include <vtkActor.h>
 #include <vtkCellData.h>
@@ -21,7 +22,6 @@
 #include <vtkLookupTable.h>
 #include <vtkNew.h>
 #include <vtkOutlineFilter.h>
-#include <vtkPNGWriter.h>
 #include <vtkPen.h>
 #include <vtkPlot.h>
 #include <vtkPointData.h>
@@ -36,7 +36,6 @@
 #include <vtkTable.h>
 #include <vtkTextActor.h>
 #include <vtkTextProperty.h>
-#include <vtkWindowToImageFilter.h>
 #include <vtkXMLImageDataReader.h>
 #include <vtkXMLMultiBlockDataReader.h>
 #include <vtkXMLPolyDataReader.h>
@@ -61,26 +60,6 @@ void check(const RenderOptions& o) {
       for (const auto& n : image_names()) valid += (valid.empty() ? "" : ", ") + n;
       throw RenderInputError("Unknown image '" + name + "'. Valid: " + valid);
     }
-}
-
-// The window's pixels to OUT/NAME.png, written beside it and renamed.
-void write_png(vtkRenderWindow* window, const std::filesystem::path& file) {
-  window->Render();
-  vtkNew<vtkWindowToImageFilter> grab;
-  grab->SetInput(window);
-  grab->ReadFrontBufferOff();
-  grab->Update();
-  auto tmp = file;
-  tmp += ".tmp";
-  vtkNew<vtkPNGWriter> png;
-  png->SetFileName(tmp.string().c_str());
-  png->SetInputConnection(grab->GetOutputPort());
-  png->Write();
-  std::error_code ec;
-  if (png->GetErrorCode() != 0 || (std::filesystem::rename(tmp, file, ec), ec)) {
-    std::filesystem::remove(tmp, ec);
-    throw std::runtime_error("cannot write " + file.string());
-  }
 }
 
 // A particle snapshot with its surface temperature in degC (temperature_degC) and that range.
@@ -280,7 +259,7 @@ void particles_image(const std::filesystem::path& run_dir, const std::filesystem
   auto window = offscreen_window(o);
   window->AddRenderer(renderer);
   aim(renderer, grown(p.poly->GetBounds(), parts.empty() ? 0.0 : 0.15).data(), o);
-  write_png(window, file);
+  detail::write_window_png(window, file);
 }
 
 // Six snapshots spread over the run (first to last) in a 3 x 2 grid, one camera and one colour
@@ -326,7 +305,7 @@ void sequence_image(const std::filesystem::path& run_dir, const std::filesystem:
   legend->SetBackground(1, 1, 1);
   add_scalar_bar(legend, lut, o, 0.15, 0.6);
   window->AddRenderer(legend);
-  write_png(window, file);
+  detail::write_window_png(window, file);
 }
 
 // The mesh parts alone in the last snapshot's pose, opaque, one colour each (named in the caption).
@@ -346,7 +325,7 @@ void geometry_image(const std::filesystem::path& run_dir, const std::filesystem:
   auto window = offscreen_window(o);
   window->AddRenderer(renderer);
   aim(renderer, b, o);
-  write_png(window, file);
+  detail::write_window_png(window, file);
 }
 
 // The melt fraction (alpha_melt) of the last fluid snapshot in the vertical plane y = const through
@@ -432,7 +411,7 @@ void melt_fraction_image(const std::filesystem::path& run_dir, const std::filesy
   aim(renderer, b, front);
   renderer->GetActiveCamera()->ParallelProjectionOn();
   renderer->ResetCamera(b);
-  write_png(window, file);
+  detail::write_window_png(window, file);
 }
 
 // The chart of molten mass over time, ready to render (the view owns everything).
@@ -482,7 +461,7 @@ void build_molten_chart(const std::filesystem::path& run_dir, const RenderOption
 void molten_mass_image(const std::filesystem::path& run_dir, const std::filesystem::path& file, const RenderOptions& o) {
   MoltenChart m;
   build_molten_chart(run_dir, o, m);
-  write_png(m.view->GetRenderWindow(), file);
+  detail::write_window_png(m.view->GetRenderWindow(), file);
 }
 }  // namespace
 

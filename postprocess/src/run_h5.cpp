@@ -4,7 +4,9 @@
 
 #include <hdf5.h>
 
+#include <cstdint>
 #include <cstdio>
+#include <type_traits>
 #include <sstream>
 #include <stdexcept>
 
@@ -41,22 +43,13 @@ struct Compressed {
   }
 };
 
-// A dataset of doubles with the given dimensions under `group`.
-void write(hid_t group, const char* name, const std::vector<hsize_t>& dims, const double* data,
-           const std::filesystem::path& file) {
+// A dataset with the given dimensions under `group`: doubles or uint32 indices.
+template <class T>
+void write(hid_t group, const char* name, const std::vector<hsize_t>& dims, const T* data, const std::filesystem::path& file) {
+  const hid_t type = std::is_same_v<T, double> ? H5T_NATIVE_DOUBLE : H5T_NATIVE_UINT32;
   const hid_t space = H5Screate_simple(int(dims.size()), dims.data(), nullptr);
-  const hid_t set = H5Dcreate2(group, name, H5T_NATIVE_DOUBLE, space, H5P_DEFAULT, Compressed(dims).id, H5P_DEFAULT);
-  const herr_t status = set < 0 ? -1 : H5Dwrite(set, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, data);
-  if (set >= 0) H5Dclose(set);
-  H5Sclose(space);
-  check(status, file);
-}
-
-void write_ints(hid_t group, const char* name, const std::vector<hsize_t>& dims, const std::uint32_t* data,
-                const std::filesystem::path& file) {
-  const hid_t space = H5Screate_simple(int(dims.size()), dims.data(), nullptr);
-  const hid_t set = H5Dcreate2(group, name, H5T_NATIVE_UINT32, space, H5P_DEFAULT, Compressed(dims).id, H5P_DEFAULT);
-  const herr_t status = set < 0 ? -1 : H5Dwrite(set, H5T_NATIVE_UINT32, H5S_ALL, H5S_ALL, H5P_DEFAULT, data);
+  const hid_t set = H5Dcreate2(group, name, type, space, H5P_DEFAULT, Compressed(dims).id, H5P_DEFAULT);
+  const herr_t status = set < 0 ? -1 : H5Dwrite(set, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data);
   if (set >= 0) H5Dclose(set);
   H5Sclose(space);
   check(status, file);
@@ -87,7 +80,7 @@ RunH5::RunH5(const std::filesystem::path& out_dir, const std::vector<solver::Par
     std::vector<double> xyz;
     for (const auto& v : part.mesh.vertices) xyz.insert(xyz.end(), {v.x(), v.y(), v.z()});
     write(group, "vertices", {hsize_t(part.mesh.vertices.size()), 3}, xyz.data(), file_->path);
-    write_ints(group, "triangles", {hsize_t(part.mesh.triangles.size()), 3}, part.mesh.triangles.data()->data(), file_->path);
+    write(group, "triangles", {hsize_t(part.mesh.triangles.size()), 3}, part.mesh.triangles.data()->data(), file_->path);
     H5Gclose(group);
   }
 }

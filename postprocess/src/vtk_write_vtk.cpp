@@ -1,6 +1,8 @@
 #include "vtk_write.hpp"
 
 #include <vtkNew.h>
+#include <vtkPNGWriter.h>
+#include <vtkWindowToImageFilter.h>
 #include <vtkXMLImageDataWriter.h>
 #include <vtkXMLPolyDataWriter.h>
 
@@ -37,6 +39,25 @@ void write_polydata_atomically(const std::filesystem::path& file, vtkPolyData* p
 
 void write_imagedata_atomically(const std::filesystem::path& file, vtkImageData* image) {
   write_atomically<vtkXMLImageDataWriter>(file, image);
+}
+
+void write_window_png(vtkRenderWindow* window, const std::filesystem::path& file) {
+  window->Render();
+  vtkNew<vtkWindowToImageFilter> grab;
+  grab->SetInput(window);
+  grab->ReadFrontBufferOff();
+  grab->Update();
+  auto tmp = file;
+  tmp += ".tmp";
+  vtkNew<vtkPNGWriter> png;
+  png->SetFileName(tmp.string().c_str());
+  png->SetInputConnection(grab->GetOutputPort());
+  png->Write();
+  std::error_code ec;
+  if (png->GetErrorCode() != 0 || (std::filesystem::rename(tmp, file, ec), ec)) {
+    std::filesystem::remove(tmp, ec);
+    throw std::runtime_error("cannot write " + file.string());
+  }
 }
 
 }  // namespace meltsim::postprocess::detail

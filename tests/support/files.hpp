@@ -2,8 +2,10 @@
 // Small file helpers the tests share: read a whole file, write a scene into a test's temp folder.
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <sstream>
 #include <string>
+#include <vector>
 
 namespace meltsim::test {
 
@@ -20,6 +22,21 @@ inline std::filesystem::path write_file(const std::string& folder, const std::st
   std::filesystem::create_directories(dir);
   std::ofstream(dir / name) << text;
   return dir / name;
+}
+
+// The columns of a CSV file with a header (timeseries.csv, results.csv) by name, as numbers.
+inline std::map<std::string, std::vector<double>> read_csv(const std::filesystem::path& file) {
+  std::istringstream in(slurp(file));
+  std::string line, cell;
+  std::getline(in, line);
+  std::vector<std::string> names;
+  for (std::istringstream h(line); std::getline(h, cell, ',');) names.push_back(cell);
+  std::map<std::string, std::vector<double>> out;
+  while (std::getline(in, line)) {
+    std::istringstream r(line);
+    for (std::size_t c = 0; std::getline(r, cell, ',') && c < names.size(); ++c) out[names[c]].push_back(std::stod(cell));
+  }
+  return out;
 }
 
 // An ASCII STL of the box [x0, x1] x [y0, y1] x [z0, z1] (metres), outward facing.

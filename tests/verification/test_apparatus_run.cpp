@@ -26,19 +26,6 @@
 namespace fs = std::filesystem;
 
 namespace {
-std::map<std::string, std::vector<double>> read_csv(const fs::path& file) {
-  std::istringstream in(meltsim::test::slurp(file));
-  std::string line, cell;
-  std::getline(in, line);
-  std::vector<std::string> names;
-  for (std::istringstream h(line); std::getline(h, cell, ',');) names.push_back(cell);
-  std::map<std::string, std::vector<double>> out;
-  while (std::getline(in, line)) {
-    std::istringstream r(line);
-    for (std::size_t c = 0; std::getline(r, cell, ',') && c < names.size(); ++c) out[names[c]].push_back(std::stod(cell));
-  }
-  return out;
-}
 
 // The ring's rotation about x (rad) in a parts multiblock, from its file's `transform`.
 double ring_angle(const fs::path& vtk, const std::string& vtm) {
@@ -66,7 +53,7 @@ TEST(ApparatusRun, StampRingHeatMeltingAndMeltTransportAllAct) {
                                     " --set numerics.end_time=1.0 --set \"output.interval=0.1 s\" --set output.images=false");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const auto s = nlohmann::json::parse(meltsim::test::slurp(out / "summary.json"));
-  const auto ts = read_csv(out / "timeseries.csv");
+  const auto ts = meltsim::test::read_csv(out / "timeseries.csv");
   ASSERT_EQ(s["status"], "ok");
   const auto& force = ts.at("stamp_force_N");
   std::printf("stamp %.1f -> %.1f N; mean T %.3f -> %.3f K; molten %.3f %% (onset %.3f s, %.3g g/min); melt moved %.3g g, "

@@ -73,20 +73,6 @@ H5Data read_h5(hid_t file, const std::string& name) {
   return d;
 }
 
-// The columns of a CSV file by name.
-std::map<std::string, std::vector<double>> read_csv(const fs::path& file) {
-  std::istringstream in(meltsim::test::slurp(file));
-  std::string line, cell;
-  std::getline(in, line);
-  std::vector<std::string> names;
-  for (std::istringstream h(line); std::getline(h, cell, ',');) names.push_back(cell);
-  std::map<std::string, std::vector<double>> out;
-  while (std::getline(in, line)) {
-    std::istringstream r(line);
-    for (std::size_t c = 0; std::getline(r, cell, ',') && c < names.size(); ++c) out[names[c]].push_back(std::stod(cell));
-  }
-  return out;
-}
 }  // namespace
 
 TEST(OutputFiles, SnapshotsReadBackThroughVtkReaders) {
@@ -175,7 +161,7 @@ TEST(OutputFiles, SnapshotsReadBackThroughVtkReaders) {
   const H5Data alpha = read_h5(h5, std::string(group) + "/alpha_melt");
   ASSERT_EQ(alpha.dims.size(), 3u);
   EXPECT_EQ(alpha.dims[0] * alpha.dims[1] * alpha.dims[2], hsize_t(count));
-  const auto csv = read_csv(out / "timeseries.csv");
+  const auto csv = meltsim::test::read_csv(out / "timeseries.csv");
   for (const char* column : {"time_s", "molten_mass_percent", "mean_temperature_K", "heat_walls_J"}) {
     const H5Data series = read_h5(h5, std::string("/timeseries/") + column);
     ASSERT_EQ(series.values.size(), csv.at(column).size()) << column;
@@ -256,7 +242,7 @@ TEST(OutputFiles, MeshPartsReadBackInTheirPose) {
   H5Fclose(h5);
 
   const auto summary = nlohmann::json::parse(meltsim::test::slurp(out / "summary.json"));
-  const auto csv = read_csv(out / "timeseries.csv");
+  const auto csv = meltsim::test::read_csv(out / "timeseries.csv");
   const double wall_heat = csv.at("heat_walls_J").back();
   ASSERT_GT(wall_heat, 0);
   const double parts = summary["heat_by_part"]["floor"]["conduction_J"].get<double>() +
