@@ -15,15 +15,22 @@
 namespace meltsim::postprocess {
 
 void write_geometry_vtp(const std::filesystem::path& file, const geometry::GeometryModel& model) {
+  std::vector<NamedMesh> meshes;
+  for (const auto& part : model.parts) meshes.push_back({part.name, part.mesh});
+  write_meshes_vtp(file, meshes, false);
+}
+
+void write_meshes_vtp(const std::filesystem::path& file, const std::vector<NamedMesh>& meshes, bool float_points) {
   vtkNew<vtkPoints> points;
-  points->SetDataTypeToDouble();
+  if (float_points) points->SetDataTypeToFloat();
+  else points->SetDataTypeToDouble();
   vtkNew<vtkCellArray> triangles;
   vtkNew<vtkIntArray> part;
   part->SetName("part");
   vtkNew<vtkStringArray> names;
   names->SetName("part_names");
-  for (std::size_t i = 0; i < model.parts.size(); ++i) {
-    const auto& mesh = model.parts[i].mesh;
+  for (std::size_t i = 0; i < meshes.size(); ++i) {
+    const auto& mesh = meshes[i].mesh;
     const vtkIdType offset = points->GetNumberOfPoints();
     for (const auto& v : mesh.vertices) points->InsertNextPoint(v.x(), v.y(), v.z());
     for (const auto& t : mesh.triangles) {
@@ -31,7 +38,7 @@ void write_geometry_vtp(const std::filesystem::path& file, const geometry::Geome
       triangles->InsertNextCell(3, ids);
       part->InsertNextValue(static_cast<int>(i));
     }
-    names->InsertNextValue(model.parts[i].name);
+    names->InsertNextValue(meshes[i].name);
   }
   vtkNew<vtkPolyData> poly;
   poly->SetPoints(points);

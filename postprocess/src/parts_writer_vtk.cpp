@@ -1,5 +1,6 @@
 // The mesh parts of a run for ParaView: all of them in their body frame (geometry.vtp) and one
 // part in a given pose (the per-snapshot files parts.pvd lists).
+#include <meltsim/postprocess/geometry_writer.hpp>
 #include <meltsim/postprocess/run_writer.hpp>
 
 #include "vtk_write.hpp"
@@ -8,7 +9,6 @@
 #include <vtkCellData.h>
 #include <vtkDoubleArray.h>
 #include <vtkFieldData.h>
-#include <vtkIntArray.h>
 #include <vtkNew.h>
 #include <vtkPoints.h>
 #include <vtkPolyData.h>
@@ -32,24 +32,9 @@ void append(const geometry::TriangleMesh& mesh, const Eigen::Matrix4d& T, vtkPoi
 }  // namespace
 
 void write_parts_vtp(const std::filesystem::path& file, const std::vector<solver::PartGeometry>& parts) {
-  vtkNew<vtkPoints> points;
-  points->SetDataTypeToFloat();  // micrometres are enough for a picture of the walls
-  vtkNew<vtkCellArray> triangles;
-  vtkNew<vtkIntArray> part;
-  part->SetName("part");
-  vtkNew<vtkStringArray> names;
-  names->SetName("part_names");
-  for (std::size_t k = 0; k < parts.size(); ++k) {
-    append(parts[k].mesh, Eigen::Matrix4d::Identity(), points, triangles);
-    for (std::size_t t = 0; t < parts[k].mesh.triangles.size(); ++t) part->InsertNextValue(int(k));
-    names->InsertNextValue(parts[k].name);
-  }
-  vtkNew<vtkPolyData> poly;
-  poly->SetPoints(points);
-  poly->SetPolys(triangles);
-  poly->GetCellData()->AddArray(part);
-  poly->GetFieldData()->AddArray(names);
-  detail::write_polydata_atomically(file, poly);
+  std::vector<NamedMesh> meshes;
+  for (const auto& part : parts) meshes.push_back({part.name, part.mesh});
+  write_meshes_vtp(file, meshes, true);  // micrometres are enough for a picture of the walls
 }
 
 void write_part_vtp(const std::filesystem::path& file, const solver::PartGeometry& part, const Eigen::Matrix4d& T) {

@@ -2,6 +2,8 @@
 // binary's own), a bed of granules with a rotating mesh paddle, contact heat and the thermal
 // update is run until its buffers have grown (settling, neighbour rebuilds, re-sorts), then run on
 // with the counter on. On 1 and 2 threads.
+#include "../support/meshes.hpp"
+
 #include <meltsim/solver/dem/dem_system.hpp>
 #include <meltsim/solver/heat/thermal_system.hpp>
 
@@ -52,15 +54,6 @@ using namespace meltsim::solver;
 using meltsim::geometry::Vec3;
 
 namespace {
-// A closed 12-triangle box, outward facing.
-meltsim::geometry::TriangleMesh box(const Vec3& lo, const Vec3& hi) {
-  meltsim::geometry::TriangleMesh m;
-  for (int k = 0; k < 8; ++k) m.vertices.emplace_back(k & 1 ? hi.x() : lo.x(), k & 2 ? hi.y() : lo.y(), k & 4 ? hi.z() : lo.z());
-  m.triangles = {{0, 2, 1}, {1, 2, 3}, {4, 5, 6}, {5, 7, 6}, {0, 1, 4}, {1, 5, 4},
-                 {2, 6, 3}, {3, 6, 7}, {0, 4, 2}, {2, 4, 6}, {1, 3, 5}, {3, 7, 5}};
-  return m;
-}
-
 long allocations_while_running(int threads) {
   omp_set_num_threads(threads);
   const double r = 1.75e-3, L = 0.03;
@@ -72,7 +65,7 @@ long allocations_while_running(int threads) {
   dem::Walls walls;
   const char* names[6] = {"xmin", "xmax", "ymin", "ymax", "zmin", "zmax"};
   for (int f = 0; f < 6; ++f) walls.add_plane(names[f], f / 2, (f % 2) * (f / 2 == 2 ? 0.08 : L), f % 2 ? -1 : 1, 473.15);
-  walls.add_mesh("paddle", box(Vec3(0.005, 0.013, 0.001), Vec3(0.025, 0.017, 0.007)),
+  walls.add_mesh("paddle", meltsim::test::cube(Vec3(0.005, 0.013, 0.001), Vec3(0.025, 0.017, 0.007)),
                  dem::RigidMotion::rotate(Vec3::UnitZ(), Vec3(0.015, 0.015, 0), 30), 450.0, 0.004);
   dem::DemSettings s;
   s.particle_particle = s.particle_wall = dem::MaterialPair::between(1e8, 0.4, 1e8, 0.4, 0.6, 0.3, 0, 1, false);

@@ -3,6 +3,7 @@
 // books, a whole melting run through the program, and bad fluid input.
 #include "../support/run_command.hpp"
 #include "../support/files.hpp"
+#include "../support/meshes.hpp"
 
 #include <meltsim/geometry/surface_query.hpp>
 #include <meltsim/solver/fluid/fluid_system.hpp>
@@ -167,16 +168,7 @@ TEST(MeltField, APocketsOverflowLeavesTheDomain) {
   EXPECT_LT(melt.balance_error(), 1e-14);
 }
 
-namespace {
-meltsim::geometry::TriangleMesh cube(const Vec3& lo, const Vec3& hi) {
-  meltsim::geometry::TriangleMesh m;
-  for (int k = 0; k < 8; ++k) m.vertices.emplace_back(k & 1 ? hi.x() : lo.x(), k & 2 ? hi.y() : lo.y(), k & 4 ? hi.z() : lo.z());
-  // outward: -z, +z, -y, +y, -x, +x
-  m.triangles = {{0, 2, 1}, {1, 2, 3}, {4, 5, 6}, {5, 7, 6}, {0, 1, 4}, {1, 5, 4},
-                 {2, 6, 3}, {3, 6, 7}, {0, 4, 2}, {2, 4, 6}, {1, 3, 5}, {3, 7, 5}};
-  return m;
-}
-}  // namespace
+using meltsim::test::cube;
 
 // The open fraction follows moving parts: after the part turned (or moved) the cells it swept are
 // classified again, and the result equals a fresh classification in the new pose, cell for cell.
