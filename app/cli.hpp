@@ -18,7 +18,7 @@ struct UsageError : std::runtime_error {
 struct SceneOptions {
   std::string scene;
   std::vector<std::string> overrides;  // --set KEY=VALUE
-  void add_to(CLI::App& cmd);
+  void add_to(CLI::App& cmd, bool required = true);
 };
 
 // Each subcommand registers itself and sets `run` to its action.

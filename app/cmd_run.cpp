@@ -1,28 +1,37 @@
 // meltsim run SCENE --out DIR: simulate a scene, write its outputs, print the key numbers.
 #include "cli.hpp"
 
+#include <meltsim/postprocess/checkpoint_file.hpp>
 #include <meltsim/postprocess/display.hpp>
 #include <meltsim/postprocess/render.hpp>
 #include <meltsim/postprocess/run_writer.hpp>
 #include <meltsim/solver/scene.hpp>
 #include <meltsim/solver/simulation.hpp>
 
+#include <csignal>
 #include <unistd.h>
 
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <optional>
 #include <thread>
 
 namespace meltsim::app {
 
 namespace {
 
+// SIGINT / SIGTERM: the run stops at the next chunk of steps, after a last checkpoint.
+volatile std::sig_atomic_t stop_signal = 0;
+extern "C" void on_stop_signal(int sig) { stop_signal = sig; }
+
 // Progress on a terminal (one line, rewritten), plain log lines every 10 s otherwise.
 class Console : public solver::RunObserver {
  public:
   Console(bool quiet, solver::RunObserver& writer) : quiet_(quiet), tty_(isatty(STDERR_FILENO)), writer_(writer) {}
   void row(const solver::TimeseriesRow& r) override { writer_.row(r); }
+  void checkpoint(solver::StateArchive& state) override { writer_.checkpoint(state); }
+  bool stop_requested() override { return stop_signal != 0; }
   void snapshot(const solver::Snapshot& s) override { writer_.snapshot(s); }
   void warning(const std::string& w) override {
     if (tty_ && line_) std::fputc('\n', stderr), line_ = false;
@@ -57,25 +66,71 @@ class Console : public solver::RunObserver {
 Command add_run_command(CLI::App& app) {
   auto* cmd = app.add_subcommand("run", "Simulate a scene: timeseries.csv, summary.json, particles_final.csv, vtk/");
   auto opts = std::make_shared<SceneOptions>();
-  opts->add_to(*cmd);
+  opts->add_to(*cmd, false);
   auto out = std::make_shared<std::string>("run-out");
   auto threads = std::make_shared<int>(0);
   auto quiet = std::make_shared<bool>(false);
+  auto resume = std::make_shared<std::string>();
   cmd->add_option("--out,-o", *out, "Output folder")->capture_default_str();
   cmd->add_option("--threads,-t", *threads, "OpenMP threads (default: numerics.threads, 0 = all cores)")
       ->check(CLI::NonNegativeNumber);
   cmd->add_flag("--quiet,-q", *quiet, "No progress output");
-  return {cmd, [opts, out, threads, quiet] {
-            const auto scene = solver::load_scene(opts->scene, opts->overrides);
+  cmd->add_option("--resume", *resume,
+                  "Continue the run in this folder from its latest checkpoint (no SCENE: the folder's scene.resolved.json)")
+      ->type_name("DIR");
+  return {cmd, [opts, out, threads, quiet, resume] {
+            const bool resuming = !resume->empty();
+            if (resuming && (!opts->scene.empty() || !opts->overrides.empty()))
+              throw UsageError("--resume DIR takes its scene from DIR/scene.resolved.json: give no SCENE or --set");
+            if (!resuming && opts->scene.empty()) throw UsageError("scene: a scene file is required (or --resume DIR)");
+            if (resuming) {
+              *out = *resume;
+              if (!std::filesystem::exists(*out + "/scene.resolved.json"))
+                throw UsageError("--resume " + *out + ": no scene.resolved.json there (not a run folder)");
+            }
+            const auto scene = solver::load_scene(resuming ? *out + "/scene.resolved.json" : opts->scene, opts->overrides);
             int n = *threads ? *threads : scene.resolved["numerics"]["threads"].get<int>();
             if (n <= 0) n = int(std::max(1u, std::thread::hardware_concurrency()));
             solver::Simulation sim(scene, n);  // bad input fails here, before anything is written
-            prepare_output_dir(*out);
-            postprocess::RunWriter writer(*out, scene, sim.part_geometry());
+            // The newest checkpoint that reads back whole (one being written when the process was
+            // killed never got its final name, but a disk can still spoil one).
+            std::optional<solver::StateArchive> state;
+            std::vector<std::string> skipped;
+            if (resuming) {
+              for (const auto& file : postprocess::list_checkpoints(*out)) {
+                try {
+                  state = postprocess::read_checkpoint(file);
+                  sim.checkpoint(*state);
+                  break;
+                } catch (const solver::SceneError&) {
+                  throw;
+                } catch (const std::exception& e) {
+                  skipped.push_back(e.what());
+                  state.reset();
+                }
+              }
+              if (!state)
+                throw UsageError("--resume " + *out + ": no readable checkpoint in " + *out + "/checkpoints" +
+                                 (skipped.empty() ? std::string(" (set numerics.checkpoint_interval, or stop a run with Ctrl-C)")
+                                                  : ": " + skipped.front()));
+            } else {
+              prepare_output_dir(*out);
+            }
+            postprocess::RunWriter writer(*out, scene, sim.part_geometry(), state ? &*state : nullptr);
             Console console(*quiet, writer);
+            for (const auto& w : skipped) console.warning("skipped a checkpoint: " + w);
+            for (const auto& w : writer.resume_warnings()) console.warning(w);
+            if (resuming && !*quiet)
+              std::fprintf(stderr, "resuming %s at t = %.6g s\n", out->c_str(), state->number("meta/time_s"));
+            std::signal(SIGINT, on_stop_signal);
+            std::signal(SIGTERM, on_stop_signal);
             const auto summary = sim.run(console);
             console.done();
             writer.finish(summary, sim.snapshot());
+            if (summary.status == "interrupted") {
+              std::fprintf(stderr, "interrupted: %s\n", summary.reason.c_str());
+              return 128 + int(stop_signal);
+            }
             if (summary.status != "ok") {
               std::fprintf(stderr, "error: %s\n", summary.reason.c_str());
               return int(kFailed);

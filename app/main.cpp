@@ -10,8 +10,8 @@
 
 namespace meltsim::app {
 
-void SceneOptions::add_to(CLI::App& cmd) {
-  cmd.add_option("scene", scene, "Scene file (JSON)")->required();
+void SceneOptions::add_to(CLI::App& cmd, bool required) {
+  cmd.add_option("scene", scene, "Scene file (JSON)")->required(required);
   cmd.add_option("--set", overrides, "Override a scene key: --set physics.melting.shells=10 (repeatable)")
       ->type_name("KEY=VALUE");
 }

@@ -7,6 +7,7 @@ add_library(meltsim_postprocess
   src/fluid_writer_vtk.cpp
   src/parts_writer_vtk.cpp
   src/run_h5.cpp
+  src/checkpoint_h5.cpp
   src/vtk_write_vtk.cpp
   src/run_folder.cpp
   src/display.cpp

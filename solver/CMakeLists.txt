@@ -35,6 +35,7 @@ add_library(meltsim_solver
   src/fluid/dam_break.cpp
   src/particle_fill.cpp
   src/melting_analysis.cpp
+  src/state_archive.cpp
   src/simulation.cpp
 )
 add_library(meltsim::solver ALIAS meltsim_solver)

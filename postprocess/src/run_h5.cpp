@@ -72,6 +72,70 @@ RunH5::RunH5(const std::filesystem::path& out_dir, const std::vector<solver::Par
     : file_(std::make_unique<File>()), dir_(out_dir) {
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);  // errors become exceptions with the file's name, not HDF5's stack
   file_->path = dir_ / "run.h5.part";
+  create(parts);
+}
+
+RunH5::RunH5(const std::filesystem::path& out_dir, const std::vector<solver::PartGeometry>& parts,
+             solver::StateArchive& resume)
+    : file_(std::make_unique<File>()), dir_(out_dir) {
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  file_->path = dir_ / "run.h5.part";
+  checkpoint(resume);
+  // An interrupted run finished its run.h5 (renamed, with the time series): take it back.
+  std::error_code ec;
+  if (!std::filesystem::exists(file_->path) && std::filesystem::exists(dir_ / "run.h5"))
+    std::filesystem::rename(dir_ / "run.h5", file_->path, ec);
+  file_->id = H5Fopen(file_->path.string().c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+  bool whole = file_->id >= 0;
+  for (const auto& e : entries_) {  // every snapshot the checkpoint knows must be there
+    const std::string g = group_name("particles", e.index);
+    whole = whole && H5Lexists(file_->id, g.c_str(), H5P_DEFAULT) > 0;
+  }
+  if (!whole) {
+    if (file_->id >= 0) H5Fclose(file_->id);
+    entries_.clear();
+    lost_ = true;
+    create(parts);
+    return;
+  }
+  for (const auto& name : solver::TimeseriesRow::columns()) {  // finish() writes them anew
+    const std::string d = "/timeseries/" + name;
+    if (H5Lexists(file_->id, d.c_str(), H5P_DEFAULT) > 0) H5Ldelete(file_->id, d.c_str(), H5P_DEFAULT);
+  }
+  // Snapshots written after the checkpoint are written again by the resumed run.
+  for (int index = entries_.empty() ? 0 : entries_.back().index + 1;; ++index) {
+    bool any = false;
+    for (const char* kind : {"particles", "fluid", "poses"}) {
+      const std::string g = group_name(kind, index);
+      if (H5Lexists(file_->id, g.c_str(), H5P_DEFAULT) > 0) H5Ldelete(file_->id, g.c_str(), H5P_DEFAULT), any = true;
+    }
+    if (!any) break;
+  }
+}
+
+void RunH5::checkpoint(solver::StateArchive& ar) {
+  const auto scope = ar.scope("h5");
+  std::vector<std::array<double, 4>> entries;
+  for (const auto& e : entries_) entries.push_back({e.time, double(e.index), double(e.particles), e.fluid ? 1.0 : 0.0});
+  ar.array_of<double>("entries", entries, 4);
+  std::size_t columns = columns_.size();
+  ar.value("columns", columns);
+  columns_.resize(columns);
+  for (std::size_t c = 0; c < columns; ++c) ar.array("column" + std::to_string(c), columns_[c]);
+  std::vector<std::int32_t> cells(cells_.begin(), cells_.end());
+  std::vector<double> origin(origin_, origin_ + 3);
+  ar.array("cells", cells), ar.array("origin", origin), ar.value("h", h_);
+  if (ar.loading()) {
+    if (cells.size() != 3 || origin.size() != 3) throw std::runtime_error("checkpoint: output/h5 is malformed");
+    entries_.clear();
+    for (const auto& e : entries) entries_.push_back({e[0], int(e[1]), std::size_t(e[2]), e[3] != 0});
+    for (int d = 0; d < 3; ++d) cells_[d] = cells[d], origin_[d] = origin[d];
+  } else if (file_->id >= 0) {
+    check(H5Fflush(file_->id, H5F_SCOPE_GLOBAL), file_->path);
+  }
+}
+
+void RunH5::create(const std::vector<solver::PartGeometry>& parts) {
   file_->id = H5Fcreate(file_->path.string().c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
   if (file_->id < 0) throw std::runtime_error("cannot create " + file_->path.string());
   for (const char* g : {"/particles", "/fluid", "/parts", "/poses", "/timeseries"}) H5Gclose(make_group(file_->id, g, file_->path));

@@ -1,5 +1,6 @@
 #include <meltsim/postprocess/geometry_outputs.hpp>
 #include <meltsim/postprocess/run_writer.hpp>
+#include <meltsim/postprocess/checkpoint_file.hpp>
 
 #include <algorithm>
 #include <cstdio>
@@ -16,7 +17,7 @@ std::string number(double v) {
 }  // namespace
 
 RunWriter::RunWriter(const std::filesystem::path& out_dir, const solver::Scene& scene,
-                     const std::vector<solver::PartGeometry>& parts)
+                     const std::vector<solver::PartGeometry>& parts, solver::StateArchive* resume)
     : dir_(out_dir), parts_(parts), part_file_(parts.size()), part_pose_(parts.size(), Eigen::Matrix4d::Zero()) {
   vtk_ = scene.resolved["output"]["vtk"];
   if (vtk_) std::filesystem::create_directories(dir_ / "vtk");
@@ -24,11 +25,75 @@ RunWriter::RunWriter(const std::filesystem::path& out_dir, const solver::Scene& 
     std::filesystem::create_directories(dir_ / "vtk" / "parts");
     write_parts_vtp(dir_ / "vtk" / "geometry.vtp", parts_);
   }
+  if (resume) {
+    const auto scope = resume->scope("output");
+    state(*resume);
+    if (scene.resolved["output"]["hdf5"].get<bool>()) {
+      h5_ = std::make_unique<RunH5>(dir_, parts_, *resume);
+      if (h5_->lost())
+        resume_warnings_.push_back("run.h5.part was unreadable (the run was killed while writing it): run.h5 holds the "
+                                   "snapshots from the resume on; vtk/ has them all");
+    }
+    // The files as they were at the checkpoint (the resumed run writes the later ones again).
+    write_text_atomically(dir_ / "timeseries.csv", csv_);
+    if (vtk_) {
+      write_collection("particles.pvd", snapshots_);
+      if (!fluid_snapshots_.empty()) write_collection("fluid.pvd", fluid_snapshots_);
+      if (!parts_.empty()) write_collection("parts.pvd", part_snapshots_);
+    }
+    return;
+  }
   if (scene.resolved["output"]["hdf5"].get<bool>()) h5_ = std::make_unique<RunH5>(dir_, parts_);
   write_text_atomically(dir_ / "scene.resolved.json", scene.resolved.dump(2) + "\n");
   const auto cols = solver::TimeseriesRow::columns();
   for (std::size_t c = 0; c < cols.size(); ++c) csv_ += (c ? "," : "") + cols[c];
   csv_ += "\n";
+}
+
+void RunWriter::state(solver::StateArchive& ar) {
+  ar.text("timeseries_csv", csv_);
+  const auto files = [&](const std::string& name, std::vector<std::pair<double, std::string>>& list) {
+    std::vector<double> times;
+    std::string names;
+    for (const auto& [t, f] : list) times.push_back(t), names += f + "\n";
+    ar.array(name + "_times", times);
+    ar.text(name + "_files", names);
+    if (!ar.loading()) return;
+    list.clear();
+    std::size_t from = 0;
+    for (double t : times) {
+      const std::size_t end = names.find('\n', from);
+      if (end == std::string::npos) throw std::runtime_error("checkpoint: output/" + name + " is malformed");
+      list.emplace_back(t, names.substr(from, end - from));
+      from = end + 1;
+    }
+  };
+  files("particles", snapshots_), files("fluid", fluid_snapshots_), files("parts", part_snapshots_);
+  std::string part_files;
+  for (const auto& f : part_file_) part_files += f + "\n";
+  ar.text("part_files", part_files);
+  std::vector<Eigen::Matrix4d> poses = part_pose_;
+  ar.array_of<double>("part_poses", poses, 16);
+  if (ar.loading()) {
+    if (poses.size() != parts_.size()) throw std::runtime_error("checkpoint: output/part_poses does not fit the scene");
+    part_pose_ = poses;
+    std::size_t from = 0;
+    for (auto& f : part_file_) {
+      const std::size_t end = part_files.find('\n', from);
+      if (end == std::string::npos) throw std::runtime_error("checkpoint: output/part_files is malformed");
+      f = part_files.substr(from, end - from);
+      from = end + 1;
+    }
+  }
+}
+
+void RunWriter::checkpoint(solver::StateArchive& ar) {
+  {
+    const auto scope = ar.scope("output");
+    state(ar);
+    if (h5_) h5_->checkpoint(ar);
+  }
+  write_checkpoint(dir_, std::size_t(ar.number("dem/steps")), ar);
 }
 
 void RunWriter::row(const solver::TimeseriesRow& row) {

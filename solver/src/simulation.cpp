@@ -396,6 +396,10 @@ Simulation::Simulation(const Scene& scene, int threads) : scene_(scene), threads
   settings.domain = s.domain;
   omp_set_num_threads(threads_);
   dem_ = std::make_unique<dem::DemSystem>(std::move(particles), std::move(s.walls), settings);
+  dem_->set_deterministic(num["deterministic"].get<bool>());
+  const double every = num["checkpoint_interval"];
+  if (every > 0) checkpoint_steps_ = std::max<std::size_t>(1, std::size_t(std::llround(every / dt_)));
+  scene_text_ = r.dump();
   if (dem_->lost()) throw SceneError("particles", std::to_string(dem_->lost()) + " particles start outside the domain");
 
   if (heat_on) {
@@ -439,6 +443,40 @@ Simulation::Simulation(const Scene& scene, int threads) : scene_(scene), threads
 }
 
 
+
+void Simulation::checkpoint(StateArchive& ar) {
+  {
+    const auto meta = ar.scope("meta");
+    int version = 1;
+    ar.value("version", version);
+    if (version != 1) throw std::runtime_error("checkpoint: format version " + std::to_string(version) + ", this meltsim reads 1");
+    std::string scene = scene_text_;
+    ar.text("scene", scene);
+    if (scene != scene_text_)
+      throw SceneError("--resume", "the checkpoint is of another scene than DIR/scene.resolved.json (edited since?)");
+    double t = std::max(0.0, dem_->time() - time0_);
+    ar.value("time_s", t);
+  }
+  {
+    const auto s = ar.scope("dem");
+    dem_->checkpoint(ar);
+  }
+  if (thermal_) {
+    const auto s = ar.scope("thermal");
+    thermal_->checkpoint(ar);
+  }
+  if (fluid_) {
+    const auto s = ar.scope("fluid");
+    fluid_->checkpoint(ar);
+  }
+  const auto s = ar.scope("run");
+  ar.value("running", running_), ar.value("k", k_), ar.value("snapshot", snapshot_), ar.value("next_output", next_output_);
+  ar.value("time0", time0_), ar.value("max_alpha", max_alpha_), ar.value("fluid_seconds", fluid_seconds_);
+  ar.value("wall_before", wall_before_), ar.value("particle_steps_before", particle_steps_before_);
+  ar.value("initial_mass", initial_mass_), ar.value("initial_count", initial_count_);
+  ar.array_of<double>("molten_history", molten_history_, 2);
+  if (ar.loading()) restored_ = true;
+}
 
 double Simulation::molten_mass() const { return thermal_ ? thermal_->books().melted_mass : 0.0; }
 
@@ -584,15 +622,17 @@ RunSummary Simulation::run(RunObserver& observer) {
   sum.modules = modules_;
   sum.not_run = not_run_;
   sum.settle_time_s = settle_;
-  const auto start = std::chrono::steady_clock::now();
+  auto start = std::chrono::steady_clock::now();
   auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(); };
   std::size_t particle_steps = 0;
   const std::size_t report_every = std::max<std::size_t>(1, std::size_t(0.01 / dt_));  // progress every 10 ms simulated
   try {
     omp_set_num_threads(threads_);
-    // Settling: walls at rest, no heat, time does not count yet.
-    dem_->set_walls_moving(false);
-    dem_->set_heat(false, false);
+    // Settling: walls at rest, no heat, time does not count yet (a restored run is set as saved).
+    if (!restored_) {
+      dem_->set_walls_moving(false);
+      dem_->set_heat(false, false);
+    }
     // The DEM runs in chunks up to the next step where something else happens (one parallel
     // region per chunk, not per step).
     const auto next_multiple = [](std::size_t k, std::size_t m) { return (k / m + 1) * m; };
@@ -601,33 +641,55 @@ RunSummary Simulation::run(RunObserver& observer) {
       dem_->run(steps);
       particle_steps += dem_->particle_steps() - before;
     };
-    while (dem_->time() < settle_ - 0.5 * dt_) {
+    // A checkpoint is due at multiples of checkpoint_steps_ DEM steps (settling included), and
+    // whenever the observer asks the run to stop.
+    bool interrupted = false;
+    const auto at_checkpoint = [&] {
+      const bool due = checkpoint_steps_ && dem_->steps() % checkpoint_steps_ == 0;
+      const bool stop = observer.stop_requested();
+      if (!due && !stop) return false;
+      wall_before_ += elapsed(), particle_steps_before_ += particle_steps;
+      start = std::chrono::steady_clock::now(), particle_steps = 0;
+      StateArchive ar;
+      checkpoint(ar);
+      observer.checkpoint(ar);
+      interrupted = stop;
+      return stop;
+    };
+    const auto next_checkpoint = [&] {
+      return checkpoint_steps_ ? next_multiple(dem_->steps(), checkpoint_steps_) - dem_->steps() : ~std::size_t(0);
+    };
+    while (!running_ && dem_->time() < settle_ - 0.5 * dt_) {
       const auto left = std::size_t(std::max(1.0, std::ceil((settle_ - 0.5 * dt_ - dem_->time()) / dt_)));
-      run_dem(std::min(left, next_multiple(dem_->steps(), report_every) - dem_->steps()));
+      run_dem(std::min({left, next_multiple(dem_->steps(), report_every) - dem_->steps(), next_checkpoint()}));
       if (dem_->steps() % report_every == 0) {
         check_health();
         observer.progress("settling", dem_->time(), settle_, particle_steps / std::max(elapsed(), 1e-9));
       }
+      if (at_checkpoint()) break;
     }
-    dem_->set_walls_moving(true);
-    dem_->set_heat(conduction_, friction_heating_);
-    time0_ = dem_->time();
-    if (fluid_) {
-      fluid_->couple(dem_->particles(), 0.0);
-      fluid_->particle_forces(dem_->particles());
-      dem_->set_fluid_forces(true, fluid_->flow() != nullptr);
+    if (!running_ && !interrupted) {
+      dem_->set_walls_moving(true);
+      dem_->set_heat(conduction_, friction_heating_);
+      time0_ = dem_->time();
+      if (fluid_) {
+        fluid_->couple(dem_->particles(), 0.0);
+        fluid_->particle_forces(dem_->particles());
+        dem_->set_fluid_forces(true, fluid_->flow() != nullptr);
+      }
+      running_ = true;
+      observer.row(make_row());
+      molten_history_.emplace_back(0.0, molten_mass());
+      observer.snapshot(make_snapshot(snapshot_++));
+      next_output_ = interval_;
     }
-    int snapshot = 0;
-    observer.row(make_row());
-    molten_history_.emplace_back(0.0, molten_mass());
-    observer.snapshot(make_snapshot(snapshot++));
-    double next_output = interval_;
     const std::size_t steps_total = std::size_t(std::llround(end_ / dt_));
-    for (std::size_t k = 0; k < steps_total;) {
+    for (std::size_t& k = k_; !interrupted && k < steps_total;) {
       std::size_t to = std::min(steps_total, next_multiple(k, report_every));
       if (thermal_) to = std::min(to, next_multiple(k, thermal_interval_));
       if (fluid_) to = std::min(to, next_multiple(k, coupling_interval_));
-      const double output_step = std::ceil((next_output - 0.5 * dt_) / dt_);  // where t first reaches it
+      to = std::min(to, k + next_checkpoint());
+      const double output_step = std::ceil((next_output_ - 0.5 * dt_) / dt_);  // where t first reaches it
       to = std::min(to, output_step > double(k) ? std::size_t(output_step) : k + 1);
       run_dem(to - k);
       k = to;
@@ -673,27 +735,33 @@ RunSummary Simulation::run(RunObserver& observer) {
         check_health();
         observer.progress("running", t, end_, particle_steps / std::max(elapsed(), 1e-9));
       }
-      if (t >= next_output - 0.5 * dt_ || k == steps_total) {
+      if (t >= next_output_ - 0.5 * dt_ || k == steps_total) {
         check_health();
         observer.row(make_row());
         molten_history_.emplace_back(t, molten_mass());
-        observer.snapshot(make_snapshot(snapshot++));
-        next_output += interval_;
+        observer.snapshot(make_snapshot(snapshot_++));
+        next_output_ += interval_;
       }
+      if (k < steps_total && at_checkpoint()) break;
+    }
+    if (interrupted) {
+      sum.status = "interrupted";
+      sum.reason = fmt("stopped at t = %.6g s", std::max(0.0, dem_->time() - time0_)) +
+                   " (a signal); meltsim run --resume continues from the checkpoint written then";
     }
   } catch (const RunFailure& e) {
     sum.status = "failed";
     sum.reason = e.what();
   }
   const auto& p = dem_->particles();
-  sum.wall_time_s = elapsed();
+  sum.wall_time_s = wall_before_ + elapsed();
   rusage usage{};
   if (getrusage(RUSAGE_SELF, &usage) == 0) sum.peak_memory_mb = double(usage.ru_maxrss) / 1024;  // Linux: kB
   sum.simulated_time_s = std::max(0.0, dem_->time() - time0_);
   sum.steps = dem_->steps();
   sum.particles_final = p.size();
   sum.particles_lost = dem_->lost();
-  sum.particle_steps_per_s = particle_steps / std::max(sum.wall_time_s, 1e-9);
+  sum.particle_steps_per_s = double(particle_steps_before_ + particle_steps) / std::max(sum.wall_time_s, 1e-9);
   for (double m : p.mass) sum.solid_mass_final_kg += m;
   const double total = initial_mass_ - dem_->lost_mass();
   sum.molten_mass_percent =

@@ -1,4 +1,5 @@
 #include <meltsim/solver/dem/dem_system.hpp>
+#include <meltsim/solver/state_archive.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -59,6 +60,47 @@ void DemSystem::remove_lost() {
   if (n) lost_ += list_.remove(p_, flags_);
 }
 
+void DemSystem::checkpoint(StateArchive& ar) {
+  {
+    const auto s = ar.scope("particles");
+    p_.checkpoint(ar);
+  }
+  {
+    const auto s = ar.scope("walls");
+    walls_.checkpoint(ar);
+  }
+  {
+    const auto s = ar.scope("neighbors");
+    list_.checkpoint(ar);
+  }
+  ar.array_of<double>("loads", loads_, 5);
+  ar.array("ranges", ranges_), ar.array("ghost_end", ghost_end_);
+  std::size_t threads = threads_.size();
+  ar.value("threads", threads);
+  if (ar.loading() && threads != threads_.size()) {
+    threads_.clear();
+    threads_.resize(threads);
+  }
+  ar.value("walls_moving", walls_moving_), ar.value("fluid_forces", fluid_forces_), ar.value("fluid_moving", fluid_moving_);
+  ar.value("heat_conduction", settings_.heat.conduction), ar.value("heat_friction", settings_.heat.friction);
+  std::vector<double> impulse{drag_impulse_.x(), drag_impulse_.y(), drag_impulse_.z()};
+  ar.array("drag_impulse", impulse);
+  ar.value("time", time_), ar.value("steps", steps_), ar.value("lost", lost_), ar.value("particle_steps", particle_steps_);
+  ar.value("lost_mass", lost_mass_), ar.value("dissipated", dissipated_), ar.value("gravity_work", gravity_work_);
+  ar.value("drag_work", drag_work_), ar.value("heat_walls", heat_walls_);
+  ar.value("friction_particles", friction_particles_), ar.value("friction_walls", friction_walls_);
+  ar.array_of<double>("wall_heat", wall_heat_, 2);
+  std::vector<double> lost{double(fastest_lost_.id), fastest_lost_.speed, fastest_lost_.time, fastest_lost_.position.x(),
+                           fastest_lost_.position.y(), fastest_lost_.position.z()};
+  ar.array("fastest_lost", lost);
+  if (ar.loading()) {
+    if (impulse.size() != 3 || lost.size() != 6 || loads_.size() != walls_.size())
+      throw std::runtime_error("checkpoint: the DEM books do not fit this scene");
+    drag_impulse_ = Vec3(impulse[0], impulse[1], impulse[2]);
+    fastest_lost_ = {std::uint32_t(lost[0]), lost[1], lost[2], Vec3(lost[3], lost[4], lost[5])};
+  }
+}
+
 void DemSystem::balance(int threads) {
   // Cost of particle i: its pairs, more for those in contact now, and a share for the integration
   // and the wall test; times the cost per unit each thread measured since the last balance (walls,
@@ -79,7 +121,8 @@ void DemSystem::balance(int threads) {
     }
     return c;
   };
-  const bool measured = ranges_.size() == std::size_t(threads) + 1 && ranges_.back() == n && threads > 1;
+  const bool measured =
+      !deterministic_ && ranges_.size() == std::size_t(threads) + 1 && ranges_.back() == n && threads > 1;
   std::vector<double>& w = balance_weight_;
   w.assign(n, 0.0);
   double total = 0;

@@ -1,4 +1,7 @@
 #include <meltsim/solver/dem/motion.hpp>
+#include <meltsim/solver/state_archive.hpp>
+
+#include <vector>
 
 #include <algorithm>
 #include <numbers>
@@ -64,6 +67,19 @@ Vec3 RigidMotion::velocity_at(const Vec3& world) const {
       return axis_ * speed_;
     default:
       return Vec3::Zero();
+  }
+}
+
+void RigidMotion::checkpoint(StateArchive& ar) {
+  ar.value("angle", angle_);
+  std::vector<double> shift{shift_.x(), shift_.y(), shift_.z()};
+  std::vector<double> rotation(rotation_.data(), rotation_.data() + 9);
+  ar.array("shift", shift), ar.array("rotation", rotation);
+  ar.value("speed", speed_), ar.value("measured", measured_);
+  if (ar.loading()) {
+    if (shift.size() != 3 || rotation.size() != 9) throw std::runtime_error("checkpoint: a wall motion is malformed");
+    shift_ = Vec3(shift[0], shift[1], shift[2]);
+    for (int k = 0; k < 9; ++k) rotation_.data()[k] = rotation[k];
   }
 }
 

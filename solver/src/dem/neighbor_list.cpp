@@ -1,4 +1,5 @@
 #include <meltsim/solver/dem/neighbor_list.hpp>
+#include <meltsim/solver/state_archive.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -19,6 +20,16 @@ void reserve_for(V& v, std::size_t n) {
 NeighborList::NeighborList(const geometry::Aabb& domain, double skin, int history_per_pair, int sort_every)
     : domain_(domain), skin_(skin), stride_(history_per_pair), sort_every_(sort_every) {
   if (!(skin > 0)) throw std::invalid_argument("neighbour skin must be > 0");
+}
+
+void NeighborList::checkpoint(StateArchive& ar) {
+  ar.array("start", start), ar.array("j", j), ar.array("first", first), ar.array("history", history);
+  ar.array("live", live);
+  ar.array("x0", x0_), ar.array("y0", y0_), ar.array("z0", z0_);
+  ar.value("rebuilds", rebuilds_);
+  ar.array_of<std::uint64_t>("saved", saved_, 2);
+  ar.array("saved_history", saved_history_);
+  ar.value("saved_pending", saved_pending_);
 }
 
 int NeighborList::cell_of(double x, double y, double z) const {

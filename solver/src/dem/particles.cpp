@@ -1,4 +1,5 @@
 #include <meltsim/solver/dem/particles.hpp>
+#include <meltsim/solver/state_archive.hpp>
 
 #include <algorithm>
 #include <numbers>
@@ -31,6 +32,20 @@ std::array<std::vector<double>*, Particles::kDoubles> Particles::doubles() {
   return {&x, &y, &z, &vx, &vy, &vz, &wx, &wy, &wz, &fx, &fy, &fz, &tx, &ty, &tz, &pvx, &pvy, &pvz, &pwx, &pwy, &pwz,
           &radius, &mass, &inv_mass, &inv_inertia, &temperature, &heat, &drag_rate, &fext_x, &fext_y, &fext_z, &drag_loss,
           &fluid_vx, &fluid_vy, &fluid_vz, &drag_jx, &drag_jy, &drag_jz};
+}
+
+void Particles::checkpoint(StateArchive& ar) {
+  static const char* const names[kDoubles] = {
+      "x", "y", "z", "vx", "vy", "vz", "wx", "wy", "wz", "fx", "fy", "fz", "tx", "ty", "tz", "pvx", "pvy", "pvz",
+      "pwx", "pwy", "pwz", "radius", "mass", "inv_mass", "inv_inertia", "temperature", "heat", "drag_rate", "fext_x",
+      "fext_y", "fext_z", "drag_loss", "fluid_vx", "fluid_vy", "fluid_vz", "drag_jx", "drag_jy", "drag_jz"};
+  const auto arrays = doubles();
+  for (int k = 0; k < kDoubles; ++k) ar.array(names[k], *arrays[k]);
+  ar.array("id", id);
+  ar.value("density", density);
+  ar.value("next_id", next_id_);
+  for (int k = 0; k < kDoubles; ++k)
+    if (arrays[k]->size() != id.size()) throw std::runtime_error(std::string("checkpoint: particle array ") + names[k] + " has another length than the ids");
 }
 
 void Particles::reserve(std::size_t n) {

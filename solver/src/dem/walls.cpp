@@ -1,4 +1,5 @@
 #include <meltsim/solver/dem/walls.hpp>
+#include <meltsim/solver/state_archive.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -45,6 +46,45 @@ void Walls::attach(Particles& p, int history_per_contact, double skin) {
   for (std::size_t w = 0; w < parts_.size(); ++w)
     if (!parts_[w].is_plane())
       for (auto& c : candidates_[w]) c.triangles.reserve(kTypical);
+}
+
+void Walls::checkpoint(StateArchive& ar) {
+  for (std::size_t w = 0; w < parts_.size(); ++w) {
+    const auto scope = ar.scope("part" + std::to_string(w));
+    std::string name = parts_[w].name;
+    ar.text("name", name);
+    if (name != parts_[w].name) throw std::runtime_error("checkpoint: wall " + std::to_string(w) + " is '" + name + "', the scene's is '" + parts_[w].name + "'");
+    parts_[w].motion.checkpoint(ar);
+    if (parts_[w].is_plane() || candidates_.size() <= w) continue;
+    // candidates per particle id: where they were found and the triangles, in one array each
+    std::vector<Vec3> at;
+    std::vector<std::uint32_t> counts, triangles;
+    if (!ar.loading())
+      for (const auto& c : candidates_[w]) {
+        at.push_back(c.at), counts.push_back(std::uint32_t(c.triangles.size()));
+        triangles.insert(triangles.end(), c.triangles.begin(), c.triangles.end());
+      }
+    ar.array_of<double>("candidates_at", at, 3);
+    ar.array("candidates_count", counts);
+    ar.array("candidates", triangles);
+    if (ar.loading()) {
+      if (at.size() != counts.size()) throw std::runtime_error("checkpoint: wall candidates do not match");
+      candidates_[w].resize(at.size());
+      std::size_t k = 0;
+      for (std::size_t i = 0; i < at.size(); ++i) {
+        auto& c = candidates_[w][i];
+        c.at = at[i];
+        if (k + counts[i] > triangles.size()) throw std::runtime_error("checkpoint: wall candidates do not match");
+        c.triangles.assign(triangles.begin() + std::ptrdiff_t(k), triangles.begin() + std::ptrdiff_t(k + counts[i]));
+        k += counts[i];
+      }
+    }
+  }
+  ar.array("keys", keys_), ar.array("seen", seen_), ar.array("history", history_values_);
+  ar.value("step", step_);
+  ar.array("near_plane", near_plane_);
+  ar.array_of<std::uint32_t>("near_planes", near_planes_, 2);
+  ar.value("has_planes", has_planes_), ar.value("has_meshes", has_meshes_);
 }
 
 void Walls::refresh(const Particles& p) {

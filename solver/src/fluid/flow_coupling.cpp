@@ -1,4 +1,5 @@
 #include <meltsim/solver/fluid/flow_coupling.hpp>
+#include <meltsim/solver/state_archive.hpp>
 #include <meltsim/solver/fluid/void_fraction.hpp>
 
 #include <algorithm>
@@ -170,6 +171,22 @@ void FlowCoupling::advance(const std::vector<double>& eps, const std::vector<dou
     }
     if (energy) energy->advect(phi_, alpha_start_, step);
   }
+}
+
+void FlowCoupling::checkpoint(StateArchive& ar) {
+  {
+    const auto s = ar.scope("solver");
+    solver_.checkpoint(ar);
+  }
+  ar.value("steps", stats_.steps), ar.value("linear_iterations", stats_.linear_iterations);
+  ar.value("max_continuity_error", stats_.max_continuity_error), ar.value("solid_updates", stats_.solid_updates);
+  std::vector<geometry::Vec3> drag{stats_.drag_to_fluid, stats_.drag_to_walls};
+  ar.array_of<double>("drag_to", drag, 3);
+  if (ar.loading()) {
+    if (drag.size() != 2) throw std::runtime_error("checkpoint: the flow books are malformed");
+    stats_.drag_to_fluid = drag[0], stats_.drag_to_walls = drag[1];
+  }
+  ar.array("eps_start", eps_start_), ar.array("alpha_start", alpha_start_);
 }
 
 }  // namespace meltsim::solver::fluid

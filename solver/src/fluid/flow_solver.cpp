@@ -1,4 +1,5 @@
 // FlowSolver: construction, input checks, the order of one step, and the time-step limit.
+#include <meltsim/solver/state_archive.hpp>
 // The momentum predictor, the projection and the curvature live in their own files.
 #include <meltsim/solver/fluid/flow_solver.hpp>
 
@@ -170,6 +171,19 @@ geometry::Vec3 FlowSolver::cell_velocity(int i, int j, int k) const {
   for (int d = 0; d < 3; ++d)
     v[d] = 0.5 * (state.u[d][topo_.cell_face(d, i, j, k, -1)] + state.u[d][topo_.cell_face(d, i, j, k, +1)]);
   return v;
+}
+
+void FlowSolver::checkpoint(StateArchive& ar) {
+  ar.array("alpha", state.alpha), ar.array("p", state.p);
+  ar.array("u0", state.u[0]), ar.array("u1", state.u[1]), ar.array("u2", state.u[2]);
+  ar.array("eps", inputs.eps), ar.array("solid", inputs.solid), ar.array("drag", inputs.drag);
+  ar.array_of<double>("wall_velocity", inputs.wall_velocity, 3);
+  ar.array_of<double>("particle_velocity", inputs.particle_velocity, 3);
+  ar.array("melt_source", inputs.melt_source);
+  ar.array("eps_old", eps_old_), ar.array("p_static", p_static_);
+  ar.value("first_step", first_step_);
+  // The open faces follow the solid cells: set as the last step left them.
+  if (ar.loading() && !first_step_) topo_.set_solid(inputs.solid);
 }
 
 }  // namespace meltsim::solver::fluid

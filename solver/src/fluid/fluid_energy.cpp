@@ -1,4 +1,5 @@
 #include <meltsim/solver/fluid/fluid_energy.hpp>
+#include <meltsim/solver/state_archive.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -182,6 +183,16 @@ void FluidEnergy::conduct(double dt, const std::vector<int>& wall_of, const std:
     for (std::size_t c = 0; c < T_.size(); ++c)
       if (room_[c] > 0) T_[c] += dH_[c] / capacity(c);
   }
+}
+
+void FluidEnergy::checkpoint(StateArchive& ar) {
+  ar.array("temperature", T_), ar.array("room", room_), ar.array("melt", melt_), ar.array("dH", dH_);
+  ar.array("dMelt", dMelt_), ar.array("dRoom", dRoom_), ar.array("dOut", dOut_);
+  ar.value("initial", initial_), ar.value("started", started_);
+  auto& b = books_;
+  ar.value("walls", b.walls), ar.value("particles", b.particles), ar.value("melt_in", b.melt_in);
+  ar.value("melt_out", b.melt_out), ar.value("displaced", b.displaced), ar.value("drag", b.drag);
+  if (ar.loading() && T_.size() != grid_.cells()) throw std::runtime_error("checkpoint: the fluid energy has another grid");
 }
 
 }  // namespace meltsim::solver::fluid

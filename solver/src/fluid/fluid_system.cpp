@@ -1,4 +1,5 @@
 #include <meltsim/solver/fluid/fluid_system.hpp>
+#include <meltsim/solver/state_archive.hpp>
 #include <meltsim/solver/fluid/void_fraction.hpp>
 
 #include <algorithm>
@@ -338,6 +339,33 @@ double FluidSystem::open_volume() const {
   double v = 0;
   for (float f : open_) v += f;
   return v * settings_.grid.cell_volume();
+}
+
+void FluidSystem::checkpoint(StateArchive& ar) {
+  ar.array("open", open_), ar.array("solid_volume", solid_volume_), ar.array("eps", eps_);
+  ar.array("wall_of", wall_of_);
+  ar.array_of<double>("placed", placed_, 24);
+  ar.array("placed_angle", placed_angle_);
+  ar.value("mask_updates", mask_updates_);
+  ar.value("drag_heat_particles", drag_heat_particles_);
+  {
+    const auto s = ar.scope("melt");
+    melt_.checkpoint(ar);
+  }
+  {
+    const auto s = ar.scope("energy");
+    energy_.checkpoint(ar);
+  }
+  bool flow = flow_ != nullptr;
+  ar.value("flow", flow);
+  if (flow != (flow_ != nullptr)) throw std::runtime_error("checkpoint: the fluid mode differs from the scene's");
+  if (!flow_) return;
+  const auto s = ar.scope("flow");
+  ar.array("open", flow_open_), ar.array("solid", flow_solid_);
+  ar.array_of<double>("wall_velocity", wall_velocity_, 3);
+  ar.array("pending_kg", pending_kg_), ar.array("melt", flow_melt_);
+  ar.value("started", flow_started_);
+  flow_->checkpoint(ar);
 }
 
 }  // namespace meltsim::solver::fluid

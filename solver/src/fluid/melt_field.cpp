@@ -1,4 +1,5 @@
 #include <meltsim/solver/fluid/melt_field.hpp>
+#include <meltsim/solver/state_archive.hpp>
 
 #include <algorithm>
 #include <array>
@@ -146,6 +147,13 @@ void MeltField::spill(std::size_t from, double surplus, const std::vector<std::u
   }
   volume_[from] += surplus;  // keep the books before stopping the run
   throw std::runtime_error("the fluid domain has no room left for the melt (alpha_melt would exceed 1)");
+}
+
+void MeltField::checkpoint(StateArchive& ar) {
+  ar.array("volume", volume_), ar.array("room", room_);
+  ar.value("melted_in", melted_in_), ar.value("initial", initial_), ar.value("out", out_);
+  ar.value("out_of_reach", out_of_reach_), ar.value("moved", moved_);
+  if (ar.loading() && volume_.size() != grid_.cells()) throw std::runtime_error("checkpoint: the melt field has another grid");
 }
 
 }  // namespace meltsim::solver::fluid

@@ -1,4 +1,5 @@
 #include <meltsim/solver/heat/shell_model.hpp>
+#include <meltsim/solver/state_archive.hpp>
 
 #include <array>
 #include <cmath>
@@ -315,6 +316,14 @@ std::size_t ShellModel::remove(const std::vector<std::uint8_t>& flags) {
   compact(temp_, flags, n_);
   compact(left_, flags, 1);
   return before - size();
+}
+
+void ShellModel::checkpoint(StateArchive& ar) {
+  ar.array("r0", r0_), ar.array("radius", radius_), ar.array("surface", surface_);
+  ar.array("left", left_), ar.array("temperature", temp_);
+  if (ar.loading() && (radius_.size() != r0_.size() || surface_.size() != r0_.size() || left_.size() != r0_.size() ||
+                       temp_.size() != r0_.size() * std::size_t(n_)))
+    throw std::runtime_error("checkpoint: the shells do not fit this scene's shell count");
 }
 
 }  // namespace meltsim::solver::heat

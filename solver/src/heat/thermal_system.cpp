@@ -1,4 +1,5 @@
 #include <meltsim/solver/heat/thermal_system.hpp>
+#include <meltsim/solver/state_archive.hpp>
 
 #include <omp.h>
 
@@ -158,6 +159,18 @@ void ThermalSystem::remove(const std::vector<std::uint8_t>& flags) {
   for (std::size_t i = 0; i < flags.size(); ++i)
     if (flags[i]) books_.lost_enthalpy += model_.enthalpy(i, t_ref_) + p_.heat[i];
   model_.remove(flags);
+}
+
+void ThermalSystem::checkpoint(StateArchive& ar) {
+  {
+    const auto s = ar.scope("shells");
+    model_.checkpoint(ar);
+  }
+  auto& b = books_;
+  ar.value("contact_heat", b.contact_heat), ar.value("convection", b.convection), ar.value("sensible", b.sensible);
+  ar.value("latent", b.latent), ar.value("removal", b.removal), ar.value("melted_mass", b.melted_mass);
+  ar.value("lost_enthalpy", b.lost_enthalpy), ar.value("melted_particles", b.melted_particles);
+  ar.value("t_ref", t_ref_), ar.value("enthalpy0", enthalpy0_);
 }
 
 }  // namespace meltsim::solver::heat

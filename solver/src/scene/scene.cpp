@@ -165,6 +165,12 @@ Scene resolve_scene(json document, const std::filesystem::path& directory, const
   json resolved = schema.resolve(scene_schema(), &document, "");
   resolved["material"] = resolve_material(schema, resolved["material"], directory);
   resolve_dependent(resolved);
+  // Part files as absolute paths: the resolved scene (a run's scene.resolved.json, a study case's
+  // scene.json) then runs from any folder.
+  if (resolved["geometry"].value("kind", "") == "stl" && resolved["geometry"].contains("parts"))
+    for (auto& part : resolved["geometry"]["parts"])
+      if (part.contains("file") && part["file"].is_string())
+        part["file"] = std::filesystem::absolute(directory / part["file"].get<std::string>()).lexically_normal().string();
   Scene scene;
   scene.resolved = std::move(resolved);
   return scene;

@@ -7,6 +7,7 @@
 // end (with the .xmf written then), so run.h5 is never half-written.
 #include <meltsim/solver/simulation.hpp>
 
+#include <array>
 #include <filesystem>
 #include <memory>
 #include <vector>
@@ -16,6 +17,14 @@ namespace meltsim::postprocess {
 class RunH5 {
  public:
   RunH5(const std::filesystem::path& out_dir, const std::vector<solver::PartGeometry>& parts = {});
+  // Resuming: reopens run.h5.part of the interrupted run, keeps the snapshots the checkpoint
+  // knows and drops later ones. If the file is unreadable (the process was killed while writing
+  // it), starts it anew with the time series only: `lost()` is then true.
+  RunH5(const std::filesystem::path& out_dir, const std::vector<solver::PartGeometry>& parts,
+        solver::StateArchive& resume);
+  bool lost() const { return lost_; }
+  // Saves (and flushes the file) or restores what the file has so far.
+  void checkpoint(solver::StateArchive& ar);
   ~RunH5();
   void snapshot(const solver::Snapshot& s);  // throws std::runtime_error naming the file
   void row(const std::vector<double>& values);  // one row of timeseries.csv, written at finish()
@@ -35,6 +44,8 @@ class RunH5 {
   std::array<int, 3> cells_{0, 0, 0};
   std::vector<std::vector<double>> columns_;  // the time series, per column
   double origin_[3] = {0, 0, 0}, h_ = 0;
+  bool lost_ = false;
+  void create(const std::vector<solver::PartGeometry>& parts);
 };
 
 }  // namespace meltsim::postprocess

@@ -19,10 +19,15 @@ namespace meltsim::postprocess {
 class RunWriter : public solver::RunObserver {
  public:
   // parts: the scene's mesh parts (Simulation::part_geometry()); they must outlive the writer.
+  // `resume`: a checkpoint of a run in out_dir (loaded into the simulation too): the files go on
+  // from where it was (timeseries.csv and the collections as they were then).
   RunWriter(const std::filesystem::path& out_dir, const solver::Scene& scene,
-            const std::vector<solver::PartGeometry>& parts = {});
+            const std::vector<solver::PartGeometry>& parts = {}, solver::StateArchive* resume = nullptr);
   void row(const solver::TimeseriesRow& row) override;
   void snapshot(const solver::Snapshot& s) override;
+  // Adds the files' state to the simulation's and writes RUN/checkpoints/checkpoint_S.h5.
+  void checkpoint(solver::StateArchive& state) override;
+  std::vector<std::string> resume_warnings() const { return resume_warnings_; }
   // particles_final.csv and summary.json (with `extra` keys merged in).
   void finish(const solver::RunSummary& summary, const solver::Snapshot& final_state,
               const nlohmann::json& extra = nlohmann::json::object());
@@ -32,6 +37,8 @@ class RunWriter : public solver::RunObserver {
  private:
   void write_collection(const std::string& name, const std::vector<std::pair<double, std::string>>& files);
   void write_parts(const solver::Snapshot& s);
+  void state(solver::StateArchive& ar);
+  std::vector<std::string> resume_warnings_;
   std::filesystem::path dir_;
   bool vtk_ = true;
   std::unique_ptr<RunH5> h5_;  // run.h5 + run.xmf (with output.vtk)

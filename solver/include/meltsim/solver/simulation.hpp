@@ -6,6 +6,7 @@
 #include <meltsim/solver/dem/dem_system.hpp>
 #include <meltsim/solver/heat/thermal_system.hpp>
 #include <meltsim/solver/scene.hpp>
+#include <meltsim/solver/state_archive.hpp>
 
 #include <nlohmann/json.hpp>
 
@@ -94,6 +95,10 @@ class RunObserver {
   // Progress: phase ("settling" | "running"), simulated time, end time, particle-steps per second.
   virtual void progress(const std::string& /*phase*/, double /*t*/, double /*end*/, double /*rate*/) {}
   virtual void warning(const std::string&) {}
+  // A checkpoint is due: `state` holds the simulation's; the observer adds its own and stores it.
+  virtual void checkpoint(StateArchive& /*state*/) {}
+  // Polled between chunks of steps: true stops the run after a last checkpoint (status interrupted).
+  virtual bool stop_requested() { return false; }
 };
 
 // A numerical blow-up or an impossible state found during a run: stops it with a diagnostic.
@@ -107,8 +112,13 @@ class Simulation {
   Simulation(const Scene& scene, int threads);
   ~Simulation();
 
-  // Runs settle + end_time; never throws for numerical failures (the summary says failed).
+  // Runs settle + end_time (or, after a restore, the rest of it); never throws for numerical
+  // failures (the summary says failed).
   RunSummary run(RunObserver& observer);
+  // Saves the whole state, or restores it (before run()) from a checkpoint of the same scene: the
+  // run then continues as the saved one would have, bit for bit on the same thread count.
+  void checkpoint(StateArchive& ar);
+  bool restored() const { return restored_; }
 
   const dem::DemSystem& dem() const { return *dem_; }
   const fluid::FluidSystem* fluid() const { return fluid_.get(); }
@@ -150,6 +160,16 @@ class Simulation {
   std::vector<std::string> warnings_;
   std::vector<std::string> modules_, not_run_;
   std::vector<PartGeometry> part_geometry_;
+  // Where the time loop is (a checkpoint carries it): past settling, steps into end_time, the
+  // next snapshot's number and time; the wall time and particle steps of earlier sessions.
+  bool running_ = false, restored_ = false;
+  std::size_t k_ = 0;
+  int snapshot_ = 0;
+  double next_output_ = 0;
+  std::size_t checkpoint_steps_ = 0;  // DEM steps between checkpoints (0: none)
+  double wall_before_ = 0;
+  std::size_t particle_steps_before_ = 0;
+  std::string scene_text_;  // the resolved scene, to refuse a checkpoint of another one
 };
 
 }  // namespace meltsim::solver

@@ -10,6 +10,10 @@
 #include <array>
 #include <memory>
 
+namespace meltsim::solver {
+class StateArchive;
+}
+
 namespace meltsim::solver::dem {
 
 struct DemSettings {
@@ -84,6 +88,12 @@ class DemSystem {
     double kick = 0, serial = 0, forces = 0, wait = 0, finish = 0;
   };
   std::vector<PhaseTimes> phase_times() const;
+  // Saves or restores the whole solid phase: particles, walls, the neighbour list with its contact
+  // history, the thread ranges, the books. A restored system steps on as this one would.
+  void checkpoint(StateArchive& ar);
+  // The thread balance from the pair counts alone, not from measured times (which differ from run
+  // to run): a run on the same thread count then repeats bit for bit.
+  void set_deterministic(bool on) { deterministic_ = on; }
 
  private:
   // One step (or, with integrate = false, only the forces of the current state) in one parallel
@@ -124,6 +134,7 @@ class DemSystem {
   std::vector<double> balance_weight_;
   std::vector<std::uint8_t> flags_;
   bool walls_moving_ = true;
+  bool deterministic_ = false;
   bool fluid_forces_ = false, fluid_moving_ = false;
   Vec3 drag_impulse_ = Vec3::Zero();
   double time_ = 0;

@@ -6,6 +6,10 @@
 
 #include <Eigen/Geometry>
 
+namespace meltsim::solver {
+class StateArchive;
+}
+
 namespace meltsim::solver::dem {
 
 using geometry::Vec3;
@@ -39,6 +43,8 @@ class RigidMotion {
   double target_force() const { return target_; }
   const Vec3& axis() const { return axis_; }
   const Vec3& origin() const { return origin_; }         // a point on the rotation axis
+  // Saves or restores where the motion is (angle, shift, rotation, servo speed and force).
+  void checkpoint(StateArchive& ar);
 
  private:
   Kind kind_ = Kind::fixed;

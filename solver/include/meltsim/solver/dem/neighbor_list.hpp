@@ -10,6 +10,10 @@
 #include <cstdint>
 #include <vector>
 
+namespace meltsim::solver {
+class StateArchive;
+}
+
 namespace meltsim::solver::dem {
 
 class NeighborList {
@@ -46,6 +50,9 @@ class NeighborList {
   // Per pair: 0 only if its history is all zero (set here at a rebuild, kept by the AVX-512 pair
   // loop), so that loop need not touch the history of pairs apart in this and the last step.
   std::vector<std::uint8_t> live;
+  // Saves or restores the list as it is (pairs, history, the positions of the last build, the
+  // re-sort count, history kept across a removal): a restored run rebuilds when this one would.
+  void checkpoint(StateArchive& ar);
   int history_per_pair() const { return stride_; }
   double skin() const { return skin_; }
   std::size_t rebuilds() const { return rebuilds_; }

@@ -6,6 +6,10 @@
 #include <cstdint>
 #include <vector>
 
+namespace meltsim::solver {
+class StateArchive;
+}
+
 namespace meltsim::solver::dem {
 
 // A module with per-particle state of its own layout (the shells of the thermal model): told about
@@ -63,6 +67,8 @@ struct Particles {
   void permute(const std::vector<std::uint32_t>& order);
   // Removes the particles with remove[i] != 0, keeping the order of the rest; returns how many.
   std::size_t remove(const std::vector<std::uint8_t>& remove);
+  // Saves or restores every built-in array (attached arrays belong to their modules' state).
+  void checkpoint(StateArchive& ar);
 
  private:
   static constexpr int kDoubles = 38;

@@ -12,6 +12,10 @@
 #include <string>
 #include <vector>
 
+namespace meltsim::solver {
+class StateArchive;
+}
+
 namespace meltsim::solver::dem {
 
 struct WallPart {
@@ -49,6 +53,9 @@ class Walls {
   // This step's contacts of particles [lo, hi), in particle order, with pointers into the
   // per-particle history. Called by thread `thread` of a parallel region for its own range.
   void contacts(const Particles& p, std::size_t lo, std::size_t hi, int thread, std::vector<WallContact>& out);
+  // Saves or restores the parts' motions and the contact state (history slots, mesh candidates,
+  // the particles near planes), so that a restored run finds the same contacts in the same order.
+  void checkpoint(StateArchive& ar);
 
  private:
   double* slot_for(std::size_t particle, double key);

@@ -21,6 +21,10 @@
 #include <cstdint>
 #include <vector>
 
+namespace meltsim::solver {
+class StateArchive;
+}
+
 namespace meltsim::solver::fluid {
 
 struct FlowStats {
@@ -80,6 +84,9 @@ class FlowCoupling {
   const FlowSolver& solver() const { return solver_; }
   FlowSolver& solver() { return solver_; }
   const FlowStats& stats() const { return stats_; }
+
+  // Saves or restores what this carries from one step to the next (checkpoints).
+  void checkpoint(StateArchive& ar);
 
  private:
   template <class F>

@@ -28,6 +28,10 @@
 #include <cstdint>
 #include <vector>
 
+namespace meltsim::solver {
+class StateArchive;
+}
+
 namespace meltsim::solver::fluid {
 
 // The two phases of the flow (FluidEnergy has its own FluidProperties with the thermal ones).
@@ -119,6 +123,9 @@ class FlowSolver {
   const FlowTopology& topology() const { return topo_; }
   const FlowSettings& settings() const { return settings_; }
   const FlowStepReport& last_step() const { return report_; }
+
+  // Saves or restores what this carries from one step to the next (checkpoints).
+  void checkpoint(StateArchive& ar);
 
  private:
   void check_inputs(double dt);

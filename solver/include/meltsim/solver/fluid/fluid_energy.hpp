@@ -12,6 +12,10 @@
 #include <cstdint>
 #include <vector>
 
+namespace meltsim::solver {
+class StateArchive;
+}
+
 namespace meltsim::solver::fluid {
 
 struct FluidProperties {
@@ -65,6 +69,9 @@ class FluidEnergy {
   const FluidEnergyBooks& books() const { return books_; }
   // |stored - initial - sum of the books| / (|initial| + sum of |books| + tiny)
   double balance_error() const;
+
+  // Saves or restores what this carries from one step to the next (checkpoints).
+  void checkpoint(StateArchive& ar);
 
  private:
   double gas(std::size_t c) const { return std::max(0.0, room_[c] - melt_[c]); }  // m^3

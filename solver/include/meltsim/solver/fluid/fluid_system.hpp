@@ -15,6 +15,10 @@
 #include <string>
 #include <vector>
 
+namespace meltsim::solver {
+class StateArchive;
+}
+
 namespace meltsim::solver::fluid {
 
 struct FluidSettings {
@@ -92,6 +96,9 @@ class FluidSystem {
   double open_volume() const;         // m^3 of the grid not inside walls
   std::size_t mask_updates() const { return mask_updates_; }
   const FlowCoupling* flow() const { return flow_.get(); }  // null in mode static
+
+  // Saves or restores what this carries from one step to the next (checkpoints).
+  void checkpoint(StateArchive& ar);
 
  private:
   bool update_open_fraction(bool all);  // true when it recomputed cells

@@ -9,6 +9,10 @@
 #include <cstdint>
 #include <vector>
 
+namespace meltsim::solver {
+class StateArchive;
+}
+
 namespace meltsim::solver::fluid {
 
 class MeltField {
@@ -59,6 +63,9 @@ class MeltField {
     double volume;
   };
   const std::vector<Transfer>& transfers() const { return transfers_; }
+
+  // Saves or restores what this carries from one step to the next (checkpoints).
+  void checkpoint(StateArchive& ar);
 
  private:
   void spill(std::size_t from, double surplus, const std::vector<std::uint8_t>& outlet, const std::vector<float>* through);

@@ -51,6 +51,10 @@
 #include <cstdint>
 #include <vector>
 
+namespace meltsim::solver {
+class StateArchive;
+}
+
 namespace meltsim::solver::heat {
 
 struct ShellMaterial {
@@ -111,6 +115,8 @@ class ShellModel {
   void permute(const std::vector<std::uint32_t>& order);
   // Removes the particles with flags[i] != 0, keeping the order of the rest; returns how many.
   std::size_t remove(const std::vector<std::uint8_t>& flags);
+  // Saves or restores every particle's shells (radii, temperatures, shells left).
+  void checkpoint(StateArchive& ar);
 
   double initial_radius(std::size_t i) const { return r0_[i]; }
   double radius(std::size_t i) const { return radius_[i]; }

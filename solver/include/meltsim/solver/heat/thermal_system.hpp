@@ -71,6 +71,9 @@ class ThermalSystem final : public dem::ParticleFollower {
   double mean_temperature() const;  // K, mass-weighted over the solid particles
   double max_temperature() const;   // K, the hottest surface
 
+  // Saves or restores the shells and the heat books.
+  void checkpoint(StateArchive& ar);
+
   void permute(const std::vector<std::uint32_t>& order) override;
   void remove(const std::vector<std::uint8_t>& flags) override;
 
