@@ -14,6 +14,7 @@
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <optional>
 #include <thread>
 
@@ -87,6 +88,10 @@ Command add_run_command(CLI::App& app) {
               *out = *resume;
               if (!std::filesystem::exists(*out + "/scene.resolved.json"))
                 throw UsageError("--resume " + *out + ": no scene.resolved.json there (not a run folder)");
+              std::ifstream summary(*out + "/summary.json");
+              const auto done = nlohmann::json::parse(summary, nullptr, false);
+              if (done.is_object() && done.value("status", "") == "ok")
+                throw UsageError("--resume " + *out + ": the run has finished (summary.json: status ok); nothing to resume");
             }
             const auto scene = solver::load_scene(resuming ? *out + "/scene.resolved.json" : opts->scene, opts->overrides);
             int n = *threads ? *threads : scene.resolved["numerics"]["threads"].get<int>();

@@ -688,7 +688,7 @@ RunSummary Simulation::run(RunObserver& observer) {
       std::size_t to = std::min(steps_total, next_multiple(k, report_every));
       if (thermal_) to = std::min(to, next_multiple(k, thermal_interval_));
       if (fluid_) to = std::min(to, next_multiple(k, coupling_interval_));
-      to = std::min(to, k + next_checkpoint());
+      if (checkpoint_steps_) to = std::min(to, k + next_checkpoint());
       const double output_step = std::ceil((next_output_ - 0.5 * dt_) / dt_);  // where t first reaches it
       to = std::min(to, output_step > double(k) ? std::size_t(output_step) : k + 1);
       run_dem(to - k);

@@ -1,5 +1,6 @@
 #include <meltsim/studies/case_folder.hpp>
 
+#include <meltsim/postprocess/checkpoint_file.hpp>
 #include <meltsim/postprocess/geometry_outputs.hpp>
 
 #include <fcntl.h>
@@ -116,7 +117,7 @@ CaseResult read_result(const std::filesystem::path& dir) {
 std::optional<CaseResult> finished_result(const Study& study, const Case& c, const std::filesystem::path& out) {
   const auto dir = case_dir(out, c);
   CaseResult r = read_result(dir);
-  if (r.status == "missing") return std::nullopt;
+  if (r.status == "missing" || r.status == "interrupted") return std::nullopt;  // (re)started or resumed
   // A case folder of an earlier version of the study (another base scene or `set`) reruns.
   if (slurp(dir / "scene.json") != scene_text(study, c)) return std::nullopt;
   r.skipped = true;
@@ -127,20 +128,28 @@ pid_t start_case(const Study& study, const Case& c, const std::filesystem::path&
                  const std::filesystem::path& executable) {
   const auto dir = case_dir(out, c);
   std::error_code ec;
-  std::filesystem::remove_all(dir, ec);  // a crashed run's partial outputs must not mix with the new ones
-  std::filesystem::create_directories(dir, ec);
-  if (ec) throw std::runtime_error(dir.string() + ": cannot create the case folder (" + ec.message() + ")");
-  postprocess::write_text_atomically(dir / "scene.json", scene_text(study, c));
+  // A case killed or interrupted after a checkpoint of this very scene goes on from there;
+  // otherwise a crashed run's partial outputs must not mix with the new ones.
+  const bool resume = slurp(dir / "scene.json") == scene_text(study, c) &&
+                      std::filesystem::exists(dir / "scene.resolved.json") && !postprocess::list_checkpoints(dir).empty();
+  if (!resume) {
+    std::filesystem::remove_all(dir, ec);
+    std::filesystem::create_directories(dir, ec);
+    if (ec) throw std::runtime_error(dir.string() + ": cannot create the case folder (" + ec.message() + ")");
+    postprocess::write_text_atomically(dir / "scene.json", scene_text(study, c));
+  }
 
   const std::string exe = executable.string(), scene = (dir / "scene.json").string(), out_dir = dir.string(),
                     log = (dir / "log.txt").string(), n = std::to_string(threads);
   std::vector<std::string> args{exe, "run", scene, "--out", out_dir, "--threads", n, "--quiet"};
+  if (resume) args = {exe, "run", "--resume", out_dir, "--threads", n, "--quiet"};
   std::vector<char*> argv;
   for (auto& a : args) argv.push_back(a.data());
   argv.push_back(nullptr);
   posix_spawn_file_actions_t files;
   posix_spawn_file_actions_init(&files);
-  posix_spawn_file_actions_addopen(&files, STDOUT_FILENO, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  posix_spawn_file_actions_addopen(&files, STDOUT_FILENO, log.c_str(), O_WRONLY | O_CREAT | (resume ? O_APPEND : O_TRUNC),
+                                   0644);
   posix_spawn_file_actions_adddup2(&files, STDOUT_FILENO, STDERR_FILENO);
   posix_spawn_file_actions_addopen(&files, STDIN_FILENO, "/dev/null", O_RDONLY, 0);
   pid_t pid = -1;

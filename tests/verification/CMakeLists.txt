@@ -56,3 +56,7 @@ target_compile_definitions(verification_study_command PRIVATE MELTSIM_MPIRUN="${
 meltsim_add_test(NAME verification_bad_input LABEL verification
   SOURCES test_bad_input.cpp
   LIBS nlohmann_json::nlohmann_json)
+meltsim_add_test(NAME verification_checkpoint LABEL verification
+  SOURCES test_checkpoint.cpp
+  LIBS nlohmann_json::nlohmann_json ${HDF5_C_LIBRARIES})
+target_include_directories(verification_checkpoint PRIVATE ${HDF5_C_INCLUDE_DIRS})

@@ -82,11 +82,27 @@ void ConjugateGradient::precondition(const StencilMatrix& a, const std::vector<d
 }
 
 namespace {
+// In fixed blocks summed in order, not an OpenMP reduction (which adds the threads' parts in the
+// order they finish): the same result on every run and every thread count.
 double dot(const std::vector<int>& rows, const std::vector<double>& a, const std::vector<double>& b) {
   const long n = long(rows.size());
+  constexpr long kBlock = 8192;
+  constexpr int kMaxBlocks = 256;
+  const long blocks = (n + kBlock - 1) / kBlock;
+  if (blocks <= 2 || blocks > kMaxBlocks) {
+    double s = 0;
+    for (long i = 0; i < n; ++i) s += a[rows[i]] * b[rows[i]];
+    return s;
+  }
+  double part[kMaxBlocks];
+#pragma omp parallel for schedule(static)
+  for (long k = 0; k < blocks; ++k) {
+    double s = 0;
+    for (long i = k * kBlock; i < std::min(n, (k + 1) * kBlock); ++i) s += a[rows[i]] * b[rows[i]];
+    part[k] = s;
+  }
   double s = 0;
-#pragma omp parallel for schedule(static) reduction(+ : s) if (n > 16384)
-  for (long i = 0; i < n; ++i) s += a[rows[i]] * b[rows[i]];
+  for (long k = 0; k < blocks; ++k) s += part[k];
   return s;
 }
 
