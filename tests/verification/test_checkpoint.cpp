@@ -19,6 +19,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cmath>
 #include <chrono>
 #include <filesystem>
 #include <fstream>
@@ -175,6 +176,18 @@ TEST(Checkpoint, KilledRunResumedEqualsTheRunLeftAloneBitForBit) {
                                     SIGKILL);
   ASSERT_TRUE(WIFSIGNALED(status)) << "the run ended before it was killed: " << slurp(r.dir / "part.log");
   ASSERT_FALSE(fs::exists(part / "summary.json"));
+  // The same checkpoint resumed on one thread: the same physics, other round-off, which the
+  // stirred bed amplifies (chaos): the molten mass came out 9.10 % against 8.49 % when this test
+  // was written (a resume near the end agreed to 6e-10). Books balanced, molten mass alike.
+  const fs::path other = r.dir / "other";
+  fs::copy(part, other, fs::copy_options::recursive);
+  const auto one = run("run --resume " + other.string() + " --threads 1 --quiet");
+  ASSERT_EQ(one.exit_code, 0) << one.output;
+  const json s1 = json::parse(slurp(other / "summary.json"));
+  EXPECT_NEAR(s1["molten_mass_percent"].get<double>(), s["molten_mass_percent"].get<double>(),
+              0.15 * s["molten_mass_percent"].get<double>());
+  EXPECT_LT(std::abs(s1["energy_balance_relative_error"].get<double>()), 1e-9);
+  EXPECT_LT(std::abs(s1["fluid"]["melt_balance_relative_error"].get<double>()), 1e-9);
   const auto resumed = run("run --resume " + part.string() + " --threads 2");
   ASSERT_EQ(resumed.exit_code, 0) << resumed.output;
   EXPECT_NE(resumed.output.find("resuming"), std::string::npos) << resumed.output;
