@@ -4,6 +4,7 @@
 #include <bit>
 #include <charconv>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <iterator>
 #include <limits>
@@ -43,7 +44,15 @@ bool looks_ascii(std::string_view data) {
   });
 }
 
-TriangleMesh parse_binary(const std::filesystem::path& file, std::string_view data) {
+// A coordinate beyond `range` cannot be welded (TriangleMesh::weld); no real part is that large.
+std::string out_of_range(double v, double range) {
+  char buf[160];
+  std::snprintf(buf, sizeof buf, "coordinate %g is out of range (beyond +-%.3g, too far to weld vertices at %.3g)", v,
+                range, 0x1p62 / range);
+  return buf;
+}
+
+TriangleMesh parse_binary(const std::filesystem::path& file, std::string_view data, double range) {
   const std::size_t size = data.size();
   if (size < preamble_bytes)
     fail(file, byte_at(size),
@@ -74,6 +83,8 @@ TriangleMesh parse_binary(const std::filesystem::path& file, std::string_view da
         p[c] = std::bit_cast<float>(get_u32(data.data() + offset));
         if (!std::isfinite(p[c]))
           fail(file, byte_at(offset), "non-finite coordinate in triangle " + std::to_string(t + 1));
+        if (std::abs(p[c]) > range)
+          fail(file, byte_at(offset), out_of_range(p[c], range) + " in triangle " + std::to_string(t + 1));
       }
       mesh.vertices.push_back(p);
     }
@@ -87,7 +98,8 @@ TriangleMesh parse_binary(const std::filesystem::path& file, std::string_view da
 // line makes a useful message.
 class AsciiParser {
  public:
-  AsciiParser(const std::filesystem::path& file, std::string_view data) : file_(file), rest_(data) {}
+  AsciiParser(const std::filesystem::path& file, std::string_view data, double range)
+      : file_(file), rest_(data), range_(range) {}
 
   TriangleMesh parse() {
     TriangleMesh mesh;
@@ -161,6 +173,7 @@ class AsciiParser {
     if (ec != std::errc{} || end != word.data() + word.size())
       fail(file_, at(), "bad number '" + std::string(word) + "' in '" + std::string(line_) + "'");
     if (finite && !std::isfinite(v)) fail(file_, at(), "non-finite coordinate '" + std::string(word) + "'");
+    if (finite && std::abs(v) > range_) fail(file_, at(), out_of_range(v, range_));
     return v;
   }
 
@@ -169,6 +182,7 @@ class AsciiParser {
   std::vector<std::string_view> words_;
   std::size_t number_ = 0;
   bool eof_ = false;
+  double range_;
 };
 
 std::string encode_binary(const TriangleMesh& mesh, const std::string& solid_name) {
@@ -227,6 +241,10 @@ TriangleMesh read_stl(const std::filesystem::path& file, double weld_tolerance) 
   if (!in) fail(file, byte_at(0), std::filesystem::exists(file, ec) ? "cannot open file" : "file not found");
   const std::string data{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
   if (in.bad()) fail(file, byte_at(data.size()), "read error");
+  return parse_stl(data, file, weld_tolerance);
+}
+
+TriangleMesh parse_stl(std::string_view data, const std::filesystem::path& file, double weld_tolerance) {
   if (data.empty()) fail(file, byte_at(0), "file is empty");
 
   // Size first: many binary files start with "solid" too, but an ASCII file matching
@@ -234,7 +252,8 @@ TriangleMesh read_stl(const std::filesystem::path& file, double weld_tolerance) 
   const bool binary_size = data.size() >= preamble_bytes &&
       preamble_bytes + triangle_bytes * std::uint64_t(get_u32(data.data() + header_bytes)) == data.size();
   const bool ascii = !binary_size && looks_ascii(data);
-  TriangleMesh mesh = ascii ? AsciiParser(file, data).parse() : parse_binary(file, data);
+  const double range = weld_range(weld_tolerance);
+  TriangleMesh mesh = ascii ? AsciiParser(file, data, range).parse() : parse_binary(file, data, range);
   const std::size_t triangles = mesh.size();
   mesh.weld(weld_tolerance);
   if (mesh.triangles.empty())

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <stdexcept>
 #include <tuple>
 
 namespace meltsim::geometry {
@@ -41,9 +42,19 @@ void TriangleMesh::flip() {
   for (auto& f : triangles) std::swap(f[1], f[2]);
 }
 
+namespace {
+double inverse_cell(double tolerance) { return tolerance > 0 ? 1.0 / tolerance : 1e12; }
+}  // namespace
+
+double weld_range(double tolerance) { return 0x1p62 / inverse_cell(tolerance); }
+
 void TriangleMesh::weld(double tolerance) {
-  // Snap to a grid of `tolerance` and merge points in the same or a neighbouring grid cell.
-  const double inv = tolerance > 0 ? 1.0 / tolerance : 1e12;
+  // Snap to a grid of `tolerance` and merge points in the same or a neighbouring grid cell. The
+  // grid index must fit a long long with room for the neighbour offsets, or llround overflows.
+  const double inv = inverse_cell(tolerance);
+  for (const Vec3& p : vertices)
+    if (!(p.cwiseAbs().maxCoeff() * inv <= 0x1p62))
+      throw std::out_of_range("TriangleMesh::weld: a coordinate beyond weld_range(tolerance) or not finite");
   using Key = std::tuple<long long, long long, long long>;
   std::map<Key, std::uint32_t> cell;
   std::vector<Vec3> merged;

@@ -190,6 +190,18 @@ TEST_F(StlIo, RefusesBinaryNaN) {
   expect_refused("nan.stl", binary_stl(2, {tri, bad}), "byte " + std::to_string(134 + 28),
                  "non-finite coordinate in triangle 2");
 }
+// Found by fuzz_stl: a finite coordinate too large for the weld grid overflowed its 64-bit keys.
+TEST_F(StlIo, RefusesBinaryCoordinateBeyondTheWeldRange) {
+  auto far = tri;
+  far[8] = 1e30f;  // third vertex, z: byte 134 + 12 + 32
+  expect_refused("far.stl", binary_stl(2, {tri, far}), "byte " + std::to_string(134 + 44),
+                 "coordinate 1e+30 is out of range");
+}
+TEST_F(StlIo, RefusesAsciiCoordinateBeyondTheWeldRange) {
+  std::string text = "solid x\n" + ascii_facet + "endsolid x\n";
+  text.replace(text.find("vertex 0 1 0"), 12, "vertex 0 1 -5e9");
+  expect_refused("far.stl", text, "line 6", "coordinate -5e+09 is out of range");
+}
 TEST_F(StlIo, RefusesAsciiMissingEndloop) {
   std::string text = "solid x\n" + ascii_facet + "endsolid x\n";
   text.erase(text.find("    endloop\n"), 12);

@@ -3,6 +3,9 @@
 
 #include <gtest/gtest.h>
 
+#include <limits>
+#include <stdexcept>
+
 using namespace meltsim::geometry;
 
 namespace {
@@ -43,6 +46,15 @@ TEST(TriangleMesh, WeldMergesSoupAndDropsDegenerates) {
   soup.weld(1e-9);
   EXPECT_EQ(soup.vertices.size(), 8u);
   EXPECT_EQ(soup.triangles.size(), 12u);
+}
+
+TEST(TriangleMesh, WeldRefusesCoordinatesBeyondItsGrid) {
+  TriangleMesh m = cube();
+  EXPECT_NO_THROW(TriangleMesh(m).weld(1e-9));
+  m.vertices[3].x() = 2 * weld_range(1e-9);
+  EXPECT_THROW(m.weld(1e-9), std::out_of_range);
+  m.vertices[3].x() = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_THROW(m.weld(1e-9), std::out_of_range);
 }
 
 TEST(MeshCheck, CubeIsClosedOutwardAndClean) {

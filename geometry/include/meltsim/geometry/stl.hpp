@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 
 namespace meltsim::geometry {
 
@@ -17,6 +18,8 @@ struct StlError : std::runtime_error {
 
 // weld_tolerance: vertices closer than this (in the file's units, metres by convention) are merged.
 TriangleMesh read_stl(const std::filesystem::path& file, double weld_tolerance = 1e-9);
+// The same for a file's bytes already in memory; `file` only names it in messages.
+TriangleMesh parse_stl(std::string_view data, const std::filesystem::path& file, double weld_tolerance = 1e-9);
 // Writes to `file` atomically (a temporary beside it, then rename). Throws std::runtime_error on I/O errors.
 void write_stl(const std::filesystem::path& file, const TriangleMesh& mesh, StlFormat format,
                const std::string& solid_name = "meltsim");

@@ -16,8 +16,12 @@ struct TriangleMesh {
   double signed_volume() const;         // divergence theorem; > 0 when outward oriented
   Aabb bounds() const;
   void flip();                          // reverse every triangle
-  // Merge vertices closer than `tolerance` and drop degenerate triangles (STL soups).
+  // Merge vertices closer than `tolerance` and drop degenerate triangles (STL soups). Every
+  // coordinate must be finite and within weld_range(tolerance), else std::out_of_range.
   void weld(double tolerance);
 };
+
+// The largest |coordinate| weld(tolerance) can grid: 2^62 cells of `tolerance` (its keys are 64-bit).
+double weld_range(double tolerance);
 
 }  // namespace meltsim::geometry
