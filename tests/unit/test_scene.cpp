@@ -93,6 +93,15 @@ TEST(Scene, UnknownKeyNamesPathAndSuggests) {
   EXPECT_EQ(error_key(minimal_apparatus(), {"physics.melting.shell=3"}), "physics.melting.shell");
 }
 
+// Found by fuzz_scene: a key or a --set argument with a newline in it split the error over lines.
+TEST(Scene, ErrorsStayOneLineWhateverTheInputHolds) {
+  auto doc = minimal_apparatus();
+  doc["geometry"]["ring"]["gr\nooves"] = 1;
+  EXPECT_EQ(error_key(doc), "geometry.ring.gr\\nooves");
+  EXPECT_EQ(error_text(minimal_apparatus(), {"oops\nno-equals"}), "--set oops\\nno-equals: expected KEY.PATH=VALUE");
+  EXPECT_EQ(solver::one_line("a\r\x01\tb\\n"), "a\\r\\x01\tb\\n");  // idempotent: a backslash stays
+}
+
 TEST(Scene, BadUnitAndWrongQuantity) {
   EXPECT_EQ(error_key(minimal_apparatus(), {"geometry.ring.diameter=300 mmm"}), "geometry.ring.diameter");
   EXPECT_NE(error_text(minimal_apparatus(), {"geometry.ring.diameter=300 mmm"}).find("unknown unit"), std::string::npos);

@@ -83,7 +83,8 @@ json resolve_material(const detail::SchemaResolver& schema, const json& given, c
     m = schema.resolve(schema.definition("material"), &raw, "material");
   } catch (const SceneError& e) {
     if (origin.empty()) throw;
-    throw SceneError(e.key, std::string(e.what()).substr(e.key.size() + 2) + " (in material '" + origin + "')");
+    const std::string what = e.what();
+    throw SceneError(e.key, (e.key.empty() ? what : what.substr(e.key.size() + 2)) + " (in material '" + origin + "')");
   }
   for (const char* key : kMaterialKeys)
     if (!m.contains(key)) throw SceneError(std::string("material.") + key, "missing (a material needs every value; start from \"base\": \"pp-moplen-rp210g\" to override single values)");
@@ -109,6 +110,20 @@ void resolve_dependent(json& scene) {
 }
 
 }  // namespace
+
+std::string one_line(std::string_view text) {
+  std::string out;
+  out.reserve(text.size());
+  for (const char c : text) {
+    const auto u = static_cast<unsigned char>(c);
+    if (c == '\n') out += "\\n";
+    else if (c == '\r') out += "\\r";
+    else if (u < 0x20 && c != '\t') out += "\\x" + std::string{"0123456789abcdef"[u >> 4], "0123456789abcdef"[u & 15]};
+    else if (u == 0x7f) out += "\\x7f";
+    else out += c;
+  }
+  return out;
+}
 
 const json& scene_schema() {
   static const json schema = json::parse(embedded_schema[0].second);
@@ -170,9 +185,13 @@ Scene resolve_scene(json document, const std::filesystem::path& directory, const
   return scene;
 }
 
+Scene parse_scene(const std::string& text, const std::string& origin, const std::filesystem::path& directory,
+                  const std::vector<std::string>& overrides) {
+  return resolve_scene(parse_json(text, origin), directory, overrides);
+}
+
 Scene load_scene(const std::filesystem::path& file, const std::vector<std::string>& overrides) {
-  json doc = parse_json(read_file(file), file.string());
-  Scene scene = resolve_scene(std::move(doc), file.parent_path(), overrides);
+  Scene scene = parse_scene(read_file(file), file.string(), file.parent_path(), overrides);
   scene.file = file;
   return scene;
 }

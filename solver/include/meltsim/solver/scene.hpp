@@ -6,16 +6,24 @@
 #include <filesystem>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace meltsim::solver {
 
+// `text` with control characters escaped (\n, \r, \xNN): user text quoted in a message (a key
+// with a newline in it, a --set argument) cannot break it into several lines. Idempotent.
+std::string one_line(std::string_view text);
+
 // Bad input. what() is one line that names the key path (or the file position), e.g.
 // `particles.diameter: expected a length > 0, got "-3 mm"`.
 struct SceneError : std::runtime_error {
-  SceneError(std::string key_path, const std::string& message)
-      : std::runtime_error(key_path.empty() ? message : key_path + ": " + message), key(std::move(key_path)) {}
+  SceneError(const std::string& key_path, const std::string& message) : SceneError(one_line(key_path), one_line(message), 0) {}
   std::string key;
+
+ private:
+  SceneError(std::string k, const std::string& m, int)
+      : std::runtime_error(k.empty() ? m : k + ": " + m), key(std::move(k)) {}
 };
 
 struct Scene {
@@ -27,7 +35,10 @@ struct Scene {
 
 // Reads, overrides (`KEY.PATH=VALUE`, VALUE parsed as JSON else taken as a string) and resolves.
 Scene load_scene(const std::filesystem::path& file, const std::vector<std::string>& overrides = {});
-// The same for a document already in memory; `directory` resolves relative file names.
+// The same for a scene file's text already in memory; `origin` names it in syntax errors.
+Scene parse_scene(const std::string& text, const std::string& origin, const std::filesystem::path& directory = {},
+                  const std::vector<std::string>& overrides = {});
+// The same for a parsed document; `directory` resolves relative file names.
 Scene resolve_scene(nlohmann::json document, const std::filesystem::path& directory = {},
                     const std::vector<std::string>& overrides = {});
 
