@@ -15,6 +15,8 @@ option(MELTSIM_BUILD_BENCH "Build the benchmarks" ON)
 # Use this CPU's vector units (AVX2/AVX-512, FMA). Turn off to build a binary for other machines
 # (e.g. a cluster's login node compiling for different compute nodes).
 option(MELTSIM_NATIVE "Optimise for the build machine's CPU (-march=native)" ON)
+# Only the libFuzzer targets of tests/fuzz (clang), with ASan and UBSan; see scripts/fuzz.
+option(MELTSIM_FUZZ "Build the fuzz targets only (clang: -fsanitize=fuzzer,address,undefined)" OFF)
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(MeltsimDependencies)
@@ -28,6 +30,19 @@ if(MELTSIM_NATIVE)
 endif()
 # No errno from sqrt: the compiler uses the instruction without a library fallback.
 add_compile_options(-fno-math-errno)
+
+if(MELTSIM_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "MELTSIM_FUZZ needs clang (libFuzzer): -DCMAKE_CXX_COMPILER=clang++")
+  endif()
+  # Any UB aborts, so libFuzzer sees it as a crash and keeps the input.
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer -g)
+  add_link_options(-fsanitize=address,undefined)
+  add_subdirectory(geometry)
+  add_subdirectory(solver)
+  add_subdirectory(tests/fuzz)
+  return()
+endif()
 
 add_subdirectory(geometry)
 add_subdirectory(solver)

@@ -1,11 +1,20 @@
-# Solver: scene -> simulation: the scene layer (schema, units, materials, scene -> geometry) and the
-# DEM (particles, contacts, walls, time loop), the particle shell (heat/melting) model.
-add_library(meltsim_solver
+# Scene layer: schema, units, materials, scene -> geometry parameters. Builds without gmsh and CGAL
+# (what `meltsim check` and the scene fuzz target need).
+add_library(meltsim_scene
   src/units.cpp
   src/scene/schema_resolver.cpp
   src/scene/scene.cpp
   src/scene/materials.cpp
   src/scene/scene_geometry.cpp
+)
+add_library(meltsim::scene ALIAS meltsim_scene)
+target_include_directories(meltsim_scene PUBLIC include PRIVATE src)
+target_link_libraries(meltsim_scene PUBLIC meltsim::geometry_core nlohmann_json::nlohmann_json)
+
+# Solver: scene -> simulation: the scene's parts built, the DEM (particles, contacts, walls, time
+# loop), the particle shell (heat/melting) model, the fluid.
+add_library(meltsim_solver
+  src/scene/scene_build.cpp
   src/dem/particles.cpp
   src/dem/neighbor_list.cpp
   src/dem/force_kernel.cpp
@@ -39,13 +48,13 @@ add_library(meltsim_solver
 )
 add_library(meltsim::solver ALIAS meltsim_solver)
 target_include_directories(meltsim_solver PUBLIC include PRIVATE src)
-target_link_libraries(meltsim_solver PUBLIC meltsim::geometry nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX)
+target_link_libraries(meltsim_solver PUBLIC meltsim::scene meltsim::geometry nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX)
 
-meltsim_embed_text(TARGET meltsim_solver NAMESPACE meltsim::solver SYMBOL embedded_schema
+meltsim_embed_text(TARGET meltsim_scene NAMESPACE meltsim::solver SYMBOL embedded_schema
   FILES ${CMAKE_CURRENT_SOURCE_DIR}/schema/scene.schema.json)
 file(GLOB MELTSIM_MATERIAL_FILES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/examples/materials/*.json)
 list(SORT MELTSIM_MATERIAL_FILES)
 list(LENGTH MELTSIM_MATERIAL_FILES MELTSIM_MATERIAL_COUNT)
-meltsim_embed_text(TARGET meltsim_solver NAMESPACE meltsim::solver SYMBOL embedded_materials
+meltsim_embed_text(TARGET meltsim_scene NAMESPACE meltsim::solver SYMBOL embedded_materials
   FILES ${MELTSIM_MATERIAL_FILES})
-target_compile_definitions(meltsim_solver PRIVATE MELTSIM_MATERIAL_COUNT=${MELTSIM_MATERIAL_COUNT})
+target_compile_definitions(meltsim_scene PRIVATE MELTSIM_MATERIAL_COUNT=${MELTSIM_MATERIAL_COUNT})

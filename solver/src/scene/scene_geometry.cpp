@@ -1,5 +1,5 @@
-#include <meltsim/geometry/mesh_check.hpp>
-#include <meltsim/geometry/stl.hpp>
+// The scene's geometry section -> the geometry module's parameters, checked (no gmsh, no CGAL:
+// `meltsim check` and the scene fuzzer stop here). Building the parts is in scene_build.cpp.
 #include <meltsim/solver/scene_geometry.hpp>
 
 namespace meltsim::solver {
@@ -90,22 +90,6 @@ StlSceneParams stl(const json& j, const std::filesystem::path& dir) {
   return p;
 }
 
-// One STL part: read, scaled, checked closed, oriented outward.
-g::Part read_part(const StlSceneParams::PartFile& f, double scale, std::size_t index) {
-  const std::string key = "geometry.parts[" + std::to_string(index) + "].file";
-  g::TriangleMesh mesh;
-  try {
-    mesh = g::read_stl(f.file, 1e-9 / scale);
-  } catch (const g::StlError& e) {
-    throw SceneError(key, e.what());
-  }
-  for (auto& v : mesh.vertices) v *= scale;
-  const g::MeshReport r = g::check_mesh(mesh);
-  if (!r.closed) throw SceneError(key, f.file.string() + " is not a closed mesh (open or non-manifold edges); parts must enclose a volume");
-  if (!g::orient_outward(mesh)) throw SceneError(key, f.file.string() + " cannot be oriented to bound a volume");
-  return {f.name, std::move(mesh), 0.0};
-}
-
 }  // namespace
 
 GeometrySpec geometry_spec(const Scene& scene) {
@@ -137,17 +121,6 @@ GeometrySpec geometry_spec(const Scene& scene) {
     if (!std::filesystem::is_regular_file(p.parts[i].file))
       throw SceneError("geometry.parts[" + std::to_string(i) + "].file", "no such file: " + p.parts[i].file.string());
   return p;
-}
-
-g::GeometryModel build_geometry(const Scene& scene, const g::BuildOptions& options) {
-  const GeometrySpec spec = geometry_spec(scene);
-  if (const auto* p = std::get_if<g::ApparatusParams>(&spec)) return g::build_apparatus(*p, options);
-  if (const auto* p = std::get_if<g::ExtruderParams>(&spec)) return g::build_extruder(*p, options);
-  if (const auto* p = std::get_if<g::BoxParams>(&spec)) return g::build_box(*p, options);
-  const auto& s = std::get<StlSceneParams>(spec);
-  g::GeometryModel model;
-  for (std::size_t i = 0; i < s.parts.size(); ++i) model.parts.push_back(read_part(s.parts[i], s.scale, i));
-  return model;
 }
 
 }  // namespace meltsim::solver
