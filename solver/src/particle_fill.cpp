@@ -3,8 +3,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <numbers>
 #include <random>
+
+#include <unistd.h>
 
 namespace meltsim::solver {
 
@@ -76,6 +79,27 @@ std::string mm(double m) {
   return buf;
 }
 
+// The machine's memory, for refusing what cannot fit before allocating it.
+double physical_memory_bytes() {
+  const long pages = sysconf(_SC_PHYS_PAGES), page = sysconf(_SC_PAGESIZE);
+  return pages > 0 && page > 0 ? double(pages) * double(page) : 1e15;  // unknown: let the allocation decide
+}
+
+// A lower bound of what `count` things of `bytes_each` take; refused (naming `key`) beyond the
+// machine's memory, so a typo of a few zeros ends with a message instead of the OOM killer.
+void check_fits(const std::string& key, double count, double bytes_each, const std::string& what) {
+  const double need = count * bytes_each, have = physical_memory_bytes();
+  if (need <= have) return;
+  char buf[200];
+  std::snprintf(buf, sizeof buf, "%.4g %s need at least %.3g GB of memory; this machine has %.3g GB", count,
+                what.c_str(), need / 1e9, have / 1e9);
+  throw SceneError(key, buf);
+}
+
+// Per particle: Particles' ~42 arrays of doubles and their re-sort scratch (neighbour lists,
+// contacts and shells come on top), so the bound is low and the refusal certain.
+constexpr double kParticleBytes = 2 * 42 * sizeof(double);
+
 }  // namespace
 
 double largest_diameter(const json& d) { return DiameterDistribution(d).largest(); }
@@ -117,12 +141,12 @@ dem::Particles make_particles(const json& spec, double density, const FillRegion
   std::vector<double> diameters;
   if (fill.contains("count")) {
     const std::size_t n = fill["count"];
-    if (n > 50'000'000) throw SceneError("particles.fill.count", "more particles than this machine can hold");
+    check_fits("particles.fill.count", double(n), kParticleBytes, "particles");
     for (std::size_t k = 0; k < n; ++k) diameters.push_back(dist(rng));
   } else {
     const double target = fill["mass"];
     const double n_estimate = target / sphere_mass(density, dist.smallest());
-    if (n_estimate > 50'000'000) throw SceneError("particles.fill.mass", "more particles than this machine can hold");
+    check_fits("particles.fill.mass", n_estimate, kParticleBytes, "particles (of the smallest diameter)");
     double mass = 0;
     while (mass < target * (1 - 1e-12)) {
       const double d = dist(rng);
@@ -136,6 +160,13 @@ dem::Particles make_particles(const json& spec, double density, const FillRegion
   // clear of the walls by its radius.
   const double spacing = 1.05 * dist.largest();
   const Vec3 size = box.size();
+  // Every site is generated before any is taken: a large region of small granules must fit too
+  // (and its counts an int).
+  const double sites_wanted = std::max(1.0, std::floor(size.x() / spacing)) * std::max(1.0, std::floor(size.y() / spacing)) *
+                              std::max(1.0, std::floor(size.z() / spacing));
+  check_fits(fill.contains("region") ? "particles.fill.region" : "particles.fill", sites_wanted, sizeof(Vec3),
+             "lattice sites of " + mm(spacing) + " in the fill region");
+  if (sites_wanted > 2e9) throw SceneError("particles.fill", "too many lattice sites in the fill region; give a smaller region");
   const int nx = int(std::floor((size.x() - spacing) / spacing)) + 1, ny = int(std::floor((size.y() - spacing) / spacing)) + 1,
             nz = int(std::floor((size.z() - spacing) / spacing)) + 1;
   std::vector<Vec3> sites;

@@ -144,6 +144,13 @@ TEST(Scene, TypesAndRanges) {
   EXPECT_EQ(error_key(minimal_apparatus(), {"numerics.dt=auto"}), "");
   // A bare angle is radians (SI): 30 would be far beyond the allowed range.
   EXPECT_NE(error_text(minimal_apparatus(), {"geometry.ring.grooves.helix_angle=30"}).find("80 deg"), std::string::npos);
+  // Whole numbers are whole numbers in the resolved scene, and stay where a C++ integer holds them.
+  const auto s = solver::resolve_scene(minimal_apparatus(), {}, {"particles.seed=1e3", "numerics.thermal_interval=2147483647"});
+  EXPECT_TRUE(s.resolved["particles"]["seed"].is_number_integer());
+  EXPECT_EQ(s.resolved["particles"]["seed"].get<int>(), 1000);
+  EXPECT_EQ(error_key(minimal_apparatus(), {"particles.seed=1e300"}), "particles.seed");
+  EXPECT_EQ(error_key(minimal_apparatus(), {"numerics.thermal_interval=2147483648"}), "numerics.thermal_interval");
+  EXPECT_EQ(error_key(minimal_apparatus(), {"numerics.threads=100000"}), "numerics.threads");
 }
 
 TEST(Scene, MaterialsByNameBaseAndErrors) {

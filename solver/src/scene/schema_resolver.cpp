@@ -6,6 +6,7 @@
 #include <meltsim/solver/units.hpp>
 
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <numbers>
 
@@ -241,8 +242,12 @@ json SchemaResolver::resolve_scalar(const json& s, const json& value, const std:
   } catch (const units::UnitError& e) {
     throw SceneError(path, e.what());
   }
-  if (has_type(types_of(s), "integer") && !has_type(types_of(s), "number") && v != std::floor(v))
-    throw SceneError(path, "expected a whole number, got " + show(value));
+  const bool whole = has_type(types_of(s), "integer") && !has_type(types_of(s), "number");
+  if (whole && v != std::floor(v)) throw SceneError(path, "expected a whole number, got " + show(value));
+  // Whole numbers become counts and seeds: beyond 2^53 a double is no longer exact, and converting
+  // 1e300 to a C++ integer is undefined. Each key's own maximum (the type it is read into) follows.
+  if (whole && std::abs(v) > 0x1p53)
+    throw SceneError(path, "expected a whole number of at most 2^53 (9.0072e+15), got " + show(value));
   const std::string what = q ? std::string(units::describe(*q)) : has_type(types_of(s), "integer") ? "a whole number" : "a number";
   // Bare numbers are SI: say so where that surprises (angles in radians, temperatures in kelvin).
   const std::string hint = !value.is_number() || !q ? ""
@@ -258,6 +263,7 @@ json SchemaResolver::resolve_scalar(const json& s, const json& value, const std:
   if (s.contains("exclusiveMaximum") && v >= s["exclusiveMaximum"].get<double>())
     throw SceneError(path, "expected " + what + " < " + bound(s["exclusiveMaximum"], q) + ", got " + show(value) + hint);
   if (value.is_number_integer() && has_type(types_of(s), "integer")) return value;
+  if (whole) return json(static_cast<std::int64_t>(v));  // "1e3" or 1e3 for a count: read as one
   return v;
 }
 
