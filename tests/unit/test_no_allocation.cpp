@@ -16,6 +16,16 @@
 #include <cstdlib>
 #include <new>
 
+// ThreadSanitizer's runtime (clang links it statically) defines operator new itself, so the test
+// cannot count there: under TSan it runs the same steps for their races only (scripts/sanitize --thread).
+#if defined(__SANITIZE_THREAD__)
+#define MELTSIM_TSAN 1
+#elif defined(__has_feature)
+#if __has_feature(thread_sanitizer)
+#define MELTSIM_TSAN 1
+#endif
+#endif
+
 namespace {
 std::atomic<long> g_allocations{0};
 std::atomic<bool> g_counting{false};
@@ -37,6 +47,7 @@ void* counted(std::size_t n, std::size_t align) {
 }
 }  // namespace
 
+#ifndef MELTSIM_TSAN
 void* operator new(std::size_t n) { return counted(n, 0); }
 void* operator new[](std::size_t n) { return counted(n, 0); }
 void* operator new(std::size_t n, std::align_val_t a) { return counted(n, std::size_t(a)); }
@@ -49,6 +60,26 @@ void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
 void operator delete[](void* p, std::align_val_t) noexcept { std::free(p); }
 void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
 void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
+// The nothrow forms as well: they are counted too, and a library's new(std::nothrow) pairs with the
+// free() above (under ASan its own nothrow new did not: alloc-dealloc-mismatch in libfreeimage).
+namespace {
+void* counted_nothrow(std::size_t n, std::size_t align) noexcept {
+  try {
+    return counted(n, align);
+  } catch (...) {
+    return nullptr;
+  }
+}
+}  // namespace
+void* operator new(std::size_t n, const std::nothrow_t&) noexcept { return counted_nothrow(n, 0); }
+void* operator new[](std::size_t n, const std::nothrow_t&) noexcept { return counted_nothrow(n, 0); }
+void* operator new(std::size_t n, std::align_val_t a, const std::nothrow_t&) noexcept { return counted_nothrow(n, std::size_t(a)); }
+void* operator new[](std::size_t n, std::align_val_t a, const std::nothrow_t&) noexcept { return counted_nothrow(n, std::size_t(a)); }
+void operator delete(void* p, const std::nothrow_t&) noexcept { std::free(p); }
+void operator delete[](void* p, const std::nothrow_t&) noexcept { std::free(p); }
+void operator delete(void* p, std::align_val_t, const std::nothrow_t&) noexcept { std::free(p); }
+void operator delete[](void* p, std::align_val_t, const std::nothrow_t&) noexcept { std::free(p); }
+#endif
 
 using namespace meltsim::solver;
 using meltsim::geometry::Vec3;
@@ -99,5 +130,12 @@ long allocations_while_running(int threads) {
 }
 }  // namespace
 
+#ifndef MELTSIM_TSAN
 TEST(NoAllocation, TheTimeStepAllocatesNothingOnOneThread) { EXPECT_EQ(allocations_while_running(1), 0); }
 TEST(NoAllocation, TheTimeStepAllocatesNothingOnTwoThreads) { EXPECT_EQ(allocations_while_running(2), 0); }
+#else
+TEST(NoAllocation, TheTimeStepRunsRaceFreeOnTwoThreads) {
+  allocations_while_running(2);  // a race aborts the run (TSAN_OPTIONS=halt_on_error=1)
+  GTEST_SKIP() << "allocations not counted under ThreadSanitizer (its runtime owns operator new); races checked";
+}
+#endif
