@@ -93,6 +93,15 @@ TEST(Scene, UnknownKeyNamesPathAndSuggests) {
   EXPECT_EQ(error_key(minimal_apparatus(), {"physics.melting.shell=3"}), "physics.melting.shell");
 }
 
+// Found by fuzz_scene: a key or a --set argument with a newline in it split the error over lines.
+TEST(Scene, ErrorsStayOneLineWhateverTheInputHolds) {
+  auto doc = minimal_apparatus();
+  doc["geometry"]["ring"]["gr\nooves"] = 1;
+  EXPECT_EQ(error_key(doc), "geometry.ring.gr\\nooves");
+  EXPECT_EQ(error_text(minimal_apparatus(), {"oops\nno-equals"}), "--set oops\\nno-equals: expected KEY.PATH=VALUE");
+  EXPECT_EQ(solver::one_line("a\r\x01\tb\\n"), "a\\r\\x01\tb\\n");  // idempotent: a backslash stays
+}
+
 TEST(Scene, BadUnitAndWrongQuantity) {
   EXPECT_EQ(error_key(minimal_apparatus(), {"geometry.ring.diameter=300 mmm"}), "geometry.ring.diameter");
   EXPECT_NE(error_text(minimal_apparatus(), {"geometry.ring.diameter=300 mmm"}).find("unknown unit"), std::string::npos);
@@ -135,6 +144,13 @@ TEST(Scene, TypesAndRanges) {
   EXPECT_EQ(error_key(minimal_apparatus(), {"numerics.dt=auto"}), "");
   // A bare angle is radians (SI): 30 would be far beyond the allowed range.
   EXPECT_NE(error_text(minimal_apparatus(), {"geometry.ring.grooves.helix_angle=30"}).find("80 deg"), std::string::npos);
+  // Whole numbers are whole numbers in the resolved scene, and stay where a C++ integer holds them.
+  const auto s = solver::resolve_scene(minimal_apparatus(), {}, {"particles.seed=1e3", "numerics.thermal_interval=2147483647"});
+  EXPECT_TRUE(s.resolved["particles"]["seed"].is_number_integer());
+  EXPECT_EQ(s.resolved["particles"]["seed"].get<int>(), 1000);
+  EXPECT_EQ(error_key(minimal_apparatus(), {"particles.seed=1e300"}), "particles.seed");
+  EXPECT_EQ(error_key(minimal_apparatus(), {"numerics.thermal_interval=2147483648"}), "numerics.thermal_interval");
+  EXPECT_EQ(error_key(minimal_apparatus(), {"numerics.threads=100000"}), "numerics.threads");
 }
 
 TEST(Scene, MaterialsByNameBaseAndErrors) {
