@@ -151,6 +151,9 @@ TEST(Scene, TypesAndRanges) {
   EXPECT_EQ(error_key(minimal_apparatus(), {"particles.seed=1e300"}), "particles.seed");
   EXPECT_EQ(error_key(minimal_apparatus(), {"numerics.thermal_interval=2147483648"}), "numerics.thermal_interval");
   EXPECT_EQ(error_key(minimal_apparatus(), {"numerics.threads=100000"}), "numerics.threads");
+  // A --set string that is not UTF-8 (found by fuzz_scene: the error message's JSON dump threw).
+  EXPECT_EQ(error_key(minimal_apparatus(), {"name=box\x89-bed"}), "name");
+  EXPECT_EQ(error_key(minimal_apparatus(), {"geometry.ring.grooves.pattern=x\x89"}), "geometry.ring.grooves.pattern");
 }
 
 TEST(Scene, MaterialsByNameBaseAndErrors) {

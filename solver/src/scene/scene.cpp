@@ -139,7 +139,14 @@ void apply_override(json& document, const std::string& assignment) {
   try {
     value = json::parse(text);
   } catch (const json::parse_error&) {
-    value = text;  // not JSON: a plain string such as "5.5 mm" or helical
+    // not JSON: a plain string such as "5.5 mm" or helical; JSON strings must be UTF-8 (the
+    // resolved scene is written out as JSON)
+    try {
+      (void)json(text).dump();
+    } catch (const json::exception&) {
+      throw SceneError(key, "--set: the value is not valid UTF-8 text");
+    }
+    value = text;
   } catch (const json::exception&) {
     throw SceneError(key, "--set " + assignment + ": the number is out of range");
   }

@@ -66,7 +66,7 @@ std::string bound(double v, const std::optional<units::Quantity>& q) {
 }  // namespace
 
 std::string show(const json& value) {
-  std::string s = value.dump();
+  std::string s = value.dump(-1, ' ', false, json::error_handler_t::replace);  // never throws for odd bytes
   if (s.size() > 60) s = s.substr(0, 57) + "...";
   return s;
 }
@@ -173,7 +173,7 @@ json SchemaResolver::resolve(const json& schema, const json* value, const std::s
     for (const auto& e : s["enum"])
       if (e == *value) return *value;
     std::vector<std::string> names;
-    for (const auto& e : s["enum"]) names.push_back(e.is_string() ? e.get<std::string>() : e.dump());
+    for (const auto& e : s["enum"]) names.push_back(e.is_string() ? e.get<std::string>() : e.dump(-1, ' ', false, json::error_handler_t::replace));
     std::string msg = "unknown value " + show(*value) + ". Valid: " + join(names);
     if (value->is_string()) {
       const std::string near = closest(value->get<std::string>(), names);
