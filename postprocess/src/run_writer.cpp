@@ -5,10 +5,24 @@
 #include <algorithm>
 #include <cstdio>
 #include <sstream>
+#include <stdexcept>
+#include <vector>
 
 namespace meltsim::postprocess {
 
 namespace {
+// "a\nb\n" -> {"a", "b"}: the file names a checkpoint keeps as one text; exactly `count` of them.
+std::vector<std::string> split_lines(const std::string& text, std::size_t count, const char* what) {
+  std::vector<std::string> out;
+  for (std::size_t from = 0; out.size() < count;) {
+    const std::size_t end = text.find('\n', from);
+    if (end == std::string::npos) throw std::runtime_error(std::string("checkpoint: output/") + what + " is malformed");
+    out.push_back(text.substr(from, end - from));
+    from = end + 1;
+  }
+  return out;
+}
+
 std::string number(double v) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%.10g", v);
@@ -59,14 +73,9 @@ void RunWriter::state(solver::StateArchive& ar) {
     ar.array(name + "_times", times);
     ar.text(name + "_files", names);
     if (!ar.loading()) return;
+    const auto files = split_lines(names, times.size(), name.c_str());
     list.clear();
-    std::size_t from = 0;
-    for (double t : times) {
-      const std::size_t end = names.find('\n', from);
-      if (end == std::string::npos) throw std::runtime_error("checkpoint: output/" + name + " is malformed");
-      list.emplace_back(t, names.substr(from, end - from));
-      from = end + 1;
-    }
+    for (std::size_t k = 0; k < times.size(); ++k) list.emplace_back(times[k], files[k]);
   };
   files("particles", snapshots_), files("fluid", fluid_snapshots_), files("parts", part_snapshots_);
   std::string part_files;
@@ -77,13 +86,7 @@ void RunWriter::state(solver::StateArchive& ar) {
   if (ar.loading()) {
     if (poses.size() != parts_.size()) throw std::runtime_error("checkpoint: output/part_poses does not fit the scene");
     part_pose_ = poses;
-    std::size_t from = 0;
-    for (auto& f : part_file_) {
-      const std::size_t end = part_files.find('\n', from);
-      if (end == std::string::npos) throw std::runtime_error("checkpoint: output/part_files is malformed");
-      f = part_files.substr(from, end - from);
-      from = end + 1;
-    }
+    part_file_ = split_lines(part_files, parts_.size(), "part_files");
   }
 }
 
