@@ -3,6 +3,7 @@
 
 #include <meltsim/postprocess/checkpoint_file.hpp>
 #include <meltsim/postprocess/display.hpp>
+#include <meltsim/postprocess/output_error.hpp>
 #include <meltsim/postprocess/render.hpp>
 #include <meltsim/postprocess/run_writer.hpp>
 #include <meltsim/solver/scene.hpp>
@@ -13,6 +14,7 @@
 
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <optional>
@@ -61,6 +63,25 @@ class Console : public solver::RunObserver {
   std::string phase_;
   std::chrono::steady_clock::time_point last_{}, phase_start_{};
 };
+
+// A result file could not be written (the writers removed their half-written file): the run stops.
+// summary.json says why, if it can still be written, and how to go on from the last checkpoint.
+// It ends with _Exit: HDF5 1.10 keeps a file whose close failed in its table and crashes on it in
+// its exit handler (CVE-2020-10812, fixed in 1.14); our own files are all closed by then.
+[[noreturn]] void stop_on_output_error(const std::string& out, const std::string& what, double t) {
+  char at[64];
+  std::snprintf(at, sizeof at, " (the run stopped at t = %.6g s)", t);
+  std::string reason = what + at;
+  if (!postprocess::list_checkpoints(out).empty())
+    reason += "; make room, then go on from the last checkpoint: meltsim run --resume " + out;
+  try {
+    postprocess::RunWriter::write_failed_summary(out, reason);
+  } catch (const std::exception&) {  // the disk is full: the message below is all there is
+  }
+  std::fprintf(stderr, "error: %s\n", reason.c_str());
+  std::fflush(nullptr);
+  std::_Exit(int(kFailed));
+}
 
 }  // namespace
 
@@ -121,17 +142,22 @@ Command add_run_command(CLI::App& app) {
             } else {
               prepare_output_dir(*out);
             }
-            postprocess::RunWriter writer(*out, scene, sim.part_geometry(), state ? &*state : nullptr);
-            Console console(*quiet, writer);
-            for (const auto& w : skipped) console.warning("skipped a checkpoint: " + w);
-            for (const auto& w : writer.resume_warnings()) console.warning(w);
-            if (resuming && !*quiet)
-              std::fprintf(stderr, "resuming %s at t = %.6g s\n", out->c_str(), state->number("meta/time_s"));
-            std::signal(SIGINT, on_stop_signal);
-            std::signal(SIGTERM, on_stop_signal);
-            const auto summary = sim.run(console);
-            console.done();
-            writer.finish(summary, sim.snapshot());
+            solver::RunSummary summary;
+            try {
+              postprocess::RunWriter writer(*out, scene, sim.part_geometry(), state ? &*state : nullptr);
+              Console console(*quiet, writer);
+              for (const auto& w : skipped) console.warning("skipped a checkpoint: " + w);
+              for (const auto& w : writer.resume_warnings()) console.warning(w);
+              if (resuming && !*quiet)
+                std::fprintf(stderr, "resuming %s at t = %.6g s\n", out->c_str(), state->number("meta/time_s"));
+              std::signal(SIGINT, on_stop_signal);
+              std::signal(SIGTERM, on_stop_signal);
+              summary = sim.run(console);
+              console.done();
+              writer.finish(summary, sim.snapshot());
+            } catch (const postprocess::OutputError& e) {
+              stop_on_output_error(*out, e.what(), sim.snapshot().time_s);
+            }
             if (summary.status == "interrupted") {
               std::fprintf(stderr, "interrupted: %s\n", summary.reason.c_str());
               return 128 + int(stop_signal);

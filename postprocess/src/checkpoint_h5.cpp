@@ -1,4 +1,5 @@
 #include <meltsim/postprocess/checkpoint_file.hpp>
+#include <meltsim/postprocess/output_error.hpp>
 
 #include <hdf5.h>
 
@@ -6,6 +7,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <cstdio>
 #include <stdexcept>
 
@@ -100,8 +102,9 @@ fs::path write_checkpoint(const fs::path& run_dir, std::size_t step, const State
   std::snprintf(name, sizeof name, "checkpoint_%010zu.h5", step);
   const fs::path file = dir / name, tmp = dir / (std::string(name) + ".tmp");
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  errno = 0;
   const hid_t f = H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
-  if (f < 0) throw std::runtime_error("cannot write " + tmp.string());
+  if (f < 0) throw cannot_write(file, errno);
   bool ok = true;
   for (const auto& [key, e] : state.entries()) {
     const hsize_t n = e.count;
@@ -112,16 +115,18 @@ fs::path write_checkpoint(const fs::path& run_dir, std::size_t step, const State
     H5Sclose(space);
     if (!ok) break;
   }
-  ok = H5Fclose(f) >= 0 && ok;
+  int err = ok ? 0 : errno;
+  if (H5Fclose(f) < 0 && ok) ok = false, err = errno;
   if (!ok) {
     fs::remove(tmp, ec);
-    throw std::runtime_error("cannot write " + tmp.string() + " (disk full?)");
+    throw cannot_write(file, err);
   }
   sync_file(tmp);
   fs::rename(tmp, file, ec);
   if (ec) {
+    const int err = ec.value();
     fs::remove(tmp, ec);
-    throw std::runtime_error("cannot write " + file.string() + ": " + ec.message());
+    throw cannot_write(file, err);
   }
   sync_file(dir);
   const auto all = list_checkpoints(run_dir);

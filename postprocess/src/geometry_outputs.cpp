@@ -2,7 +2,9 @@
 #include <meltsim/geometry/voxel_mask.hpp>
 #include <meltsim/postprocess/geometry_outputs.hpp>
 #include <meltsim/postprocess/geometry_writer.hpp>
+#include <meltsim/postprocess/output_error.hpp>
 
+#include <cerrno>
 #include <cmath>
 #include <fstream>
 
@@ -31,19 +33,22 @@ void write_text_atomically(const std::filesystem::path& file, const std::string&
   auto tmp = file;
   tmp += ".tmp";
   {
+    errno = 0;
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
     out << text;
     out.flush();
     if (!out) {
-      std::filesystem::remove(tmp);
-      throw std::runtime_error("cannot write " + file.string() + " (disk full or not writable?)");
+      const int err = errno;
+      std::error_code ec;
+      std::filesystem::remove(tmp, ec);
+      throw cannot_write(file, err);
     }
   }
   std::error_code ec;
   std::filesystem::rename(tmp, file, ec);
   if (ec) {
-    std::filesystem::remove(tmp);
-    throw std::runtime_error("cannot write " + file.string() + ": " + ec.message());
+    std::filesystem::remove(tmp, ec);
+    throw cannot_write(file, ec.value());
   }
 }
 

@@ -1,11 +1,14 @@
 #include <meltsim/postprocess/geometry_outputs.hpp>
+#include <meltsim/postprocess/output_error.hpp>
 #include <meltsim/postprocess/run_h5.hpp>
 #include <meltsim/solver/fluid/fluid_system.hpp>
 
 #include <hdf5.h>
 
+#include <cerrno>
 #include <cstdint>
 #include <cstdio>
+#include <cstring>
 #include <type_traits>
 #include <sstream>
 #include <stdexcept>
@@ -21,9 +24,31 @@ struct RunH5::File {
 };
 
 namespace {
+// "cannot write FILE: why" (the system's reason for the failed write, kept in errno by HDF5's own
+// write calls: "No space left on device", "File too large").
 void check(herr_t status, const std::filesystem::path& file) {
-  if (status < 0) throw std::runtime_error("cannot write " + file.string());
+  if (status < 0) throw cannot_write(file, errno);
 }
+
+// A group closed however the scope is left: a write error throws with the group open, and HDF5
+// cannot close a file with open objects (it crashed at exit, closing it a second time).
+struct Group {
+  hid_t id;
+  Group(hid_t parent, const std::string& name, const std::filesystem::path& file, bool create = true)
+      : id(create ? H5Gcreate2(parent, name.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT) : H5Gopen2(parent, name.c_str(), H5P_DEFAULT)) {
+    if (id < 0) throw cannot_write(file, errno);
+  }
+  ~Group() { H5Gclose(id); }
+  Group(const Group&) = delete;
+  Group& operator=(const Group&) = delete;
+};
+
+// Closing the file closes whatever is still open in it (H5F_CLOSE_STRONG).
+struct FileAccess {
+  hid_t id = H5Pcreate(H5P_FILE_ACCESS);
+  FileAccess() { H5Pset_fclose_degree(id, H5F_CLOSE_STRONG); }
+  ~FileAccess() { H5Pclose(id); }
+};
 
 // Dataset creation: zlib (deflate 4, shuffled) in one chunk for datasets of 1024 values and more,
 // contiguous below (a chunk's index costs more than it saves there).
@@ -49,16 +74,13 @@ void write(hid_t group, const char* name, const std::vector<hsize_t>& dims, cons
   const hid_t type = std::is_same_v<T, double> ? H5T_NATIVE_DOUBLE : H5T_NATIVE_UINT32;
   const hid_t space = H5Screate_simple(int(dims.size()), dims.data(), nullptr);
   const hid_t set = H5Dcreate2(group, name, type, space, H5P_DEFAULT, Compressed(dims).id, H5P_DEFAULT);
-  const herr_t status = set < 0 ? -1 : H5Dwrite(set, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data);
-  if (set >= 0) H5Dclose(set);
+  errno = 0;
+  herr_t status = set < 0 ? -1 : H5Dwrite(set, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data);
+  int err = errno;
+  if (set >= 0 && H5Dclose(set) < 0 && status >= 0) status = -1, err = errno;  // the data may reach the file only here
   H5Sclose(space);
+  errno = err;
   check(status, file);
-}
-
-hid_t make_group(hid_t parent, const std::string& name, const std::filesystem::path& file) {
-  const hid_t group = H5Gcreate2(parent, name.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
-  if (group < 0) throw std::runtime_error("cannot write " + file.string());
-  return group;
 }
 
 std::string group_name(const char* kind, int index) {
@@ -85,7 +107,7 @@ RunH5::RunH5(const std::filesystem::path& out_dir, const std::vector<solver::Par
   std::error_code ec;
   if (!std::filesystem::exists(file_->path) && std::filesystem::exists(dir_ / "run.h5"))
     std::filesystem::rename(dir_ / "run.h5", file_->path, ec);
-  file_->id = H5Fopen(file_->path.string().c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+  file_->id = H5Fopen(file_->path.string().c_str(), H5F_ACC_RDWR, FileAccess().id);
   bool whole = file_->id >= 0;
   for (const auto& e : entries_) {  // every snapshot the checkpoint knows must be there
     const std::string g = group_name("particles", e.index);
@@ -130,22 +152,23 @@ void RunH5::checkpoint(solver::StateArchive& ar) {
     entries_.clear();
     for (const auto& e : entries) entries_.push_back({e[0], int(e[1]), std::size_t(e[2]), e[3] != 0});
     for (int d = 0; d < 3; ++d) cells_[d] = cells[d], origin_[d] = origin[d];
-  } else if (file_->id >= 0) {
-    check(H5Fflush(file_->id, H5F_SCOPE_GLOBAL), file_->path);
+  } else if (file_->id >= 0 && H5Fflush(file_->id, H5F_SCOPE_GLOBAL) < 0) {
+    const int err = errno;
+    discard();
+    throw cannot_write(file_->path, err);
   }
 }
 
 void RunH5::create(const std::vector<solver::PartGeometry>& parts) {
-  file_->id = H5Fcreate(file_->path.string().c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
-  if (file_->id < 0) throw std::runtime_error("cannot create " + file_->path.string());
-  for (const char* g : {"/particles", "/fluid", "/parts", "/poses", "/timeseries"}) H5Gclose(make_group(file_->id, g, file_->path));
+  file_->id = H5Fcreate(file_->path.string().c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, FileAccess().id);
+  if (file_->id < 0) throw cannot_write(file_->path, errno);
+  for (const char* g : {"/particles", "/fluid", "/parts", "/poses", "/timeseries"}) Group(file_->id, g, file_->path);
   for (const auto& part : parts) {
-    const hid_t group = make_group(file_->id, "/parts/" + part.name, file_->path);
+    const Group group(file_->id, "/parts/" + part.name, file_->path);
     std::vector<double> xyz;
     for (const auto& v : part.mesh.vertices) xyz.insert(xyz.end(), {v.x(), v.y(), v.z()});
-    write(group, "vertices", {hsize_t(part.mesh.vertices.size()), 3}, xyz.data(), file_->path);
-    write(group, "triangles", {hsize_t(part.mesh.triangles.size()), 3}, part.mesh.triangles.data()->data(), file_->path);
-    H5Gclose(group);
+    write(group.id, "vertices", {hsize_t(part.mesh.vertices.size()), 3}, xyz.data(), file_->path);
+    write(group.id, "triangles", {hsize_t(part.mesh.triangles.size()), 3}, part.mesh.triangles.data()->data(), file_->path);
   }
 }
 
@@ -156,38 +179,54 @@ void RunH5::row(const std::vector<double>& values) {
 
 RunH5::~RunH5() = default;
 
+// After a failed write HDF5 cannot vouch for the file (its metadata in memory never reached it, and
+// a resume reopened such a file only to fail on it): it is removed, and a resume starts it anew.
+void RunH5::discard() {
+  if (file_->id >= 0) H5Fclose(file_->id);
+  file_->id = -1;
+  std::error_code ec;
+  std::filesystem::remove(file_->path, ec);
+}
+
 void RunH5::snapshot(const solver::Snapshot& s) {
-  if (!file_->id || file_->id < 0) return;
+  if (file_->id < 0) return;
+  try {
+    write_snapshot(s);
+  } catch (const OutputError&) {
+    discard();
+    throw;
+  }
+}
+
+void RunH5::write_snapshot(const solver::Snapshot& s) {
   const auto& p = *s.particles;
   const std::size_t n = p.size();
-  hid_t group = H5Gcreate2(file_->id, group_name("particles", s.index).c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
-  if (group < 0) throw std::runtime_error("cannot write " + file_->path.string());
-  std::vector<double> buf(3 * n);
-  for (std::size_t i = 0; i < n; ++i) buf[3 * i] = p.x[i], buf[3 * i + 1] = p.y[i], buf[3 * i + 2] = p.z[i];
-  write(group, "position", {hsize_t(n), 3}, buf.data(), file_->path);
-  for (std::size_t i = 0; i < n; ++i) buf[3 * i] = p.vx[i], buf[3 * i + 1] = p.vy[i], buf[3 * i + 2] = p.vz[i];
-  write(group, "velocity", {hsize_t(n), 3}, buf.data(), file_->path);
-  buf.resize(n);
-  for (std::size_t i = 0; i < n; ++i) buf[i] = 2 * p.radius[i];
-  write(group, "diameter", {hsize_t(n)}, buf.data(), file_->path);
-  write(group, "temperature", {hsize_t(n)}, p.temperature.data(), file_->path);
-  H5Gclose(group);
+  {  // the particles' group, closed before the fluid's
+    const Group group(file_->id, group_name("particles", s.index), file_->path);
+    std::vector<double> buf(3 * n);
+    for (std::size_t i = 0; i < n; ++i) buf[3 * i] = p.x[i], buf[3 * i + 1] = p.y[i], buf[3 * i + 2] = p.z[i];
+    write(group.id, "position", {hsize_t(n), 3}, buf.data(), file_->path);
+    for (std::size_t i = 0; i < n; ++i) buf[3 * i] = p.vx[i], buf[3 * i + 1] = p.vy[i], buf[3 * i + 2] = p.vz[i];
+    write(group.id, "velocity", {hsize_t(n), 3}, buf.data(), file_->path);
+    buf.resize(n);
+    for (std::size_t i = 0; i < n; ++i) buf[i] = 2 * p.radius[i];
+    write(group.id, "diameter", {hsize_t(n)}, buf.data(), file_->path);
+    write(group.id, "temperature", {hsize_t(n)}, p.temperature.data(), file_->path);
+  }
   if (s.fluid) {
     const auto& f = *s.fluid;
     const auto& g = f.grid();
     cells_ = {g.nx, g.ny, g.nz}, h_ = g.h;
     for (int d = 0; d < 3; ++d) origin_[d] = g.origin[d];
-    group = H5Gcreate2(file_->id, group_name("fluid", s.index).c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
-    if (group < 0) throw std::runtime_error("cannot write " + file_->path.string());
+    const Group group(file_->id, group_name("fluid", s.index), file_->path);
     const std::vector<hsize_t> dims = {hsize_t(g.nz), hsize_t(g.ny), hsize_t(g.nx)};  // x fastest, as the grid
     std::vector<double> cells(g.cells());
     for (std::size_t c = 0; c < cells.size(); ++c) cells[c] = f.melt().alpha(c);
-    write(group, "alpha_melt", dims, cells.data(), file_->path);
-    write(group, "void_fraction", dims, f.void_fraction().data(), file_->path);
+    write(group.id, "alpha_melt", dims, cells.data(), file_->path);
+    write(group.id, "void_fraction", dims, f.void_fraction().data(), file_->path);
     for (std::size_t c = 0; c < cells.size(); ++c) cells[c] = f.open_fraction()[c];
-    write(group, "open_fraction", dims, cells.data(), file_->path);
-    write(group, "temperature", dims, f.energy().temperature().data(), file_->path);
-    H5Gclose(group);
+    write(group.id, "open_fraction", dims, cells.data(), file_->path);
+    write(group.id, "temperature", dims, f.energy().temperature().data(), file_->path);
   }
   if (!s.parts.empty()) {
     std::vector<double> poses;
@@ -217,12 +256,19 @@ void RunH5::snapshot(const solver::Snapshot& s) {
 void RunH5::finish() {
   if (file_->id < 0) return;
   const auto names = solver::TimeseriesRow::columns();
-  const hid_t ts = H5Gopen2(file_->id, "/timeseries", H5P_DEFAULT);
-  for (std::size_t c = 0; c < columns_.size() && c < names.size(); ++c)
-    write(ts, names[c].c_str(), {hsize_t(columns_[c].size())}, columns_[c].data(), file_->path);
-  H5Gclose(ts);
-  H5Fclose(file_->id);
-  file_->id = -1;
+  try {
+    {
+      const Group ts(file_->id, "/timeseries", file_->path, false);
+      for (std::size_t c = 0; c < columns_.size() && c < names.size(); ++c)
+        write(ts.id, names[c].c_str(), {hsize_t(columns_[c].size())}, columns_[c].data(), file_->path);
+    }
+    const herr_t closed = H5Fclose(file_->id);
+    file_->id = -1;
+    check(closed, file_->path);
+  } catch (const OutputError&) {
+    discard();
+    throw;
+  }
   std::error_code ec;
   std::filesystem::rename(file_->path, dir_ / "run.h5", ec);
   if (ec) throw std::runtime_error("cannot write " + (dir_ / "run.h5").string() + ": " + ec.message());

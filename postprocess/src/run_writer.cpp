@@ -45,8 +45,8 @@ RunWriter::RunWriter(const std::filesystem::path& out_dir, const solver::Scene& 
     if (scene.resolved["output"]["hdf5"].get<bool>()) {
       h5_ = std::make_unique<RunH5>(dir_, parts_, *resume);
       if (h5_->lost())
-        resume_warnings_.push_back("run.h5.part was unreadable (the run was killed while writing it): run.h5 holds the "
-                                   "snapshots from the resume on; vtk/ has them all");
+        resume_warnings_.push_back("run.h5.part was missing or unreadable (the run stopped while writing it): run.h5 "
+                                   "holds the snapshots from the resume on; vtk/ has them all");
     }
     // The files as they were at the checkpoint (the resumed run writes the later ones again).
     write_text_atomically(dir_ / "timeseries.csv", csv_);

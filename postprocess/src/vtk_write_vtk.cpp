@@ -6,6 +6,9 @@
 #include <vtkXMLImageDataWriter.h>
 #include <vtkXMLPolyDataWriter.h>
 
+#include <meltsim/postprocess/output_error.hpp>
+
+#include <cerrno>
 #include <stdexcept>
 
 namespace meltsim::postprocess::detail {
@@ -20,15 +23,19 @@ void write_atomically(const std::filesystem::path& file, Data* data) {
   writer->SetInputData(data);
   writer->SetDataModeToAppended();
   writer->SetCompressorTypeToZLib();
-  if (writer->Write() != 1) {
-    std::filesystem::remove(tmp);
-    throw std::runtime_error("cannot write " + file.string());
+  errno = 0;
+  // VTK reports a full disk through its error code, not always through Write()'s result.
+  if (writer->Write() != 1 || writer->GetErrorCode() != 0) {
+    const int err = errno;
+    std::error_code ec;
+    std::filesystem::remove(tmp, ec);
+    throw cannot_write(file, err);
   }
   std::error_code ec;
   std::filesystem::rename(tmp, file, ec);
   if (ec) {
-    std::filesystem::remove(tmp);
-    throw std::runtime_error("cannot write " + file.string() + ": " + ec.message());
+    std::filesystem::remove(tmp, ec);
+    throw cannot_write(file, ec.value());
   }
 }
 }  // namespace

@@ -3,7 +3,7 @@
 // on the same thread count: the same timeseries.csv, the same summary.json (but for wall time
 // and memory), the same last snapshot in run.h5 as doubles. Also: the last two checkpoints are
 // kept, a spoilt newest checkpoint falls back to the one before, a study killed mid-case resumes
-// the case, and bad resumes exit 2.
+// the case, a full disk stops a run cleanly and it resumes, and bad resumes exit 2.
 #include "../support/files.hpp"
 #include "../support/run_command.hpp"
 
@@ -225,6 +225,48 @@ TEST(Checkpoint, SigtermWritesACheckpointAndResumesEvenFromASpoiltOne) {
   ASSERT_EQ(resumed.exit_code, 0) << resumed.output;
   EXPECT_NE(resumed.output.find("skipped a checkpoint"), std::string::npos) << resumed.output;
   expect_same_run(r.full, part);
+}
+
+// A full disk, made with a file size limit (ulimit -f; SIGXFSZ ignored, so a write past the limit
+// fails with EFBIG as it would with ENOSPC on a full disk). The limit is raised step by step from
+// 0.2 MB until a run has written a checkpoint before a file outgrew the limit. Every stopped run:
+// exit code 1 (not a crash), one line naming the file and the reason, no half-written files, and
+// summary.json with status failed. Then, with room again, the resume ends where the run left
+// alone does.
+TEST(Checkpoint, AFullDiskStopsTheRunCleanlyAndItResumesOnceThereIsRoom) {
+  Runs r("full_disk");
+  ASSERT_EQ(run("run " + r.scene.string() + " --out " + r.full.string() + " --threads 1 --quiet").exit_code, 0);
+  const std::uintmax_t largest = fs::file_size(r.full / "run.h5");
+  fs::path stopped;
+  int tries = 0;
+  for (std::uintmax_t kb = 200; kb * 1024 < largest && stopped.empty(); kb = kb * 5 / 4, ++tries) {
+    const fs::path out = r.dir / ("limit_" + std::to_string(kb));
+    const auto res = meltsim::test::run_command("sh -c \"trap '' XFSZ; ulimit -f " + std::to_string(kb) + "; exec " +
+                                                MELTSIM_BINARY + " run " + r.scene.string() + " --out " + out.string() +
+                                                " --threads 1 --quiet\"");
+    ASSERT_EQ(res.exit_code, 1) << "limit " << kb << " KB: " << res.output;
+    EXPECT_EQ(res.lines(), 1) << res.output;
+    EXPECT_EQ(res.output.rfind("error: cannot write " + out.string(), 0), 0u) << res.output;
+    EXPECT_NE(res.output.find("File too large"), std::string::npos) << res.output;
+    for (const auto& e : fs::recursive_directory_iterator(out))
+      EXPECT_NE(e.path().extension(), ".tmp") << "a half-written file is left: " << e.path();
+    const json s = json::parse(slurp(out / "summary.json"));
+    EXPECT_EQ(s["status"], "failed");
+    EXPECT_EQ(s["reason"].get<std::string>() + "\n", res.output.substr(7));
+    if (count_checkpoints(out) > 0) {
+      EXPECT_NE(res.output.find("meltsim run --resume " + out.string()), std::string::npos) << res.output;
+      stopped = out;
+    }
+  }
+  ASSERT_FALSE(stopped.empty()) << "no limit below run.h5's size (" << largest << " B) stopped the run after a checkpoint";
+  EXPECT_GE(tries, 2) << "the first limit already let a checkpoint through: the test saw no early stop";
+  const auto resumed = run("run --resume " + stopped.string() + " --threads 1 --quiet");
+  ASSERT_EQ(resumed.exit_code, 0) << resumed.output;
+  EXPECT_EQ(json::parse(slurp(stopped / "summary.json"))["status"], "ok");
+  EXPECT_EQ(slurp(r.full / "timeseries.csv"), slurp(stopped / "timeseries.csv"));
+  EXPECT_EQ(slurp(r.full / "particles_final.csv"), slurp(stopped / "particles_final.csv"));
+  EXPECT_EQ(summary_without_timing(r.full).dump(1), summary_without_timing(stopped).dump(1));
+  EXPECT_TRUE(fs::exists(stopped / "run.h5"));
 }
 
 TEST(Checkpoint, BadResumesExitWithCodeTwoAndOneLine) {

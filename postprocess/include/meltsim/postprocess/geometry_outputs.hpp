@@ -20,7 +20,7 @@ struct GeometryOutputs {
 GeometryOutputs write_geometry_outputs(const solver::Scene& scene, const geometry::GeometryModel& model,
                                        const std::filesystem::path& out_dir, geometry::StlFormat format);
 
-// Writes text to `file` atomically (temporary beside it, then rename); throws std::runtime_error.
+// Writes text to `file` atomically (temporary beside it, then rename); throws OutputError.
 void write_text_atomically(const std::filesystem::path& file, const std::string& text);
 
 }  // namespace meltsim::postprocess

@@ -18,15 +18,16 @@ class RunH5 {
  public:
   RunH5(const std::filesystem::path& out_dir, const std::vector<solver::PartGeometry>& parts = {});
   // Resuming: reopens run.h5.part of the interrupted run, keeps the snapshots the checkpoint
-  // knows and drops later ones. If the file is unreadable (the process was killed while writing
-  // it), starts it anew with the time series only: `lost()` is then true.
+  // knows and drops later ones. If the file is missing (removed after a failed write) or
+  // unreadable (the process was killed while writing it), starts it anew: `lost()` is then true.
   RunH5(const std::filesystem::path& out_dir, const std::vector<solver::PartGeometry>& parts,
         solver::StateArchive& resume);
   bool lost() const { return lost_; }
   // Saves (and flushes the file) or restores what the file has so far.
   void checkpoint(solver::StateArchive& ar);
   ~RunH5();
-  void snapshot(const solver::Snapshot& s);  // throws std::runtime_error naming the file
+  // A failed write throws OutputError naming the file and removes run.h5.part (see discard()).
+  void snapshot(const solver::Snapshot& s);
   void row(const std::vector<double>& values);  // one row of timeseries.csv, written at finish()
   void finish();                              // closes, renames, writes run.xmf
 
@@ -46,6 +47,8 @@ class RunH5 {
   double origin_[3] = {0, 0, 0}, h_ = 0;
   bool lost_ = false;
   void create(const std::vector<solver::PartGeometry>& parts);
+  void write_snapshot(const solver::Snapshot& s);
+  void discard();
 };
 
 }  // namespace meltsim::postprocess
