@@ -242,6 +242,9 @@ void DemSystem::advance(bool integrate, std::size_t steps) {
       const double busy_from = omp_get_wtime();
       ts.power += kernel_->pairs(p_, list_, settings_.particle_particle, heat, dt, lo, hi,
                                  t + 1 < threads ? ts.ghost.data() : nullptr);
+      // Room for one wall contact per particle of the whole bed, not of this range: the ranges move
+      // with the balance, and a thread given the particles at the walls must not allocate for them.
+      if (ts.contacts.capacity() < n) ts.contacts.reserve(n);
       walls_.contacts(p_, lo, hi, t, ts.contacts);
       std::fill(ts.loads.begin(), ts.loads.end(), WallLoad{});
       ts.power += kernel_->walls(p_, ts.contacts.data(), ts.contacts.size(), settings_.particle_wall, heat,

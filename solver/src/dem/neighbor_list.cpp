@@ -9,11 +9,12 @@
 namespace meltsim::solver::dem {
 
 namespace {
-// Room for n with a quarter to spare: the pair count moves up and down a little from rebuild to
-// rebuild, and growing to the exact size would allocate at every new maximum.
+// Room for twice n: the pair count moves up and down from rebuild to rebuild, and a bed settling
+// under load still gains pairs after its last growth. A quarter to spare was not enough: a stirred
+// bed that last grew while still compacting reached a new maximum later (NoAllocation test).
 template <class V>
 void reserve_for(V& v, std::size_t n) {
-  if (v.capacity() < n) v.reserve(n + n / 4);
+  if (v.capacity() < n) v.reserve(2 * n);
 }
 }  // namespace
 
@@ -97,6 +98,8 @@ void NeighborList::rebuild_prepare(Particles& p, int parts) {
 void NeighborList::rebuild_pairs(const Particles& p, std::size_t lo, std::size_t hi, int part) {
   auto& out = part_j_[std::size_t(part)];
   out.clear();
+  // Room for the whole list, not this part's share: the parts move with the thread balance.
+  if (out.capacity() < j.capacity()) out.reserve(j.capacity());
   for (std::size_t i = lo; i < hi; ++i) {
     const std::size_t from = out.size();
     const int c = particle_cell_[i];
@@ -184,6 +187,10 @@ void NeighborList::save_history(const Particles& p) {
   saved_.clear();
   saved_history_.clear();
   if (stride_ == 0 || start.size() != p.size() + 1) return;
+  // Room for every pair of the list in contact: the contacts never outnumber the pairs, so these
+  // grow only when the list does (grown one at a time, a new peak of contacts allocated).
+  if (saved_.capacity() < j.capacity()) saved_.reserve(j.capacity());
+  if (saved_history_.capacity() < j.capacity() * std::size_t(stride_)) saved_history_.reserve(j.capacity() * std::size_t(stride_));
   for (std::size_t i = 0; i < p.size(); ++i)
     for (std::uint32_t k = start[i]; k < start[i + 1]; ++k) {
       const double* h = &history[std::size_t(k) * stride_];

@@ -6,6 +6,7 @@
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 #include <immintrin.h>
 
+#include <algorithm>
 #include <vector>
 
 namespace meltsim::solver::dem {
@@ -17,7 +18,8 @@ using M = __mmask8;
 
 // The contacts of this thread's range this step (i, j, pair index), then 8 copies of the last one
 // (the lanes past the end of the last group of 8).
-// Per thread and only ever grown: no allocation once the bed has settled in.
+// Per thread and only ever grown, to the whole list's capacity rather than this thread's range: the
+// ranges move with the load balance, and a thread given a longer range must not allocate for it.
 struct ContactScratch {
   std::vector<std::uint32_t> i, j, k;
   void reserve(std::size_t n) {
@@ -75,7 +77,7 @@ ContactPower simd_hertz_history_pairs(Particles& p, NeighborList& list, const Ma
   // 1. The pairs in contact, without a branch per pair (whether a pair touches is not predictable).
   // NaN distances count as touching, as in the scalar loop.
   ContactScratch& s = scratch;
-  s.reserve(std::size_t(start[hi] - start[lo]) + 8);
+  s.reserve(std::max(list.j.capacity(), std::size_t(start[hi] - start[lo])) + 8);
   std::uint32_t *ci = s.i.data(), *cj = s.j.data(), *ck = s.k.data();
   std::size_t count = 0;
   const V zero = _mm512_setzero_pd();

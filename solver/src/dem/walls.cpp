@@ -139,6 +139,10 @@ void Walls::begin_step(const Particles& p, int threads) {
   step_ += 1;
   if (near_plane_.size() != p.size()) refresh(p);
   thread_found_.resize(threads);
+  // Room for the contacts of one particle with one mesh (a few: faces, edges, corners around it)
+  // on every thread, before a thread meets its first particle in a corner.
+  for (auto& found : thread_found_)
+    if (found.capacity() < 16) found.reserve(16);
   thread_scratch_.resize(threads);
   for (auto& s : thread_scratch_) s.assign(std::max(history_, 1), 0.0);
 }
