@@ -117,17 +117,9 @@ fs::path write_checkpoint(const fs::path& run_dir, std::size_t step, const State
   }
   int err = ok ? 0 : errno;
   if (H5Fclose(f) < 0 && ok) ok = false, err = errno;
-  if (!ok) {
-    fs::remove(tmp, ec);
-    throw cannot_write(file, err);
-  }
+  if (!ok) discard_temporary(tmp, file, err);
   sync_file(tmp);
-  fs::rename(tmp, file, ec);
-  if (ec) {
-    const int err = ec.value();
-    fs::remove(tmp, ec);
-    throw cannot_write(file, err);
-  }
+  rename_into_place(tmp, file);
   sync_file(dir);
   const auto all = list_checkpoints(run_dir);
   for (std::size_t k = std::size_t(std::max(keep, 1)); k < all.size(); ++k) fs::remove(all[k], ec);

@@ -37,19 +37,9 @@ void write_text_atomically(const std::filesystem::path& file, const std::string&
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
     out << text;
     out.flush();
-    if (!out) {
-      const int err = errno;
-      std::error_code ec;
-      std::filesystem::remove(tmp, ec);
-      throw cannot_write(file, err);
-    }
+    if (!out) discard_temporary(tmp, file, errno);
   }
-  std::error_code ec;
-  std::filesystem::rename(tmp, file, ec);
-  if (ec) {
-    std::filesystem::remove(tmp, ec);
-    throw cannot_write(file, ec.value());
-  }
+  rename_into_place(tmp, file);
 }
 
 GeometryOutputs write_geometry_outputs(const solver::Scene& scene, const geometry::GeometryModel& model,

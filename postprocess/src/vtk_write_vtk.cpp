@@ -25,18 +25,8 @@ void write_atomically(const std::filesystem::path& file, Data* data) {
   writer->SetCompressorTypeToZLib();
   errno = 0;
   // VTK reports a full disk through its error code, not always through Write()'s result.
-  if (writer->Write() != 1 || writer->GetErrorCode() != 0) {
-    const int err = errno;
-    std::error_code ec;
-    std::filesystem::remove(tmp, ec);
-    throw cannot_write(file, err);
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, file, ec);
-  if (ec) {
-    std::filesystem::remove(tmp, ec);
-    throw cannot_write(file, ec.value());
-  }
+  if (writer->Write() != 1 || writer->GetErrorCode() != 0) discard_temporary(tmp, file, errno);
+  rename_into_place(tmp, file);
 }
 }  // namespace
 
@@ -59,12 +49,10 @@ void write_window_png(vtkRenderWindow* window, const std::filesystem::path& file
   vtkNew<vtkPNGWriter> png;
   png->SetFileName(tmp.string().c_str());
   png->SetInputConnection(grab->GetOutputPort());
+  errno = 0;
   png->Write();
-  std::error_code ec;
-  if (png->GetErrorCode() != 0 || (std::filesystem::rename(tmp, file, ec), ec)) {
-    std::filesystem::remove(tmp, ec);
-    throw std::runtime_error("cannot write " + file.string());
-  }
+  if (png->GetErrorCode() != 0) discard_temporary(tmp, file, errno);
+  rename_into_place(tmp, file);
 }
 
 }  // namespace meltsim::postprocess::detail
