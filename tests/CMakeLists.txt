@@ -1,5 +1,6 @@
 # Tests run under ctest with labels: unit, verification (against analytic / published / reference
-# solutions), slow (long; excluded from the default run, see scripts/test).
+# solutions), stress (the stress suite's short version), slow (long; excluded from the default run,
+# see scripts/test).
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
@@ -23,3 +24,4 @@ endfunction()
 
 add_subdirectory(unit)
 add_subdirectory(verification)
+add_subdirectory(stress)

@@ -25,21 +25,22 @@ std::vector<std::string> TimeseriesRow::columns() {
           "zeta_eq28_percent", "mean_temperature_K", "max_temperature_K", "kinetic_energy_J", "stamp_force_N",
           "stamp_position_m", "heat_walls_J", "heat_friction_J", "heat_convection_J", "latent_heat_J",
           "melt_volume_m3", "melt_out_kg", "dissipated_J", "sensible_heat_J", "heat_friction_walls_J",
-          "energy_balance_relative_error", "drag_work_J"};
+          "energy_balance_relative_error", "drag_work_J", "wall_work_J", "mechanical_residual_J"};
 }
 
 std::vector<double> TimeseriesRow::values() const {
   return {time_s, double(particles), solid_mass_kg, molten_mass_percent, melting_rate_g_per_min, zeta_eq28_percent,
           mean_temperature_K, max_temperature_K, kinetic_energy_J, stamp_force_N, stamp_position_m, heat_walls_J,
           heat_friction_J, heat_convection_J, latent_heat_J, melt_volume_m3, melt_out_kg, dissipated_J,
-          sensible_heat_J, heat_friction_walls_J, energy_balance_relative_error, drag_work_J};
+          sensible_heat_J, heat_friction_walls_J, energy_balance_relative_error, drag_work_J, wall_work_J,
+          mechanical_residual_J};
 }
 
 json RunSummary::to_json() const {
   json j = {{"status", status}, {"reason", reason}, {"wall_time_s", wall_time_s}, {"simulated_time_s", simulated_time_s},
           {"settle_time_s", settle_time_s}, {"steps", steps}, {"dt_s", dt_s}, {"rayleigh_fraction", rayleigh_fraction},
           {"particles_initial", particles_initial}, {"particles_final", particles_final},
-          {"particles_lost", particles_lost}, {"particle_steps_per_s", particle_steps_per_s},
+          {"particles_lost", particles_lost}, {"lost_mass_kg", lost_mass_kg}, {"particle_steps_per_s", particle_steps_per_s},
           {"peak_memory_mb", peak_memory_mb},
           {"solid_mass_initial_kg", solid_mass_initial_kg}, {"solid_mass_final_kg", solid_mass_final_kg},
           {"molten_mass_percent", molten_mass_percent}, {"melting_rate_g_per_min", melting_rate_g_per_min},
@@ -50,6 +51,7 @@ json RunSummary::to_json() const {
           {"energy_balance_relative_error", energy_balance_relative_error},
           {"modules", modules}, {"not_run", not_run}, {"threads", threads}, {"contact_model", contact_model}};
   if (!fluid.is_null()) j["fluid"] = fluid;
+  if (!mechanical_energy.is_null()) j["mechanical_energy"] = mechanical_energy;
   json parts = json::object();
   for (const auto& [name, q] : heat_by_part_J) parts[name] = {{"conduction_J", q[0]}, {"friction_J", q[1]}};
   j["heat_by_part"] = parts;
@@ -302,7 +304,13 @@ Simulation::Simulation(const Scene& scene, int threads) : scene_(scene), threads
   const double r_smallest = 0.5 * d_min * (shrinking ? r["physics"]["melting"]["r_min"].get<double>() : 1.0);
   rayleigh_ = dem::rayleigh_time(r_smallest, mat["density"], E, nu);
   if (num["dt"] == "auto") {
-    dt_ = num["rayleigh_fraction"].get<double>() * rayleigh_;
+    const double f = num["rayleigh_fraction"];
+    dt_ = f * rayleigh_;
+    if (f > 0.5 && !num["force_dt"].get<bool>())
+      throw SceneError("numerics.rayleigh_fraction", fmt("%g is above 0.5, where contacts are unstable", f) +
+                                                         " (a pressed bed already is at 0.2 of a granule's Rayleigh time: docs/stress.md)."
+                                                         " Use a smaller fraction or numerics.force_dt");
+    if (f > 0.2) warnings_.push_back(fmt("numerics.rayleigh_fraction = %g is above the usual 0.2", f));
   } else {
     dt_ = num["dt"];
     const double f = dt_ / rayleigh_;
@@ -522,6 +530,8 @@ TimeseriesRow Simulation::make_row() const {
   }
   row.dissipated_J = dem_->dissipated();
   row.drag_work_J = dem_->drag_work();
+  row.wall_work_J = dem_->wall_work();
+  row.mechanical_residual_J = dem_->mechanical_residual();
   return row;
 }
 
@@ -607,6 +617,29 @@ void Simulation::check_health() const {
                     100 * dt_ / rayleigh_);
       throw RunFailure(buf);
     }
+  }
+  check_energy_created();
+}
+
+void Simulation::check_energy_created() const {
+  // Passive contacts and drag only dissipate what gravity, the moving walls and the fluid put in
+  // (the rest the contacts store, elastically): energy beyond kEnergyCreatedLimit of the turnover
+  // that came from nowhere is the time integration's, and everything downstream of it (frictional
+  // heat, melting) would be too.
+  const double residual = dem_->mechanical_residual();
+  const double turnover = dem_->initial_kinetic_energy() + dem_->initial_elastic_energy() + std::abs(dem_->gravity_work()) +
+                          std::abs(dem_->wall_work()) + std::abs(dem_->drag_work()) + dem_->dissipated();
+  if (!(residual >= -kEnergyCreatedLimit * turnover)) {
+    char buf[600];
+    std::snprintf(buf, sizeof buf,
+                  "numerical blow-up: by t = %.6g s (step %zu) the contacts and the drag have dissipated %.3g J, %.3g J "
+                  "more than gravity, the moving walls and the fluid put in (%.0f %% of the mechanical energy "
+                  "turnover, created by the time integration); likely cause: the time step (%.3g s, %.0f %% of the "
+                  "Rayleigh time) is too long for contacts under load (a pressed bed is stiffer than the Rayleigh "
+                  "time assumes): use a smaller numerics.rayleigh_fraction",
+                  std::max(0.0, dem_->time() - time0_), dem_->steps(), dem_->dissipated() - std::min(0.0, dem_->drag_work()),
+                  -residual, 100 * -residual / turnover, dt_, 100 * dt_ / rayleigh_);
+    throw RunFailure(buf);
   }
 }
 
@@ -702,7 +735,10 @@ RunSummary Simulation::run(RunObserver& observer) {
           fluid_->exchange_temperatures(dem_->particles(), conductance_, gas_temperature_);
           exchange = {&gas_temperature_, &melted_, &convective_};
         }
+        // Melt leaves a moving particle with its share of the kinetic energy (the mechanical book).
+        const double kinetic_before = dem_->kinetic_energy();
         const std::size_t gone = thermal_->update(dem_->particles(), since, molten_, exchange);
+        dem_->add_removed_kinetic_energy(kinetic_before - dem_->kinetic_energy());
         if (fluid_) {  // the melt goes to the cell holding the particle (Eq. 15's source), the gas gives the heat
           auto& q = dem_->particles();
           try {
@@ -761,6 +797,12 @@ RunSummary Simulation::run(RunObserver& observer) {
   sum.steps = dem_->steps();
   sum.particles_final = p.size();
   sum.particles_lost = dem_->lost();
+  sum.lost_mass_kg = dem_->lost_mass();
+  sum.mechanical_energy = {{"initial_kinetic_J", dem_->initial_kinetic_energy()},
+                           {"initial_elastic_J", dem_->initial_elastic_energy()}, {"gravity_work_J", dem_->gravity_work()},
+                           {"wall_work_J", dem_->wall_work()}, {"drag_work_J", dem_->drag_work()},
+                           {"kinetic_J", dem_->kinetic_energy()}, {"removed_kinetic_J", dem_->removed_kinetic_energy()},
+                           {"dissipated_J", dem_->dissipated()}, {"residual_J", dem_->mechanical_residual()}};
   sum.particle_steps_per_s = double(particle_steps_before_ + particle_steps) / std::max(sum.wall_time_s, 1e-9);
   for (double m : p.mass) sum.solid_mass_final_kg += m;
   const double total = initial_mass_ - dem_->lost_mass();

@@ -86,7 +86,9 @@ TEST(ApparatusRun, StampRingHeatMeltingAndMeltTransportAllAct) {
 
   // melting: an onset, molten mass that grows
   ASSERT_TRUE(s["melting_onset_s"].is_number());
-  EXPECT_GT(s["molten_mass_percent"].get<double>(), 0.5);
+  // (0.38 % measured; 4.8 % before the drag's heat was booked as its power: most of that was heat
+  // from nothing, the mechanical energy book below found it)
+  EXPECT_GT(s["molten_mass_percent"].get<double>(), 0.1);
   EXPECT_GT(ts.at("molten_mass_percent").back(), ts.at("molten_mass_percent")[ts.at("molten_mass_percent").size() / 2]);
 
   // the melt in the fluid grid, moved between cells (spilled, pushed by granules and the ring)
@@ -99,4 +101,12 @@ TEST(ApparatusRun, StampRingHeatMeltingAndMeltTransportAllAct) {
   EXPECT_LT(s["energy_balance_relative_error"].get<double>(), 1e-9);
   EXPECT_LT(f["melt_balance_relative_error"].get<double>(), 1e-12);
   EXPECT_LT(f["energy"]["balance_relative_error"].get<double>(), 1e-9);
+  // mechanical: the contacts and the drag dissipated no more than the ring, the stamp and gravity put
+  // in (the remainder is the elastic energy the pressed bed stores, >= 0)
+  const auto& m = s["mechanical_energy"];
+  std::printf("mechanical: walls %.4g J, gravity %.3g J, drag %.4g J, dissipated %.4g J, remainder %.3g J\n",
+              m["wall_work_J"].get<double>(), m["gravity_work_J"].get<double>(), m["drag_work_J"].get<double>(),
+              m["dissipated_J"].get<double>(), m["residual_J"].get<double>());
+  EXPECT_GT(m["wall_work_J"].get<double>(), 1.0);
+  EXPECT_GT(m["residual_J"].get<double>(), -0.01 * m["wall_work_J"].get<double>());
 }

@@ -364,6 +364,21 @@ TEST(FluidRun, ASphereSinksInMeltAtTheStokesVelocity) {
   std::printf("sinking in melt: vz = %.6g m/s, Stokes x eps^2.65 = %.6g m/s (Stokes %.6g, eps %.4f): %+.2e\n", vz, -expected,
               -v_stokes, eps, -vz / expected - 1);
   EXPECT_NEAR(-vz / expected, 1.0, 0.05);
+  // The energy books at the terminal velocity: the weight less buoyancy works against the drag
+  // alone, W_g = 1/2 m v^2 + drag heat, so the mechanical book's remainder is zero (the drag heat
+  // as the drag force's power; the kinetic energy each implicit kick removes would give
+  // 1 + h r / 2 times the work, 1.4 here). Exact per step at the terminal velocity; the start from
+  // rest leaves a one-off 3e-16 J, so over 20 ms, not 2.
+  const auto longer = meltsim::test::run("run " + scene.string() + " --out " + out.string() +
+                                         " --quiet --threads 1 --set numerics.end_time=0.02");
+  ASSERT_EQ(longer.exit_code, 0) << longer.output;
+  const auto sum = nlohmann::json::parse(slurp(out / "summary.json"));
+  const auto& m = sum["mechanical_energy"];
+  std::printf("sinking in melt: weight less buoyancy %.6g J, kinetic %.3g J, drag %.6g J, remainder %.2e J\n",
+              m["gravity_work_J"].get<double>(), m["kinetic_J"].get<double>(), m["drag_work_J"].get<double>(),
+              m["residual_J"].get<double>());
+  EXPECT_GT(m["gravity_work_J"].get<double>(), 0.0);
+  EXPECT_NEAR(m["residual_J"].get<double>() / m["gravity_work_J"].get<double>(), 0.0, 1e-3);
   // in air the same granule falls freely but for the air's buoyancy (0.09 %) and a little drag
   const auto air = meltsim::test::run("run " + scene.string() + " --out " + out.string() +
                                       " --quiet --threads 1 --set physics.fluid.initial=[]");

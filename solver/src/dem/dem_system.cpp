@@ -33,14 +33,46 @@ DemSystem::DemSystem(Particles particles, Walls walls, const DemSettings& settin
   for (std::size_t w = 0; w < walls_.size(); ++w) wall_temperature_.push_back(walls_.part(w).temperature);
   p_.pvx = p_.vx, p_.pvy = p_.vy, p_.pvz = p_.vz, p_.pwx = p_.wx, p_.pwy = p_.wy, p_.pwz = p_.wz;
   advance(false, 1);
+  initial_kinetic_ = kinetic_energy();
+  initial_elastic_ = contact_elastic_energy();
 }
+
+double DemSystem::contact_elastic_energy() {
+  const bool hooke = std::string(kernel_->name()).rfind("hooke", 0) == 0;
+  const auto energy = [&](const MaterialPair& m, double r_eff, double m_eff, double overlap) {
+    return hooke ? HookeNormal::elastic_energy(m, r_eff, m_eff, overlap) : HertzNormal::elastic_energy(m, r_eff, m_eff, overlap);
+  };
+  double e = 0;
+  for (std::size_t k = 0; k < list_.j.size(); ++k) {
+    const std::size_t i = list_.first[k], j = list_.j[k];
+    const double dx = p_.x[i] - p_.x[j], dy = p_.y[i] - p_.y[j], dz = p_.z[i] - p_.z[j];
+    const double overlap = p_.radius[i] + p_.radius[j] - std::sqrt(dx * dx + dy * dy + dz * dz);
+    if (overlap > 0)
+      e += energy(settings_.particle_particle, p_.radius[i] * p_.radius[j] / (p_.radius[i] + p_.radius[j]),
+                  p_.mass[i] * p_.mass[j] / (p_.mass[i] + p_.mass[j]), overlap);
+  }
+  std::vector<WallContact> contacts;
+  walls_.begin_step(p_, 1);
+  walls_.contacts(p_, 0, p_.size(), 0, contacts);
+  for (const auto& c : contacts) e += energy(settings_.particle_wall, p_.radius[c.particle], p_.mass[c.particle], c.overlap);
+  return e;
+}
+
+double DemSystem::mechanical_residual() const {
+  return initial_kinetic_ + initial_elastic_ + gravity_work_ + wall_work_ + drag_work_ - kinetic_energy() -
+         removed_kinetic_ - dissipated_;
+}
+
+namespace {
+double kinetic_energy_of(const Particles& p, std::size_t i) {
+  return 0.5 * p.mass[i] * (p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i]) +
+         0.5 * p.inertia(i) * (p.wx[i] * p.wx[i] + p.wy[i] * p.wy[i] + p.wz[i] * p.wz[i]);
+}
+}  // namespace
 
 double DemSystem::kinetic_energy() const {
   double e = 0;
-  for (std::size_t i = 0; i < p_.size(); ++i) {
-    e += 0.5 * p_.mass[i] * (p_.vx[i] * p_.vx[i] + p_.vy[i] * p_.vy[i] + p_.vz[i] * p_.vz[i]);
-    e += 0.5 * p_.inertia(i) * (p_.wx[i] * p_.wx[i] + p_.wy[i] * p_.wy[i] + p_.wz[i] * p_.wz[i]);
-  }
+  for (std::size_t i = 0; i < p_.size(); ++i) e += kinetic_energy_of(p_, i);
   return e;
 }
 
@@ -54,6 +86,7 @@ void DemSystem::remove_lost() {
     flags_[i] = out;
     if (!out) continue;
     lost_mass_ += p_.mass[i], ++n;
+    removed_kinetic_ += kinetic_energy_of(p_, i);
     const double v = std::sqrt(p_.vx[i] * p_.vx[i] + p_.vy[i] * p_.vy[i] + p_.vz[i] * p_.vz[i]);
     if (!(v <= fastest_lost_.speed)) fastest_lost_ = {p_.id[i], v, time_, Vec3(p_.x[i], p_.y[i], p_.z[i])};
   }
@@ -82,12 +115,15 @@ void DemSystem::checkpoint(StateArchive& ar) {
     threads_.resize(threads);
   }
   ar.value("walls_moving", walls_moving_), ar.value("fluid_forces", fluid_forces_), ar.value("fluid_moving", fluid_moving_);
+  walls_.set_moving(walls_moving_);
   ar.value("heat_conduction", settings_.heat.conduction), ar.value("heat_friction", settings_.heat.friction);
   std::vector<double> impulse{drag_impulse_.x(), drag_impulse_.y(), drag_impulse_.z()};
   ar.array("drag_impulse", impulse);
   ar.value("time", time_), ar.value("steps", steps_), ar.value("lost", lost_), ar.value("particle_steps", particle_steps_);
   ar.value("lost_mass", lost_mass_), ar.value("dissipated", dissipated_), ar.value("gravity_work", gravity_work_);
-  ar.value("drag_work", drag_work_), ar.value("heat_walls", heat_walls_);
+  ar.value("drag_work", drag_work_), ar.value("heat_walls", heat_walls_), ar.value("wall_work", wall_work_);
+  ar.value("initial_kinetic", initial_kinetic_), ar.value("removed_kinetic", removed_kinetic_);
+  ar.value("initial_elastic", initial_elastic_);
   ar.value("friction_particles", friction_particles_), ar.value("friction_walls", friction_walls_);
   ar.array_of<double>("wall_heat", wall_heat_, 2);
   std::vector<double> lost{double(fastest_lost_.id), fastest_lost_.speed, fastest_lost_.time, fastest_lost_.position.x(),
@@ -304,6 +340,7 @@ void DemSystem::advance(bool integrate, std::size_t steps) {
   if (fluid_moving_)
     for (const auto& ts : threads_) drag_impulse_ += Vec3(ts.impulse[0], ts.impulse[1], ts.impulse[2]);
   dissipated_ += power.dissipated * step_dt;
+  wall_work_ += power.wall_work * step_dt;
   heat_walls_ += power.wall_conduction * step_dt;
   friction_particles_ += power.friction_particles * step_dt;
   friction_walls_ += power.friction_walls * step_dt;
@@ -314,8 +351,13 @@ void DemSystem::advance(bool integrate, std::size_t steps) {
 
 namespace {
 // A half kick with the drag implicit towards the fluid velocity uf: from u (the velocity after the
-// kick without the drag), v = (u + h r uf) / (1 + h r). Its books: the heat, 1/2 m (1 - keep^2)
-// |u - uf|^2 (the energy lost in the fluid's frame), the kinetic energy change and the impulse.
+// kick without the drag), v = (u + h r uf) / (1 + h r). Its books: the heat, the drag force's power
+// in the fluid's frame over the half step, h m r |v - uf|^2 = m h r keep^2 |u - uf|^2, the drag's
+// work on the particle (the impulse I = m (v - u) times v: I . uf less that heat) and the impulse.
+// Not the kinetic energy the step removes, 1/2 m (1 - keep^2) |u - uf|^2: a particle held by
+// contacts in stiff melt (h r >> 1) gets h F / m from each kick, which the drag then removes, and
+// that kinetic energy never was physical: booked as heat it melted granules from nothing (a factor
+// 1 + h r / 2 too much; the mechanical energy book found it). The overdamped limit is F^2 / (m r).
 struct DragKick {
   double vx, vy, vz, ix, iy, iz, loss, drag;
 };
@@ -324,9 +366,9 @@ inline DragKick drag_kick(double ux, double uy, double uz, double ufx, double uf
   DragKick k;
   k.vx = (ux + hr * ufx) * keep, k.vy = (uy + hr * ufy) * keep, k.vz = (uz + hr * ufz) * keep;
   const double wx = ux - ufx, wy = uy - ufy, wz = uz - ufz;
-  k.loss = 0.5 * m * (1 - keep * keep) * (wx * wx + wy * wy + wz * wz);
-  k.drag = 0.5 * m * (k.vx * k.vx + k.vy * k.vy + k.vz * k.vz - ux * ux - uy * uy - uz * uz);
+  k.loss = m * hr * keep * keep * (wx * wx + wy * wy + wz * wz);
   k.ix = m * (k.vx - ux), k.iy = m * (k.vy - uy), k.iz = m * (k.vz - uz);
+  k.drag = k.ix * ufx + k.iy * ufy + k.iz * ufz - k.loss;
   return k;
 }
 // The drift, then the forces reset to the weight plus the external force (buoyancy) of the fluid
@@ -379,8 +421,8 @@ void DemSystem::first_kick(std::size_t lo, std::size_t hi, bool second, ThreadSt
     } else if (fluid_moving_) {
       // A flowing fluid: the drag relaxes towards the fluid velocity u_f of the particle's cell,
       // v = (v + h a + h r u_f) / (1 + h r). Booked: the drag impulse m (v - v_without_drag) (the
-      // fluid gets its opposite), the kinetic energy change (drag work) and, as heat, the energy
-      // lost in the fluid's frame, 1/2 m (1 - keep^2) |v + h a - u_f|^2.
+      // fluid gets its opposite), the drag work and, as heat, the drag's power in the fluid's frame
+      // (drag_kick).
       const double *__restrict rate = p_.drag_rate.data(), *__restrict ex = p_.fext_x.data(),
                                *__restrict ey = p_.fext_y.data(), *__restrict ez = p_.fext_z.data();
       const double *__restrict ufx = p_.fluid_vx.data(), *__restrict ufy = p_.fluid_vy.data(),
@@ -407,8 +449,8 @@ void DemSystem::first_kick(std::size_t lo, std::size_t hi, bool second, ThreadSt
       ts.impulse[0] += jx, ts.impulse[1] += jy, ts.impulse[2] += jz;
     } else {
       // The same with the fluid: the drag implicit in each half kick, v = (v + h a) / (1 + h r),
-      // which holds the terminal velocity a / r exactly however stiff the drag; the kinetic
-      // energy it takes is booked. Buoyancy joins the weight.
+      // which holds the terminal velocity a / r exactly however stiff the drag; its power, the
+      // heat, is booked (drag_kick). Buoyancy joins the weight.
       const double *__restrict rate = p_.drag_rate.data(), *__restrict ex = p_.fext_x.data(),
                                *__restrict ey = p_.fext_y.data(), *__restrict ez = p_.fext_z.data();
       double* __restrict loss = p_.drag_loss.data();
@@ -416,10 +458,10 @@ void DemSystem::first_kick(std::size_t lo, std::size_t hi, bool second, ThreadSt
       for (std::size_t i = lo; i < hi; ++i) {
         const double ax = half * fx[i] * im[i], ay = half * fy[i] * im[i], az = half * fz[i] * im[i];
         const double bx = half * tx[i] * ii[i], by = half * ty[i] * ii[i], bz = half * tz[i] * ii[i];
-        const double keep = 1.0 / (1.0 + half * rate[i]);
+        const double hr = half * rate[i], keep = 1.0 / (1.0 + hr);
         const double ux = vx[i] + ax, uy = vy[i] + ay, uz = vz[i] + az;  // without the drag
         vx[i] = ux * keep, vy[i] = uy * keep, vz[i] = uz * keep;
-        const double taken = 0.5 * ms[i] * (1 - keep * keep) * (ux * ux + uy * uy + uz * uz);
+        const double taken = ms[i] * hr * keep * keep * (ux * ux + uy * uy + uz * uz);  // as drag_kick's loss
         drag -= taken, loss[i] += taken;
         wx[i] += bx, wy[i] += by, wz[i] += bz;
         pvx[i] = (vx[i] + ax) * keep, pvy[i] = (vy[i] + ay) * keep, pvz[i] = (vz[i] + az) * keep;
@@ -469,10 +511,10 @@ void DemSystem::second_kick(std::size_t lo, std::size_t hi, ThreadState& ts) {
       double drag = 0;
 #pragma omp simd reduction(+ : drag)
       for (std::size_t i = lo; i < hi; ++i) {
-        const double keep = 1.0 / (1.0 + half * rate[i]);
+        const double hr = half * rate[i], keep = 1.0 / (1.0 + hr);
         const double ux = vx[i] + half * fx[i] * im[i], uy = vy[i] + half * fy[i] * im[i], uz = vz[i] + half * fz[i] * im[i];
         vx[i] = ux * keep, vy[i] = uy * keep, vz[i] = uz * keep;
-        const double taken = 0.5 * ms[i] * (1 - keep * keep) * (ux * ux + uy * uy + uz * uz);
+        const double taken = ms[i] * hr * keep * keep * (ux * ux + uy * uy + uz * uz);  // as drag_kick's loss
         drag -= taken, loss[i] += taken;
         wx[i] += half * tx[i] * ii[i], wy[i] += half * ty[i] * ii[i], wz[i] += half * tz[i] * ii[i];
       }
@@ -503,6 +545,8 @@ std::vector<DemSystem::PhaseTimes> DemSystem::phase_times() const {
 
 std::size_t DemSystem::remove(const std::vector<std::uint8_t>& flags) {
   if (std::none_of(flags.begin(), flags.end(), [](std::uint8_t f) { return f != 0; })) return 0;
+  for (std::size_t i = 0; i < p_.size(); ++i)
+    if (flags[i]) removed_kinetic_ += kinetic_energy_of(p_, i);
   return list_.remove(p_, flags);  // the next step rebuilds the list
 }
 

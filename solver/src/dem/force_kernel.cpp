@@ -122,6 +122,8 @@ class Kernel final : public ForceKernel {
       load.fx -= Fx, load.fy -= Fy, load.fz -= Fz;
       load.dissipation += out.dissipation;
       power.dissipated += out.dissipation;
+      // The wall's surface moves under its reaction force and torque: work it does on the particle.
+      power.wall_work += Fx * w.vx + Fy * w.vy + Fz * w.vz + out.trx * w.wx + out.try_ * w.wy + out.trz * w.wz;
       if constexpr (Heat) {
         // a wall without a temperature (NaN) is adiabatic
         const double tw = wall_temperature[w.wall];

@@ -92,11 +92,28 @@ void Particles::permute(const std::vector<std::uint32_t>& order) {
   for (auto* f : followers_) f->permute(order);
   for (auto* v : doubles()) apply_order(*v, order, scratch_);
   apply_order(id, order, id_scratch_);
+  // The attached arrays in place, cycle by cycle (new k takes old order[k]): a scratch copy would
+  // cost as much as the largest of them, 192 B a particle for the walls' contact history.
+  const std::size_t n = order.size();
   for (auto& a : attached_) {
-    a.scratch.resize(a.array->size());
-    for (std::size_t k = 0; k < order.size(); ++k)
-      for (int s = 0; s < a.stride; ++s) a.scratch[k * a.stride + s] = (*a.array)[order[k] * a.stride + s];
-    a.array->swap(a.scratch);
+    const std::size_t stride = std::size_t(a.stride);
+    double* v = a.array->data();
+    if (held_.size() < stride) held_.resize(stride);
+    placed_.assign(n, 0);
+    for (std::size_t start = 0; start < n; ++start) {
+      if (placed_[start]) continue;
+      std::copy(v + start * stride, v + (start + 1) * stride, held_.begin());
+      for (std::size_t k = start;;) {
+        placed_[k] = 1;
+        const std::size_t from = order[k];
+        if (from == start) {
+          std::copy(held_.begin(), held_.begin() + std::ptrdiff_t(stride), v + k * stride);
+          break;
+        }
+        std::copy(v + from * stride, v + (from + 1) * stride, v + k * stride);
+        k = from;
+      }
+    }
   }
 }
 

@@ -39,13 +39,16 @@ void Walls::attach(Particles& p, int history_per_contact, double skin) {
   p.attach(&history_values_, kSlots * std::max(history_, 1));
   std::uint32_t max_id = 0;
   for (auto id : p.id) max_id = std::max(max_id, id);
-  candidates_.assign(parts_.size(), std::vector<Candidates>(max_id + 1));
+  // Candidates per mesh part and particle (planes need none: 48 B a particle and plane saved).
   // Room for the candidates a particle usually has, so that the step does not grow them (a
   // particle that meets more triangles than this still gets them, at the cost of one allocation).
   constexpr std::size_t kTypical = 24;  // the apparatus ring: about 17 a particle
+  candidates_.assign(parts_.size(), {});
   for (std::size_t w = 0; w < parts_.size(); ++w)
-    if (!parts_[w].is_plane())
+    if (!parts_[w].is_plane()) {
+      candidates_[w].resize(max_id + 1);
       for (auto& c : candidates_[w]) c.triangles.reserve(kTypical);
+    }
 }
 
 void Walls::checkpoint(StateArchive& ar) {
@@ -199,11 +202,11 @@ void Walls::mesh_contacts(std::size_t w, const Particles& p, std::size_t i, std:
   if (c.triangles.empty()) return;
   found.clear();
   part.mesh->contacts(body, r, c.triangles, found);
-  const Vec3 spin = part.motion.angular_velocity();
+  const Vec3 spin = moving_ ? part.motion.angular_velocity() : Vec3::Zero();
   for (const auto& m : found) {
     const Vec3 n = part.motion.to_world_direction(m.normal);
     const Vec3 point = part.motion.to_world(m.point);
-    const Vec3 v = part.motion.velocity_at(point);
+    const Vec3 v = moving_ ? part.motion.velocity_at(point) : Vec3::Zero();
     out.push_back({std::uint32_t(i), std::uint32_t(w), m.triangle, n.x(), n.y(), n.z(), m.overlap, v.x(), v.y(),
                      v.z(), spin.x(), spin.y(), spin.z(), nullptr});
   }

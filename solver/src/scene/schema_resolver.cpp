@@ -190,8 +190,14 @@ json SchemaResolver::resolve(const json& schema, const json* value, const std::s
     if (s.contains("maxItems") && n > s["maxItems"].get<std::size_t>())
       throw SceneError(path, "expected at most " + std::to_string(s["maxItems"].get<std::size_t>()) + " items, got " + std::to_string(n));
     json out = json::array();
-    for (std::size_t i = 0; i < n; ++i)
-      out.push_back(s.contains("items") ? resolve(s["items"], &(*value)[i], path + "[" + std::to_string(i) + "]") : (*value)[i]);
+    // prefixItems: a schema per position (a row of a table: [diameter, mass fraction]), then items
+    const std::size_t fixed = s.contains("prefixItems") ? s["prefixItems"].size() : 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::string at = path + "[" + std::to_string(i) + "]";
+      out.push_back(i < fixed             ? resolve(s["prefixItems"][i], &(*value)[i], at)
+                    : s.contains("items") ? resolve(s["items"], &(*value)[i], at)
+                                          : (*value)[i]);
+    }
     return out;
   }
   return resolve_scalar(s, *value, path);

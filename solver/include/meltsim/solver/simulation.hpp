@@ -36,6 +36,8 @@ struct TimeseriesRow {
   double heat_friction_walls_J = 0;  // frictional heat into the walls (their share of wall contacts)
   double drag_work_J = 0;            // work of the fluid's drag on the particles so far (<= 0 in fluid at rest)
   double energy_balance_relative_error = 0;  // as in summary.json, at this row
+  double wall_work_J = 0;            // work of the moving walls on the particles so far
+  double mechanical_residual_J = 0;  // the mechanical energy book's remainder (DemSystem::mechanical_residual)
   static std::vector<std::string> columns();
   std::vector<double> values() const;
 };
@@ -69,12 +71,14 @@ struct RunSummary {
   double wall_time_s = 0, simulated_time_s = 0, settle_time_s = 0, dt_s = 0, rayleigh_fraction = 0;
   std::size_t steps = 0, particles_initial = 0, particles_final = 0, particles_lost = 0;
   double particle_steps_per_s = 0;
+  double lost_mass_kg = 0;     // of the particles that left the domain
   double peak_memory_mb = 0;  // the process' peak resident memory (the geometry build included)
   double solid_mass_initial_kg = 0, solid_mass_final_kg = 0, molten_mass_percent = 0;
   double melting_rate_g_per_min = 0, energy_balance_relative_error = 0;
   double melting_rate_window_s[2] = {0, 0};  // the window the rate is the slope over
   bool melting_rate_steady = false;           // the window passed the steadiness test (melting_analysis.hpp)
   std::optional<double> melting_onset_s;      // empty: nothing melted
+  nlohmann::json mechanical_energy;            // the mechanical energy book, J (DemSystem::mechanical_residual)
   // Per wall part: heat conducted into the particles (J) and the frictional heat the particles got
   // at its contacts (J); they sum to heat_walls_J and heat_friction_J's wall share.
   std::vector<std::pair<std::string, std::array<double, 2>>> heat_by_part_J;
@@ -132,6 +136,11 @@ class Simulation {
   double molten_mass() const;  // kg melted so far
   Snapshot make_snapshot(int index) const;
   void check_health() const;
+  void check_energy_created() const;  // the mechanical energy book (DemSystem::mechanical_residual)
+  // The largest share of the mechanical energy turnover a run may create before it stops. Measured
+  // (docs/stress.md): settling on plane or mesh walls -0.2 to -1.2 %, pressed and turning beds >= 0;
+  // a time step too long for a pressed bed -60 to -92 % (it dissipates what it creates).
+  static constexpr double kEnergyCreatedLimit = 0.25;
 
   const Scene& scene_;
   std::unique_ptr<dem::DemSystem> dem_;

@@ -79,14 +79,23 @@ struct HertzNormal {
     out.dissipation += gn * c.vn * c.vn;
     return {fn, st, gt};
   }
+  // the work to press the contact in to `overlap`: the integral of 4/3 Y* sqrt(R*) d^(3/2)
+  static double elastic_energy(const MaterialPair& m, double r_eff, double, double overlap) {
+    return 8.0 / 15.0 * m.youngs * std::sqrt(r_eff) * overlap * overlap * std::sqrt(overlap);
+  }
 };
 
 struct HookeNormal {
   static constexpr const char* name = "hooke";
+  static double stiffness(const MaterialPair& m, double r_eff, double m_eff) {
+    const double sr = std::sqrt(r_eff);
+    return 16.0 / 15.0 * sr * m.youngs * std::pow(15.0 * m_eff * m.char_velocity * m.char_velocity / (16.0 * sr * m.youngs), 0.2);
+  }
+  static double elastic_energy(const MaterialPair& m, double r_eff, double m_eff, double overlap) {
+    return 0.5 * stiffness(m, r_eff, m_eff) * overlap * overlap;
+  }
   static NormalResult force(const MaterialPair& m, const ContactInput& c, ContactOutput& out) {
-    const double sr = std::sqrt(c.r_eff);
-    const double kn = 16.0 / 15.0 * sr * m.youngs *
-                      std::pow(15.0 * c.m_eff * m.char_velocity * m.char_velocity / (16.0 * sr * m.youngs), 0.2);
+    const double kn = stiffness(m, c.r_eff, c.m_eff);
     // beta = ln e / sqrt(ln^2 e + pi^2)  =>  1 / (1 + (pi / ln e)^2) = beta^2
     const double gn = std::sqrt(4 * c.m_eff * kn) * std::abs(m.beta);
     double fn = kn * c.overlap - gn * c.vn;

@@ -36,7 +36,7 @@ class DemSystem {
   void step();                        // one time step
   // `steps` time steps, as many calls of step() but in one parallel region (cheaper on threads).
   void run(std::size_t steps);
-  void set_walls_moving(bool moving) { walls_moving_ = moving; }  // off while a fill settles
+  void set_walls_moving(bool moving) { walls_moving_ = moving, walls_.set_moving(moving); }  // off while a fill settles
   // Contact heat on or off (off while a fill settles; needs the kernel compiled with heat).
   void set_heat(bool conduction, bool friction) {
     settings_.heat.conduction = conduction && kernel_->heat();
@@ -71,6 +71,18 @@ class DemSystem {
   double kinetic_energy() const;                        // J, translation + rotation
   double gravity_work() const { return gravity_work_; } // J, by gravity (and buoyancy) so far (energy book)
   double drag_work() const { return drag_work_; }       // J, by the fluid's drag so far (<= 0 in fluid at rest)
+  double wall_work() const { return wall_work_; }       // J, by moving walls (ring, screw, stamp) so far
+  // J, the kinetic energy of the particles at the start, and of those removed since (lost or melted)
+  double initial_kinetic_energy() const { return initial_kinetic_; }
+  double initial_elastic_energy() const { return initial_elastic_; }  // of contacts a particle list starts in
+  double removed_kinetic_energy() const { return removed_kinetic_; }
+  void add_removed_kinetic_energy(double e) { removed_kinetic_ += e; }  // mass that melted off a moving particle
+  // The mechanical energy book (J): the kinetic and elastic energy at the start and what gravity,
+  // walls and fluid put in since, less the kinetic energy
+  // now and removed, less what contacts dissipated. For passive contacts this is the elastic energy
+  // the contacts store now, >= 0, up to the time integration's error: a clearly negative value is
+  // energy the integration created (a time step too long for the contacts' stiffness).
+  double mechanical_residual() const;
   // N s, the drag impulse the particles received so far (a flowing fluid only; the fluid got its opposite)
   const Vec3& drag_impulse() const { return drag_impulse_; }
   // Heat books (J so far): conducted from walls into particles, frictional heat into particles and
@@ -109,6 +121,7 @@ class DemSystem {
   void sum_loads();  // the threads' wall loads of the last step into loads_
   void remove_lost();
   void balance(int threads);
+  double contact_elastic_energy();  // the normal springs' energy now (the tangential ones start empty)
 
   struct ThreadState {  // what one thread accumulates in a step; padded against false sharing
     alignas(64) double worst = 0, work = 0, drag = 0;
@@ -139,7 +152,8 @@ class DemSystem {
   Vec3 drag_impulse_ = Vec3::Zero();
   double time_ = 0;
   std::size_t steps_ = 0, lost_ = 0, particle_steps_ = 0;
-  double lost_mass_ = 0, dissipated_ = 0, gravity_work_ = 0, drag_work_ = 0;
+  double lost_mass_ = 0, dissipated_ = 0, gravity_work_ = 0, drag_work_ = 0, wall_work_ = 0;
+  double initial_kinetic_ = 0, initial_elastic_ = 0, removed_kinetic_ = 0;
   double heat_walls_ = 0, friction_particles_ = 0, friction_walls_ = 0;
   std::vector<std::array<double, 2>> wall_heat_;  // J per wall part so far: conducted, friction
   std::vector<double> wall_temperature_;

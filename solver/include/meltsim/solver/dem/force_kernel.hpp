@@ -67,8 +67,9 @@ struct ContactPower {
   double wall_conduction = 0;       // conducted from walls into particles
   double friction_particles = 0;    // frictional heat into particles
   double friction_walls = 0;        // frictional heat into walls (their share of wall contacts)
+  double wall_work = 0;             // mechanical power moving walls put into the particles
   ContactPower& operator+=(const ContactPower& o) {
-    dissipated += o.dissipated, wall_conduction += o.wall_conduction;
+    dissipated += o.dissipated, wall_conduction += o.wall_conduction, wall_work += o.wall_work;
     friction_particles += o.friction_particles, friction_walls += o.friction_walls;
     return *this;
   }

@@ -76,9 +76,10 @@ struct Particles {
   struct Attached {
     std::vector<double>* array;
     int stride;
-    std::vector<double> scratch;  // its own: swapped with the array at every permute, never regrown
   };
   std::vector<Attached> attached_;
+  std::vector<double> held_;            // permute(): one particle's values of an attached array
+  std::vector<std::uint8_t> placed_;    // permute(): which particles of the cycle walk are done
   std::vector<ParticleFollower*> followers_;
   std::vector<double> scratch_;          // for the built-in arrays (all of one size)
   std::vector<std::uint32_t> id_scratch_;

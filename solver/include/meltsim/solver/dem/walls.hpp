@@ -45,6 +45,9 @@ class Walls {
   void attach(Particles& p, int history_per_contact, double skin);
   // Advances every moving part by dt; `loads` are last step's forces on the parts (servo input).
   void move(double dt, const std::vector<WallLoad>& loads);
+  // Off while a fill settles: the parts stand still, and so do their surfaces at the contacts (a
+  // ring that does not turn must not drag the granules either).
+  void set_moving(bool moving) { moving_ = moving; }
   // After every neighbour rebuild (particles renumbered, moved up to skin/2 since): marks the
   // particles that can touch a plane before the next rebuild, so contacts() skips the others.
   void refresh(const Particles& p);
@@ -86,6 +89,7 @@ class Walls {
   };
   std::vector<NearPlane> near_planes_;  // the same as pairs, in particle order: only these are tested
   bool has_planes_ = false, has_meshes_ = false;
+  bool moving_ = true;
   std::vector<std::vector<MeshContact>> thread_found_;
   std::vector<std::vector<double>> thread_scratch_;  // history of a contact that found no free slot
 };
