@@ -75,37 +75,14 @@ bool all_finite(const fs::path& csv, std::string& bad) {
   return true;
 }
 
-std::vector<std::vector<double>> read_rows(const fs::path& csv, std::vector<std::string>& header) {
-  std::ifstream in(csv);
-  std::string line;
-  std::getline(in, line);
-  std::stringstream hs(line);
-  for (std::string h; std::getline(hs, h, ',');) header.push_back(h);
-  std::vector<std::vector<double>> rows;
-  while (std::getline(in, line)) {
-    std::vector<double> r;
-    std::stringstream ss(line);
-    for (std::string x; std::getline(ss, x, ',');) r.push_back(std::strtod(x.c_str(), nullptr));
-    rows.push_back(r);
-  }
-  return rows;
-}
-
-std::size_t column(const std::vector<std::string>& header, const std::string& name) {
-  for (std::size_t c = 0; c < header.size(); ++c)
-    if (header[c] == name) return c;
-  throw std::runtime_error("no column " + name);
-}
-
 // Where every particle that is still in the run must be: inside the walls.
 std::string through_a_wall(const fs::path& out, const json& scene) {
-  std::vector<std::string> h;
-  const auto rows = read_rows(out / "particles_final.csv", h);
-  const std::size_t cx = column(h, "x"), cy = column(h, "y"), cz = column(h, "z"), cd = column(h, "diameter");
+  auto columns = meltsim::test::read_csv(out / "particles_final.csv");
+  const auto &xs = columns["x"], &ys = columns["y"], &zs = columns["z"], &ds = columns["diameter"];
   const json& g = scene["geometry"];
   char buf[300];
-  for (const auto& r : rows) {
-    const double x = r[cx], y = r[cy], z = r[cz], rad = r[cd] / 2;
+  for (std::size_t i = 0; i < xs.size(); ++i) {
+    const double x = xs[i], y = ys[i], z = zs[i], rad = ds[i] / 2;
     if (g["kind"] == "box") {
       // the centre stays inside every closed face (an overlap deeper than the radius is a pass)
       const double p[3] = {x, y, z};

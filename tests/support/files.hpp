@@ -1,5 +1,6 @@
 #pragma once
 // Small file helpers the tests share: read a whole file, write a scene into a test's temp folder.
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -34,7 +35,9 @@ inline std::map<std::string, std::vector<double>> read_csv(const std::filesystem
   std::map<std::string, std::vector<double>> out;
   while (std::getline(in, line)) {
     std::istringstream r(line);
-    for (std::size_t c = 0; std::getline(r, cell, ',') && c < names.size(); ++c) out[names[c]].push_back(std::stod(cell));
+    // strtod, not stod: stod throws on a subnormal value (a velocity of 1e-320 m/s is one)
+    for (std::size_t c = 0; std::getline(r, cell, ',') && c < names.size(); ++c)
+      out[names[c]].push_back(std::strtod(cell.c_str(), nullptr));
   }
   return out;
 }
