@@ -4,6 +4,7 @@ add_library(meltsim_scene
   src/units.cpp
   src/scene/schema_resolver.cpp
   src/scene/scene.cpp
+  src/scene/numerics_preset.cpp
   src/scene/materials.cpp
   src/scene/scene_geometry.cpp
 )

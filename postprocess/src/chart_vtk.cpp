@@ -43,7 +43,7 @@ void write_chart_png(const Chart& c, const std::filesystem::path& file) {
     table->AddColumn(x);
     table->AddColumn(y);
     tables.push_back(table);
-    vtkPlot* line = chart->AddPlot(vtkChart::LINE);
+    vtkPlot* line = chart->AddPlot(s.points_only ? vtkChart::POINTS : vtkChart::LINE);
     line->SetInputData(table, 0, 1);
     const auto* rgb = colours[k % std::size(colours)];
     line->SetColor(rgb[0], rgb[1], rgb[2], 255);

@@ -85,6 +85,34 @@ TEST(Scene, OverridesParseJsonElseString) {
   EXPECT_DOUBLE_EQ(s["physics"]["gravity"][2].get<double>(), -1);
 }
 
+TEST(Scene, APresetFillsWhatTheSceneLeavesOutAndExplicitKeysWin) {
+  auto doc = minimal_apparatus();
+  doc["numerics"] = {{"preset", "fast"}, {"thermal_interval", 7}};
+  doc["physics"] = {{"heat", false}};  // heat off as a whole: nothing of it for the preset to set
+  const auto s = solver::resolve_scene(doc, {}, {"physics.melting.shells=5"}).resolved;
+  EXPECT_EQ(s["numerics"]["preset"], "fast");
+  EXPECT_EQ(s["numerics"]["thermal_interval"], 7);        // the scene's
+  EXPECT_EQ(s["physics"]["melting"]["shells"], 5);        // --set's
+  EXPECT_EQ(s["numerics"]["coupling_interval"], 1000);    // the preset's
+  EXPECT_DOUBLE_EQ(s["geometry"]["mesh"]["size"].get<double>(), 4e-3);
+  EXPECT_DOUBLE_EQ(s["physics"]["contact"]["youngs_modulus"].get<double>(), 1e8);
+  EXPECT_EQ(s["physics"]["heat"], false);
+  // every preset resolves on the shipped apparatus, and paper is what the scene itself uses
+  for (const char* name : {"paper", "accurate", "fast"}) {
+    SCOPED_TRACE(name);
+    EXPECT_NO_THROW(solver::load_scene(examples / "scenes" / "apparatus.json", {std::string("numerics.preset=") + name}));
+  }
+  const auto shipped = solver::load_scene(examples / "scenes" / "apparatus.json").resolved;
+  EXPECT_EQ(shipped["numerics"]["preset"], "paper");
+  EXPECT_EQ(shipped["numerics"]["thermal_interval"], 50);
+  EXPECT_DOUBLE_EQ(shipped["physics"]["contact"]["youngs_modulus"].get<double>(), 1e8);
+  EXPECT_DOUBLE_EQ(shipped["geometry"]["mesh"]["size"].get<double>(), 2e-3);
+  // accurate: the material's own modulus
+  const auto accurate = solver::load_scene(examples / "scenes" / "apparatus.json", {"numerics.preset=accurate"}).resolved;
+  EXPECT_FALSE(accurate["physics"]["contact"].contains("youngs_modulus"));
+  EXPECT_EQ(error_key(minimal_apparatus(), {"numerics.preset=quick"}), "numerics.preset");
+}
+
 TEST(Scene, UnknownKeyNamesPathAndSuggests) {
   auto doc = minimal_apparatus();
   doc["geometry"]["ring"]["grooves"] = {{"cout", 8}};

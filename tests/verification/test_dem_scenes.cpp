@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <array>
+#include <map>
 #include <cstdlib>
 #include <cmath>
 #include <numbers>
@@ -126,3 +127,56 @@ TEST_P(ServoStamp, HoldsTheTargetForce) {
 }
 
 INSTANTIATE_TEST_SUITE_P(DemScenes, ServoStamp, ::testing::Values(100.0, 1000.0));
+
+namespace {
+// A small bed settling in a box for 0.1 s, one thread; `set` on top. Returns the final state by id
+// (x, y, z, surface temperature) and the modules that ran.
+std::pair<std::map<std::uint32_t, std::array<double, 4>>, std::vector<std::string>> bed_after(
+    const std::vector<std::string>& set) {
+  const Scene scene = solver::resolve_scene(json::parse(R"({
+    "geometry": {"kind": "box", "size": ["20 mm", "20 mm", "40 mm"], "walls": {"temperature": "20 degC"}},
+    "material": "pp-moplen-rp210g",
+    "particles": {"fill": {"count": 120}, "diameter": "3.5 mm", "temperature": "20 degC"},
+    "physics": {"contact": {"youngs_modulus": "1e8 Pa"}, "melting": {"enabled": false, "r_min": 0.3},
+                "fluid": {"enabled": false}},
+    "numerics": {"settle_time": "0.05 s", "end_time": "0.05 s", "dt": "1.5e-6 s"},
+    "output": {"interval": "0.01 s", "vtk": false, "hdf5": false}
+  })"), {}, set);
+  Simulation sim(scene, 1);
+  solver::RunObserver quiet;
+  const auto summary = sim.run(quiet);
+  EXPECT_EQ(summary.status, "ok") << summary.reason;
+  std::map<std::uint32_t, std::array<double, 4>> state;
+  const auto& p = sim.dem().particles();
+  for (std::size_t i = 0; i < p.size(); ++i) state[p.id[i]] = {p.x[i], p.y[i], p.z[i], p.temperature[i]};
+  return {state, summary.modules};
+}
+}  // namespace
+
+// Skipping: a module that contributes nothing changes nothing when it runs, and nothing when it
+// is left out. Heat with every temperature equal and no source (the thermal updates split the
+// DEM into more chunks: the result must not depend on that), and melting far below Tm.
+TEST(DemScenes, LeavingOutAModuleThatContributesNothingChangesNoBit) {
+  const auto [off, off_modules] = bed_after({"physics.heat=false"});
+  const auto [idle, idle_modules] =
+      bed_after({"physics.heat={\"friction_heating\": false, \"convection\": {\"model\": \"none\"}}",
+                 "numerics.thermal_interval=7"});
+  EXPECT_EQ(off_modules, (std::vector<std::string>{"dem", "walls"}));
+  EXPECT_EQ(idle_modules, (std::vector<std::string>{"dem", "walls", "heat"}));
+  EXPECT_EQ(off, idle);  // positions and temperatures bit for bit
+
+  // A floor at 200 degC heats the bed, which stays far below Tm (145 degC) in 0.05 s: melting on
+  // or off, the same.
+  const std::vector<std::string> warm = {"geometry.walls.temperature={\"zmin\": \"200 degC\"}", "numerics.thermal_interval=5"};
+  auto with = warm, without = warm;
+  with.push_back("physics.melting.enabled=true"), with.push_back("physics.melting.shells=3");
+  without.push_back("physics.melting.shells=3");
+  const auto [melting, melting_modules] = bed_after(with);
+  const auto [no_melting, no_melting_modules] = bed_after(without);
+  EXPECT_EQ(melting_modules, (std::vector<std::string>{"dem", "walls", "heat", "melting"}));
+  EXPECT_EQ(melting, no_melting);
+  double warmest = 0;
+  for (const auto& [id, s] : melting) warmest = std::max(warmest, s[3]);
+  EXPECT_GT(warmest, 293.15 + 0.05);  // the floor did heat the bed
+  EXPECT_LT(warmest, 350.0);
+}

@@ -476,6 +476,10 @@ void DemSystem::first_kick(std::size_t lo, std::size_t hi, bool second, ThreadSt
 
 void DemSystem::second_kick(std::size_t lo, std::size_t hi, ThreadState& ts) {
   const double half = 0.5 * settings_.dt;
+  // The same rounding as first_kick's fused second half kick, v + s2 * a with a rounded: a run
+  // split into more chunks (thermal updates, couplings, outputs) then steps bit for bit alike.
+  // Written as v + a, the compiler would fuse it into fma(half f, 1/m, v), rounded once less.
+  const double one = settings_.dt > 0 ? 1.0 : 0.0;  // a run-time 1: keeps `a` a rounded product
     double *__restrict vx = p_.vx.data(), *__restrict vy = p_.vy.data(), *__restrict vz = p_.vz.data();
     double *__restrict wx = p_.wx.data(), *__restrict wy = p_.wy.data(), *__restrict wz = p_.wz.data();
     const double *__restrict fx = p_.fx.data(), *__restrict fy = p_.fy.data(), *__restrict fz = p_.fz.data();
@@ -484,8 +488,10 @@ void DemSystem::second_kick(std::size_t lo, std::size_t hi, ThreadState& ts) {
     if (!fluid_forces_) {
 #pragma omp simd
       for (std::size_t i = lo; i < hi; ++i) {
-        vx[i] += half * fx[i] * im[i], vy[i] += half * fy[i] * im[i], vz[i] += half * fz[i] * im[i];
-        wx[i] += half * tx[i] * ii[i], wy[i] += half * ty[i] * ii[i], wz[i] += half * tz[i] * ii[i];
+        const double ax = half * fx[i] * im[i], ay = half * fy[i] * im[i], az = half * fz[i] * im[i];
+        const double bx = half * tx[i] * ii[i], by = half * ty[i] * ii[i], bz = half * tz[i] * ii[i];
+        vx[i] = vx[i] + one * ax, vy[i] = vy[i] + one * ay, vz[i] = vz[i] + one * az;
+        wx[i] = wx[i] + one * bx, wy[i] = wy[i] + one * by, wz[i] = wz[i] + one * bz;
       }
     } else if (fluid_moving_) {
       const double *__restrict rate = p_.drag_rate.data(), *__restrict ms = p_.mass.data();
@@ -497,7 +503,8 @@ void DemSystem::second_kick(std::size_t lo, std::size_t hi, ThreadState& ts) {
 #pragma omp simd reduction(+ : drag, jx, jy, jz)
       for (std::size_t i = lo; i < hi; ++i) {
         const double hr = half * rate[i], keep = 1.0 / (1.0 + hr);
-        const double ux = vx[i] + half * fx[i] * im[i], uy = vy[i] + half * fy[i] * im[i], uz = vz[i] + half * fz[i] * im[i];
+        const double ux = vx[i] + one * (half * fx[i] * im[i]), uy = vy[i] + one * (half * fy[i] * im[i]),
+                     uz = vz[i] + one * (half * fz[i] * im[i]);
         const DragKick k = drag_kick(ux, uy, uz, ufx[i], ufy[i], ufz[i], hr, keep, ms[i]);
         vx[i] = k.vx, vy[i] = k.vy, vz[i] = k.vz, loss[i] += k.loss, drag += k.drag;
         pjx[i] += k.ix, pjy[i] += k.iy, pjz[i] += k.iz, jx += k.ix, jy += k.iy, jz += k.iz;
@@ -512,7 +519,8 @@ void DemSystem::second_kick(std::size_t lo, std::size_t hi, ThreadState& ts) {
 #pragma omp simd reduction(+ : drag)
       for (std::size_t i = lo; i < hi; ++i) {
         const double hr = half * rate[i], keep = 1.0 / (1.0 + hr);
-        const double ux = vx[i] + half * fx[i] * im[i], uy = vy[i] + half * fy[i] * im[i], uz = vz[i] + half * fz[i] * im[i];
+        const double ux = vx[i] + one * (half * fx[i] * im[i]), uy = vy[i] + one * (half * fy[i] * im[i]),
+                     uz = vz[i] + one * (half * fz[i] * im[i]);
         vx[i] = ux * keep, vy[i] = uy * keep, vz[i] = uz * keep;
         const double taken = ms[i] * hr * keep * keep * (ux * ux + uy * uy + uz * uz);  // as drag_kick's loss
         drag -= taken, loss[i] += taken;

@@ -1,4 +1,5 @@
 #include <meltsim/solver/materials.hpp>
+#include <meltsim/solver/numerics_preset.hpp>
 #include <meltsim/solver/scene.hpp>
 
 #include "schema_resolver.hpp"
@@ -183,6 +184,7 @@ void apply_override(json& document, const std::string& assignment) {
 Scene resolve_scene(json document, const std::filesystem::path& directory, const std::vector<std::string>& overrides) {
   if (!document.is_object()) throw SceneError("", "a scene must be a JSON object");
   for (const auto& o : overrides) apply_override(document, o);
+  apply_numerics_preset(document);
   const detail::SchemaResolver schema(scene_schema());
   json resolved = schema.resolve(scene_schema(), &document, "");
   resolved["material"] = resolve_material(schema, resolved["material"], directory);

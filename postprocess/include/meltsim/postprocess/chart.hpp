@@ -10,6 +10,7 @@ namespace meltsim::postprocess {
 struct ChartSeries {
   std::string name;
   std::vector<double> x, y;
+  bool points_only = false;  // markers without the line (a scatter)
 };
 
 struct Chart {

@@ -1,0 +1,78 @@
+#include <meltsim/solver/numerics_preset.hpp>
+
+#include <sstream>
+
+namespace meltsim::solver {
+
+using nlohmann::json;
+
+const std::vector<NumericsPreset>& numerics_presets() {
+  // The figures behind these choices: bench/README.md "bench_work_precision".
+  static const std::vector<NumericsPreset> presets = {
+      {"paper",
+       "the shipped apparatus' settings, after the paper: 3 shells, fluid every 100 DEM steps, 4 mm cells, E softened to "
+       "1e8 Pa with the conduction areas corrected back, heat every 50 steps, the walls meshed at 2 mm, the time step 20 % "
+       "of the Rayleigh time of a granule melted to r_min",
+       {{"numerics.dt", "auto"},
+        {"numerics.rayleigh_fraction", 0.2},
+        {"numerics.coupling_interval", 100},
+        {"numerics.thermal_interval", 50},
+        {"physics.melting.shells", 3},
+        {"physics.fluid.cell_size", "4 mm"},
+        {"physics.contact.youngs_modulus", "1e8 Pa"},
+        {"physics.heat.area_correction", true},
+        {"geometry.mesh.size", "2 mm"}}},
+      // The softened modulus was the largest error of `paper` on the work-precision scene; the
+      // material's own modulus costs sqrt(E / 1e8) more steps (3.2x for PP).
+      {"accurate",
+       "as paper, but the material's own Young's modulus (no softening)",
+       {{"numerics.dt", "auto"},
+        {"numerics.rayleigh_fraction", 0.2},
+        {"numerics.coupling_interval", 100},
+        {"numerics.thermal_interval", 50},
+        {"physics.melting.shells", 3},
+        {"physics.fluid.cell_size", "4 mm"},
+        {"geometry.mesh.size", "2 mm"}}},
+      // A softer modulus or a longer step (the knobs that save most) made the pressed apparatus
+      // unstable (the energy guard stopped it); what is left: a coarser wall mesh (the ring's
+      // triangles dominate the contact search) and fewer thermal and fluid updates.
+      {"fast",
+       "as paper, but the walls meshed at 4 mm, heat every 500 and the fluid every 1000 DEM steps",
+       {{"numerics.dt", "auto"},
+        {"numerics.rayleigh_fraction", 0.2},
+        {"numerics.coupling_interval", 1000},
+        {"numerics.thermal_interval", 500},
+        {"physics.melting.shells", 3},
+        {"physics.fluid.cell_size", "4 mm"},
+        {"physics.contact.youngs_modulus", "1e8 Pa"},
+        {"physics.heat.area_correction", true},
+        {"geometry.mesh.size", "4 mm"}}},
+  };
+  return presets;
+}
+
+void apply_numerics_preset(json& document) {
+  if (!document.is_object() || !document.contains("numerics") || !document["numerics"].is_object()) return;
+  const json& name = document["numerics"].value("preset", json());
+  if (!name.is_string()) return;
+  for (const auto& preset : numerics_presets()) {
+    if (preset.name != name.get<std::string>()) continue;
+    for (const auto& [key, value] : preset.values) {
+      json* node = &document;
+      std::stringstream path(key);
+      std::string part;
+      std::vector<std::string> parts;
+      while (std::getline(path, part, '.')) parts.push_back(part);
+      bool settable = true;
+      for (std::size_t i = 0; i + 1 < parts.size() && settable; ++i) {
+        if (!node->contains(parts[i])) (*node)[parts[i]] = json::object();
+        node = &(*node)[parts[i]];
+        // e.g. "heat": false switches heat off as a whole: nothing of it to set
+        settable = node->is_object();
+      }
+      if (settable && !node->contains(parts.back())) (*node)[parts.back()] = value;
+    }
+  }
+}
+
+}  // namespace meltsim::solver
