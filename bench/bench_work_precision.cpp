@@ -236,7 +236,7 @@ int main(int argc, char** argv) {
                         "numerics.coupling_interval=100", "physics.fluid.cell_size=3.5 mm"}};
   const Case paper{"paper", "preset", {"numerics.preset=paper"}};
   std::vector<Case> cases = {
-      {"other seeds", "scatter", {"numerics.preset=paper"}, 1, 1},
+      {"other seeds", "scatter", {"numerics.preset=paper"}, 1, seeds},  // seeds N+1 .. 2N
       {"dt 0.1 tR", "dt", {"numerics.preset=paper", "numerics.rayleigh_fraction=0.1"}},
       {"dt 0.35 tR", "dt", {"numerics.preset=paper", "numerics.rayleigh_fraction=0.35"}},
       {"E 1 GPa", "E", {"numerics.preset=paper", "physics.contact.youngs_modulus=1 GPa"}},
