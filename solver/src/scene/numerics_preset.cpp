@@ -1,52 +1,53 @@
 #include <meltsim/solver/numerics_preset.hpp>
 
+#include <algorithm>
 #include <sstream>
 
 namespace meltsim::solver {
 
 using nlohmann::json;
 
+namespace {
+using Values = std::vector<std::pair<std::string, json>>;
+
+// `base` with the keys of `changes` replaced (or added) and the keys in `drop` left out.
+Values derived(Values base, const Values& changes, const std::vector<std::string>& drop = {}) {
+  std::erase_if(base, [&](const auto& kv) { return std::find(drop.begin(), drop.end(), kv.first) != drop.end(); });
+  for (const auto& [key, value] : changes) {
+    const auto it = std::find_if(base.begin(), base.end(), [&](const auto& kv) { return kv.first == key; });
+    if (it != base.end()) it->second = value;
+    else base.emplace_back(key, value);
+  }
+  return base;
+}
+}  // namespace
+
 const std::vector<NumericsPreset>& numerics_presets() {
   // The figures behind these choices: bench/README.md "bench_work_precision".
+  static const Values paper = {{"numerics.dt", "auto"},
+                               {"numerics.rayleigh_fraction", 0.2},
+                               {"numerics.coupling_interval", 100},
+                               {"numerics.thermal_interval", 50},
+                               {"physics.melting.shells", 3},
+                               {"physics.fluid.cell_size", "4 mm"},
+                               {"physics.contact.youngs_modulus", "1e8 Pa"},
+                               {"physics.heat.area_correction", true},
+                               {"geometry.mesh.size", "2 mm"}};
   static const std::vector<NumericsPreset> presets = {
       {"paper",
        "the shipped apparatus' settings, after the paper: 3 shells, fluid every 100 DEM steps, 4 mm cells, E softened to "
        "1e8 Pa with the conduction areas corrected back, heat every 50 steps, the walls meshed at 2 mm, the time step 20 % "
        "of the Rayleigh time of a granule melted to r_min",
-       {{"numerics.dt", "auto"},
-        {"numerics.rayleigh_fraction", 0.2},
-        {"numerics.coupling_interval", 100},
-        {"numerics.thermal_interval", 50},
-        {"physics.melting.shells", 3},
-        {"physics.fluid.cell_size", "4 mm"},
-        {"physics.contact.youngs_modulus", "1e8 Pa"},
-        {"physics.heat.area_correction", true},
-        {"geometry.mesh.size", "2 mm"}}},
+       paper},
       // The softened modulus was the largest error of `paper` on the work-precision scene; the
       // material's own modulus costs sqrt(E / 1e8) more steps (3.2x for PP).
-      {"accurate",
-       "as paper, but the material's own Young's modulus (no softening)",
-       {{"numerics.dt", "auto"},
-        {"numerics.rayleigh_fraction", 0.2},
-        {"numerics.coupling_interval", 100},
-        {"numerics.thermal_interval", 50},
-        {"physics.melting.shells", 3},
-        {"physics.fluid.cell_size", "4 mm"},
-        {"geometry.mesh.size", "2 mm"}}},
+      {"accurate", "as paper, but the material's own Young's modulus (no softening)",
+       derived(paper, {}, {"physics.contact.youngs_modulus", "physics.heat.area_correction"})},
       // A softer modulus or a longer step (the knobs that save most) made the pressed apparatus
       // unstable (the energy guard stopped it); what is left: a coarser wall mesh (the ring's
       // triangles dominate the contact search) and fewer thermal and fluid updates.
-      {"fast",
-       "as paper, but the walls meshed at 4 mm, heat every 500 and the fluid every 1000 DEM steps",
-       {{"numerics.dt", "auto"},
-        {"numerics.rayleigh_fraction", 0.2},
-        {"numerics.coupling_interval", 1000},
-        {"numerics.thermal_interval", 500},
-        {"physics.melting.shells", 3},
-        {"physics.fluid.cell_size", "4 mm"},
-        {"physics.contact.youngs_modulus", "1e8 Pa"},
-        {"physics.heat.area_correction", true},
-        {"geometry.mesh.size", "4 mm"}}},
+      {"fast", "as paper, but the walls meshed at 4 mm, heat every 500 and the fluid every 1000 DEM steps",
+       derived(paper, {{"numerics.coupling_interval", 1000}, {"numerics.thermal_interval", 500}, {"geometry.mesh.size", "4 mm"}})},
   };
   return presets;
 }
