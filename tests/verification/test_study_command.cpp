@@ -256,8 +256,10 @@ TEST(StudyCommand, SlurmArrayTasksRunOneCaseEachThenTheStudyCollects) {
 }
 
 TEST(StudyCommand, AStoppedStudyStopsItsCases) {
-  // Cases of 20 s process time (several seconds each); SIGTERM to the study once both run.
-  const StudyFiles f("stop", R"({"scene": "scene.json", "set": {"numerics.end_time": "20 s"},
+  // Cases of 300 s process time in gas below the melting point (minutes each: granules that all
+  // melt would end a case within a second or two, racing the signal); SIGTERM once both run.
+  const StudyFiles f("stop", R"({"scene": "scene.json",
+    "set": {"numerics.end_time": "300 s", "physics.heat.convection.fluid_temperature": "100 degC"},
     "grid": {"physics.melting.shells": [2, 3]}})");
   // sh stop.sh MELTSIM STUDY OUT: prints "study <exit status>" and "state <pid> <state letter>" per case.
   const auto script = meltsim::test::write_file(f.dir.filename().string(), "stop.sh", R"sh(
@@ -285,7 +287,12 @@ for c in $cases; do echo "state $c $(sed -n 's/^State:[[:space:]]*\(.\).*/\1/p' 
       EXPECT_TRUE(state == 'Z' || state == ' ') << "a case still runs: " << line;
     }
   EXPECT_EQ(cases, 2) << r.output;
-  EXPECT_FALSE(fs::exists(f.out / "shells-2/summary.json"));
+  // A case stopped by the signal either wrote nothing yet or says it was interrupted.
+  for (const char* name : {"shells-2", "shells-3"}) {
+    const auto summary = f.out / name / "summary.json";
+    if (fs::exists(summary))
+      EXPECT_EQ(nlohmann::json::parse(slurp(summary)).value("status", ""), "interrupted") << name;
+  }
 }
 
 TEST(StudyCommand, ListPrintsTheCasesAndRunsNothing) {
