@@ -7,6 +7,7 @@
 #include "liggghts_reference.hpp"
 
 #include <meltsim/solver/dem/dem_system.hpp>
+#include <meltsim/solver/dem/force_kernel.hpp>
 #include <meltsim/solver/heat/thermal_system.hpp>
 
 #include <omp.h>
@@ -139,6 +140,8 @@ int main(int argc, char** argv) {
   const int runs = argc > 2 ? std::atoi(argv[2]) : 3;
   std::printf("DEM bench: %d particles, d = %.1f mm, E = %.0e Pa, dt = %.0e s, %d steps, median of %d runs\n",
               c.particles, c.diameter * 1e3, c.youngs_modulus, c.dt, c.steps, runs);
+  const std::string simd = meltsim::solver::dem::vectorised_pair_loop();
+  std::printf("pair loop: %s\n", simd.empty() ? "scalar (no SIMD form for this CPU)" : simd.c_str());
   if (argc > 3) {
     const Ours o = median(c, std::atoi(argv[3]), runs);
     std::printf("meltsim, %s threads: %.4g particle-steps/s\n", argv[3], o.rate);

@@ -20,6 +20,7 @@ add_library(meltsim_solver
   src/dem/neighbor_list.cpp
   src/dem/force_kernel.cpp
   src/dem/simd_hertz_history.cpp
+  src/dem/simd_hertz_history_avx2.cpp
   src/dem/motion.cpp
   src/dem/mesh_wall.cpp
   src/dem/walls.cpp

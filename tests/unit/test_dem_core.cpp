@@ -2,6 +2,7 @@
 // coefficient formulas, the Rayleigh time, the fill.
 #include <meltsim/solver/dem/contact_models.hpp>
 #include <meltsim/solver/dem/dem_system.hpp>
+#include <meltsim/solver/dem/force_kernel.hpp>
 #include <meltsim/solver/dem/neighbor_list.hpp>
 #include <meltsim/solver/particle_fill.hpp>
 #include <meltsim/solver/scene.hpp>
@@ -142,6 +143,70 @@ TEST(DemCore, UnknownContactModelNamesTheChoices) {
   }
   EXPECT_THROW(make_force_kernel("hertz", "histroy", "none"), std::invalid_argument);
   EXPECT_EQ(make_force_kernel("hooke", "none", "epsd")->name(), "hooke/none/epsd");
+}
+
+TEST(DemCore, VectorisedPairLoopMatchesTheScalarOne) {
+  // A cloud of overlapping spheres with random velocities, spins and temperatures; two steps (the
+  // second after a move that ends some contacts and makes others), two threads' ranges (the first
+  // leaves its far pairs in ghost arrays). Large enough steps that some contacts slide.
+  if (std::string(vectorised_pair_loop()).empty()) GTEST_SKIP() << "this build has no SIMD pair loop";
+  Particles p = random_cloud(700, 11);
+  const std::size_t n = p.size();
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> v(-1.0, 1.0), w(-300.0, 300.0), T(300.0, 450.0);
+  for (std::size_t i = 0; i < n; ++i) {
+    const double scale = std::pow(10.0, -2.0 * (i % 3) / 2.0);  // 1, 0.1, 0.01 m/s
+    p.pvx[i] = scale * v(rng), p.pvy[i] = scale * v(rng), p.pvz[i] = scale * v(rng);
+    p.pwx[i] = w(rng), p.pwy[i] = w(rng), p.pwz[i] = w(rng);
+    p.temperature[i] = T(rng);
+  }
+  NeighborList list(cube(0, 0.03), 0.3e-3, 3);
+  list.update(p, true);
+  ContactHeat heat;
+  heat.conduction = heat.friction = true;
+  heat.pp_conductivity = 0.2, heat.pp_overlap_scale = 0.4;
+  const auto simd = make_force_kernel("hertz", "history", "none", true, true);
+  const auto scalar = make_force_kernel("hertz", "history", "none", true, false);
+  const std::size_t split = n / 2;
+  for (int step = 0; step < 2; ++step) {
+    for (const bool limit : {false, true}) {
+      const MaterialPair m = MaterialPair::between(1e8, 0.4, 1e8, 0.4, 0.6, 0.3, 0, 1, limit);
+      const std::vector<double> history = list.history;
+      const std::vector<std::uint8_t> live = list.live;
+      struct Result {
+        std::vector<double> f, ghost, history;
+        double dissipated;
+      };
+      const auto run = [&](const ForceKernel& k) {
+        list.history = history, list.live = live;
+        p.clear_forces();
+        std::fill(p.heat.begin(), p.heat.end(), 0.0);
+        std::vector<double> ghost(7 * n, 0.0);
+        const double d = k.pairs(p, list, m, heat, 2e-4, 0, split, ghost.data()).dissipated +
+                         k.pairs(p, list, m, heat, 2e-4, split, n, nullptr).dissipated;
+        Result r{{}, ghost, list.history, d};
+        for (const auto* a : {&p.fx, &p.fy, &p.fz, &p.tx, &p.ty, &p.tz, &p.heat}) r.f.insert(r.f.end(), a->begin(), a->end());
+        return r;
+      };
+      const Result a = run(*scalar), b = run(*simd);
+      const auto expect_close = [](const std::vector<double>& x, const std::vector<double>& y, const char* what) {
+        ASSERT_EQ(x.size(), y.size());
+        double big = 0, worst = 0;
+        for (std::size_t i = 0; i < x.size(); ++i) big = std::max(big, std::abs(x[i]));
+        ASSERT_GT(big, 0) << what;
+        for (std::size_t i = 0; i < x.size(); ++i) worst = std::max(worst, std::abs(x[i] - y[i]));
+        EXPECT_LE(worst, 1e-12 * big) << what;
+      };
+      expect_close(a.f, b.f, "forces, torques, heat");
+      expect_close(a.ghost, b.ghost, "ghost parts");
+      expect_close(a.history, b.history, "history");
+      EXPECT_NEAR(a.dissipated, b.dissipated, 1e-12 * std::abs(a.dissipated));
+      // The same pairs ended: a history is zero in one exactly when in the other.
+      for (std::size_t k = 0; k < a.history.size(); ++k) ASSERT_EQ(a.history[k] == 0, b.history[k] == 0) << k;
+    }
+    // Keep the springs (the SIMD loop's, the last to run), then move: some contacts end, others begin.
+    for (std::size_t i = 0; i < n; ++i) p.x[i] += 1e-4 * v(rng), p.y[i] += 1e-4 * v(rng), p.z[i] += 1e-4 * v(rng);
+  }
 }
 
 TEST(DemCore, FillIsSeededWithoutOverlapAndRefusesWhatDoesNotFit) {

@@ -26,8 +26,10 @@ inline void contact(const MaterialPair& m, double nx, double ny, double nz, doub
 template <class Normal, class Tangential, class Rolling, bool Heat>
 class Kernel final : public ForceKernel {
   using I = Interaction<Normal, Tangential, Rolling>;
+  bool vectorised_;  // the SIMD pair loop where one is built for this combination
 
  public:
+  explicit Kernel(bool vectorised) : vectorised_(vectorised) {}
   int history() const override { return I::history; }
   bool heat() const override { return Heat; }
   std::string name() const override {
@@ -38,7 +40,7 @@ class Kernel final : public ForceKernel {
                      std::size_t lo, std::size_t hi, double* ghost) const override {
 #ifdef MELTSIM_SIMD_HERTZ_HISTORY
     if constexpr (std::is_same_v<I, Interaction<HertzNormal, HistoryTangential, NoRolling>>)
-      return simd_hertz_history_pairs<Heat>(p, list, m, heat, dt, lo, hi, ghost);
+      if (vectorised_) return simd_hertz_history_pairs<Heat>(p, list, m, heat, dt, lo, hi, ghost);
 #endif
     const auto [fx, fy, fz, tx, ty, tz, q, gfx, gfy, gfz, gtx, gty, gtz, gq] = pair_targets(p, ghost);
     const double* temp = p.temperature.data();
@@ -144,32 +146,43 @@ class Kernel final : public ForceKernel {
 };
 
 template <class N, class T, class R>
-std::unique_ptr<ForceKernel> with_heat(bool heat) {
-  if (heat) return std::make_unique<Kernel<N, T, R, true>>();
-  return std::make_unique<Kernel<N, T, R, false>>();
+std::unique_ptr<ForceKernel> with_heat(bool heat, bool vectorised) {
+  if (heat) return std::make_unique<Kernel<N, T, R, true>>(vectorised);
+  return std::make_unique<Kernel<N, T, R, false>>(vectorised);
 }
 
 template <class N, class T>
-std::unique_ptr<ForceKernel> with_rolling(const std::string& rolling, bool heat) {
-  if (rolling == "none") return with_heat<N, T, NoRolling>(heat);
-  if (rolling == "epsd") return with_heat<N, T, EpsdRolling>(heat);
+std::unique_ptr<ForceKernel> with_rolling(const std::string& rolling, bool heat, bool vectorised) {
+  if (rolling == "none") return with_heat<N, T, NoRolling>(heat, vectorised);
+  if (rolling == "epsd") return with_heat<N, T, EpsdRolling>(heat, vectorised);
   throw std::invalid_argument("Unknown rolling model '" + rolling + "'. Valid: epsd, none");
 }
 
 template <class N>
-std::unique_ptr<ForceKernel> with_tangential(const std::string& tangential, const std::string& rolling, bool heat) {
-  if (tangential == "history") return with_rolling<N, HistoryTangential>(rolling, heat);
-  if (tangential == "none") return with_rolling<N, NoTangential>(rolling, heat);
+std::unique_ptr<ForceKernel> with_tangential(const std::string& tangential, const std::string& rolling, bool heat,
+                                             bool vectorised) {
+  if (tangential == "history") return with_rolling<N, HistoryTangential>(rolling, heat, vectorised);
+  if (tangential == "none") return with_rolling<N, NoTangential>(rolling, heat, vectorised);
   throw std::invalid_argument("Unknown tangential model '" + tangential + "'. Valid: history, none");
 }
 
 }  // namespace
 
 std::unique_ptr<ForceKernel> make_force_kernel(const std::string& normal, const std::string& tangential,
-                                               const std::string& rolling, bool heat) {
-  if (normal == "hertz") return with_tangential<HertzNormal>(tangential, rolling, heat);
-  if (normal == "hooke") return with_tangential<HookeNormal>(tangential, rolling, heat);
+                                               const std::string& rolling, bool heat, bool vectorised) {
+  if (normal == "hertz") return with_tangential<HertzNormal>(tangential, rolling, heat, vectorised);
+  if (normal == "hooke") return with_tangential<HookeNormal>(tangential, rolling, heat, vectorised);
   throw std::invalid_argument("Unknown normal contact model '" + normal + "'. Valid: hertz, hooke");
+}
+
+const char* vectorised_pair_loop() {
+#if defined(MELTSIM_SIMD_HERTZ_HISTORY_AVX512)
+  return "avx512";
+#elif defined(MELTSIM_SIMD_HERTZ_HISTORY_AVX2)
+  return "avx2";
+#else
+  return "";
+#endif
 }
 
 }  // namespace meltsim::solver::dem

@@ -1,6 +1,6 @@
 #include "simd_hertz_history.hpp"
 
-#ifdef MELTSIM_SIMD_HERTZ_HISTORY
+#ifdef MELTSIM_SIMD_HERTZ_HISTORY_AVX512
 
 // GCC 12 warns about the undefined pass-through operands inside its own AVX-512 intrinsics.
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"

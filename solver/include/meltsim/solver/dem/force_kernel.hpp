@@ -112,7 +112,11 @@ class ForceKernel {
 
 // Throws std::invalid_argument naming the valid choices for an unknown model name.
 // `heat`: compile the heat part in (conduction and frictional heating at contacts).
+// `vectorised`: the SIMD pair loop where one is built (hertz/history/none); false gives the scalar
+// loop, the reference the SIMD one is tested against.
 std::unique_ptr<ForceKernel> make_force_kernel(const std::string& normal, const std::string& tangential,
-                                               const std::string& rolling, bool heat = false);
+                                               const std::string& rolling, bool heat = false, bool vectorised = true);
+// The SIMD pair loop this build has: "avx512", "avx2", or "" (none: the scalar loop runs).
+const char* vectorised_pair_loop();
 
 }  // namespace meltsim::solver::dem

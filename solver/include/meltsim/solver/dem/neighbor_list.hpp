@@ -47,8 +47,8 @@ class NeighborList {
   std::vector<std::uint32_t> start, j;
   std::vector<std::uint32_t> first;  // i of each pair: loops over all pairs need no inner loop per i
   std::vector<double> history;  // history_per_pair values per pair, oriented from i to j
-  // Per pair: 0 only if its history is all zero (set here at a rebuild, kept by the AVX-512 pair
-  // loop), so that loop need not touch the history of pairs apart in this and the last step.
+  // Per pair: 0 only if its history is all zero (set here at a rebuild, kept by the SIMD pair
+  // loops), so that loop need not touch the history of pairs apart in this and the last step.
   std::vector<std::uint8_t> live;
   // Saves or restores the list as it is (pairs, history, the positions of the last build, the
   // re-sort count, history kept across a removal): a restored run rebuilds when this one would.
