@@ -176,6 +176,26 @@ void MeshWall::candidates(const Vec3& p, double reach, std::vector<std::uint32_t
   }
 }
 
+double MeshWall::distance(const Vec3& p, const std::vector<std::uint32_t>& triangles) const {
+  double d2 = std::numeric_limits<double>::infinity();
+  for (const std::uint32_t t : triangles) d2 = std::min(d2, (closest(tri_[t], p).q - p).squaredNorm());
+  return std::sqrt(d2);
+}
+
+double MeshWall::keep_within(const Vec3& p, double reach, std::vector<std::uint32_t>& triangles) const {
+  double d2 = std::numeric_limits<double>::infinity();
+  const double reach2 = reach * reach;
+  std::size_t kept = 0;
+  for (const std::uint32_t t : triangles) {
+    const double e2 = (closest(tri_[t], p).q - p).squaredNorm();
+    if (e2 >= reach2) continue;
+    triangles[kept++] = t;
+    d2 = std::min(d2, e2);
+  }
+  triangles.resize(kept);
+  return std::sqrt(d2);
+}
+
 bool MeshWall::covered(std::uint32_t t, const Vec3& q, const Vec3& p, const std::uint32_t* list, const Vec3* at,
                        std::size_t count, double tol2) const {
   const double tol = std::sqrt(tol2);

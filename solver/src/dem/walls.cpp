@@ -79,6 +79,9 @@ void Walls::checkpoint(StateArchive& ar) {
         c.at = at[i];
         if (k + counts[i] > triangles.size()) throw std::runtime_error("checkpoint: wall candidates do not match");
         c.triangles.assign(triangles.begin() + std::ptrdiff_t(k), triangles.begin() + std::ptrdiff_t(k + counts[i]));
+        for (const std::uint32_t t : c.triangles)
+          if (t >= parts_[w].mesh->triangles()) throw std::runtime_error("checkpoint: wall candidates do not match");
+        c.clearance = parts_[w].mesh->distance(c.at, c.triangles);
         k += counts[i];
       }
     }
@@ -194,12 +197,21 @@ void Walls::mesh_contacts(std::size_t w, const Particles& p, std::size_t i, std:
   const double reach = r + skin_;
   if ((body.array() < box.lo.array() - reach).any() || (body.array() > box.hi.array() + reach).any()) return;
   Candidates& c = candidates_[w][p.id[i]];
-  if ((body - c.at).squaredNorm() > 0.25 * skin_ * skin_) {
+  double moved2 = (body - c.at).squaredNorm();
+  if (moved2 > 0.25 * skin_ * skin_) {
+    // The grid's candidates (boxes within r + skin), then only the triangles the particle can touch
+    // before it has moved skin / 2 and this runs again: those nearer than r + skin / 2 (with a
+    // relative 1e-6 spare for round-off). Fewer than the boxes give, often by half.
     c.triangles.clear();
     part.mesh->candidates(body, reach, c.triangles);
     c.at = body;
+    c.clearance = part.mesh->keep_within(body, (r + 0.5 * skin_) * (1 + 1e-6), c.triangles);
+    moved2 = 0;
   }
-  if (c.triangles.empty()) return;
+  // Every candidate is at least clearance - |body - at| away (a relative 1e-6 spare for round-off);
+  // none at all: clearance infinite.
+  const double gap = c.clearance - r * (1 + 1e-6);
+  if (gap > 0 && gap * gap > moved2) return;
   found.clear();
   part.mesh->contacts(body, r, c.triangles, found);
   const Vec3 spin = moving_ ? part.motion.angular_velocity() : Vec3::Zero();

@@ -44,6 +44,12 @@ class MeshWall {
   // once. Appends to `out` (does not clear it); use reach >= the sphere radius.
   void candidates(const geometry::Vec3& p, double reach, std::vector<std::uint32_t>& out) const;
 
+  // The distance from p to the nearest of `triangles` (infinity for none).
+  double distance(const geometry::Vec3& p, const std::vector<std::uint32_t>& triangles) const;
+  // Removes from `triangles` those at `reach` or farther from p (exact distance, not the box), keeping
+  // the order; returns distance(p, triangles) of what is left.
+  double keep_within(const geometry::Vec3& p, double reach, std::vector<std::uint32_t>& triangles) const;
+
   // Contacts of a sphere (centre p, radius r) with the given candidate triangles, by the rule above:
   // appends to `out` and returns the number appended.
   std::size_t contacts(const geometry::Vec3& p, double r, const std::vector<std::uint32_t>& candidates,

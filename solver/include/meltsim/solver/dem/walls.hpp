@@ -81,6 +81,10 @@ class Walls {
   struct Candidates {
     Vec3 at = Vec3::Constant(1e300);
     std::vector<std::uint32_t> triangles;
+    // The distance from `at` to the nearest of `triangles`: a particle that moved less than this
+    // less its radius touches none of them, so the narrow phase is skipped (exactly: the same
+    // contacts, none).
+    double clearance = 0;
   };
   std::vector<std::vector<Candidates>> candidates_;  // [part][particle id]
   std::vector<std::uint8_t> near_plane_;  // per particle: within r + skin of a plane at the last refresh
