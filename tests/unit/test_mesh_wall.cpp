@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <numbers>
 #include <random>
 #include <stdexcept>
@@ -544,4 +545,49 @@ TEST(MeshWall, SpeedOn50kTriangleTorus) {
     return key(a) < key(b);
   });
   run("cell-sorted");
+}
+
+TEST(MeshWall, KeepWithinKeepsExactlyTheTrianglesInReachAndTheSameContacts) {
+  // Spheres around a tessellated torus (curved, concave and convex): the kept triangles are those
+  // an independent distance puts within the reach, the returned distance is the nearest of them,
+  // and the contacts from the kept list are the contacts from the grid's whole list.
+  const TriangleMesh m = torus(1.0, 0.3, 48, 24);
+  const MeshWall w(m, 0.05);
+  std::mt19937 rng(19);
+  std::uniform_real_distribution<double> u(-1.4, 1.4), ur(0.02, 0.12);
+  int touching = 0, pruned = 0;
+  for (int i = 0; i < 3000; ++i) {
+    const Vec3 p(u(rng), u(rng), 0.35 * u(rng));
+    const double r = ur(rng), reach = 1.5 * r, keep = 1.25 * r;
+    std::vector<std::uint32_t> all;
+    w.candidates(p, reach, all);
+    std::vector<std::uint32_t> kept = all;
+    const double nearest = w.keep_within(p, keep, kept);
+    double expect_nearest = std::numeric_limits<double>::infinity();
+    std::vector<std::uint32_t> expect;
+    for (const std::uint32_t t : all) {
+      const double d = distance(m, t, p);
+      if (std::abs(d - keep) < 1e-12) continue;  // on the boundary: either answer is right
+      if (d < keep) expect.push_back(t), expect_nearest = std::min(expect_nearest, d);
+    }
+    std::vector<std::uint32_t> got;
+    for (const std::uint32_t t : kept)
+      if (std::abs(distance(m, t, p) - keep) >= 1e-12) got.push_back(t);
+    ASSERT_EQ(got, expect) << "p " << p.transpose() << " r " << r;
+    if (!expect.empty()) EXPECT_NEAR(nearest, expect_nearest, 1e-12);
+    else EXPECT_TRUE(kept.empty() ? std::isinf(nearest) : nearest >= keep - 1e-12);
+    pruned += kept.size() < all.size();
+    std::vector<MeshContact> from_all, from_kept;
+    w.contacts(p, r, all, from_all);
+    w.contacts(p, r, kept, from_kept);
+    ASSERT_EQ(from_all.size(), from_kept.size());
+    for (std::size_t k = 0; k < from_all.size(); ++k) {
+      EXPECT_EQ(from_all[k].triangle, from_kept[k].triangle);
+      EXPECT_EQ(from_all[k].overlap, from_kept[k].overlap);
+      EXPECT_EQ(from_all[k].normal, from_kept[k].normal);
+    }
+    touching += !from_all.empty();
+  }
+  EXPECT_GT(touching, 300);  // enough of them really touch
+  EXPECT_GT(pruned, 300);    // and the exact distance drops triangles the boxes let in
 }
