@@ -13,10 +13,11 @@ using Values = std::vector<std::pair<std::string, json>>;
 // `base` with the keys of `changes` replaced (or added) and the keys in `drop` left out.
 Values derived(Values base, const Values& changes, const std::vector<std::string>& drop = {}) {
   std::erase_if(base, [&](const auto& kv) { return std::find(drop.begin(), drop.end(), kv.first) != drop.end(); });
-  for (const auto& [key, value] : changes) {
+  for (const auto& change : changes) {  // not a structured binding: clang 14 cannot capture one
+    const std::string& key = change.first;
     const auto it = std::find_if(base.begin(), base.end(), [&](const auto& kv) { return kv.first == key; });
-    if (it != base.end()) it->second = value;
-    else base.emplace_back(key, value);
+    if (it != base.end()) it->second = change.second;
+    else base.emplace_back(key, change.second);
   }
   return base;
 }
