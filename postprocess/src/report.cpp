@@ -62,6 +62,9 @@ ReportFiles write_report(const std::filesystem::path& run_dir, const std::filesy
        number(summary, "particles_initial", "%.0f") + " / " + number(summary, "particles_final", "%.0f") + " / " +
            number(summary, "particles_lost", "%.0f"),
        ""},
+      {"solid lost (left the domain, e.g. under the walls)",
+       number(summary, "lost_mass_kg", "%.4g", 1e3) + " g, " + number(summary, "lost_rate_g_per_min", "%.4g"),
+       "g/min over the melting rate's window"},
       {"energy balance, relative error", number(summary, "energy_balance_relative_error", "%.2g"), ""},
       {"time step", number(summary, "dt_s", "%.3g"), "s"},
       {"wall time", number(summary, "wall_time_s", "%.1f"), "s on " + number(summary, "threads", "%.0f") + " threads"},

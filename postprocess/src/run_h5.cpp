@@ -173,7 +173,9 @@ void RunH5::create(const std::vector<solver::PartGeometry>& parts) {
 }
 
 void RunH5::row(const std::vector<double>& values) {
-  columns_.resize(values.size());
+  // A resumed run of a version with more columns: the earlier rows get 0 in the new ones (as in timeseries.csv).
+  const std::size_t rows = columns_.empty() ? 0 : columns_[0].size();
+  if (columns_.size() < values.size()) columns_.resize(values.size(), std::vector<double>(rows, 0.0));
   for (std::size_t c = 0; c < values.size(); ++c) columns_[c].push_back(values[c]);
 }
 

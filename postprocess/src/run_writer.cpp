@@ -23,6 +23,40 @@ std::vector<std::string> split_lines(const std::string& text, std::size_t count,
   return out;
 }
 
+std::vector<std::string> split(const std::string& line, char by) {
+  std::vector<std::string> out;
+  std::istringstream in(line);
+  for (std::string item; std::getline(in, item, by);) out.push_back(item);
+  return out;
+}
+
+}  // namespace
+
+// So that a resumed run's file has one header when the checkpoint's version wrote other columns.
+std::string timeseries_under_current_columns(const std::string& csv) {
+  const auto cols = solver::TimeseriesRow::columns();
+  std::string header;
+  for (std::size_t c = 0; c < cols.size(); ++c) header += (c ? "," : "") + cols[c];
+  std::istringstream in(csv);
+  std::string first;
+  std::getline(in, first);
+  if (first == header) return csv;
+  const auto old = split(first, ',');
+  std::string out = header + "\n";
+  for (std::string line; std::getline(in, line);) {
+    if (line.empty()) continue;
+    const auto values = split(line, ',');
+    for (std::size_t c = 0; c < cols.size(); ++c) {
+      const auto at = std::find(old.begin(), old.end(), cols[c]) - old.begin();
+      out += (c ? "," : "") + (std::size_t(at) < values.size() ? values[std::size_t(at)] : std::string("0"));
+    }
+    out += "\n";
+  }
+  return out;
+}
+
+namespace {
+
 std::string number(double v) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%.10g", v);
@@ -49,6 +83,7 @@ RunWriter::RunWriter(const std::filesystem::path& out_dir, const solver::Scene& 
                                    "holds the snapshots from the resume on; vtk/ has them all");
     }
     // The files as they were at the checkpoint (the resumed run writes the later ones again).
+    csv_ = timeseries_under_current_columns(csv_);
     write_text_atomically(dir_ / "timeseries.csv", csv_);
     if (vtk_) {
       write_collection("particles.pvd", snapshots_);

@@ -63,4 +63,12 @@ MeltingAnalysis analyse_melting(const History& h, double initial_mass_kg) {
   return a;
 }
 
+double rate_over(const History& h, double from_s, double to_s) {
+  std::size_t a = 0, b = h.size();
+  while (a < b && h[a].first < from_s) ++a;
+  while (b > a && h[b - 1].first > to_s) --b;
+  const double s = slope(h, a, b);
+  return std::isfinite(s) ? s * 1e3 * 60 : 0.0;
+}
+
 }  // namespace meltsim::solver

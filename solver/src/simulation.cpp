@@ -25,7 +25,8 @@ std::vector<std::string> TimeseriesRow::columns() {
           "zeta_eq28_percent", "mean_temperature_K", "max_temperature_K", "kinetic_energy_J", "stamp_force_N",
           "stamp_position_m", "heat_walls_J", "heat_friction_J", "heat_convection_J", "latent_heat_J",
           "melt_volume_m3", "melt_out_kg", "dissipated_J", "sensible_heat_J", "heat_friction_walls_J",
-          "energy_balance_relative_error", "drag_work_J", "wall_work_J", "mechanical_residual_J"};
+          "energy_balance_relative_error", "drag_work_J", "wall_work_J", "mechanical_residual_J",
+          "lost_mass_kg"};
 }
 
 std::vector<double> TimeseriesRow::values() const {
@@ -33,14 +34,15 @@ std::vector<double> TimeseriesRow::values() const {
           mean_temperature_K, max_temperature_K, kinetic_energy_J, stamp_force_N, stamp_position_m, heat_walls_J,
           heat_friction_J, heat_convection_J, latent_heat_J, melt_volume_m3, melt_out_kg, dissipated_J,
           sensible_heat_J, heat_friction_walls_J, energy_balance_relative_error, drag_work_J, wall_work_J,
-          mechanical_residual_J};
+          mechanical_residual_J, lost_mass_kg};
 }
 
 json RunSummary::to_json() const {
   json j = {{"status", status}, {"reason", reason}, {"wall_time_s", wall_time_s}, {"simulated_time_s", simulated_time_s},
           {"settle_time_s", settle_time_s}, {"steps", steps}, {"dt_s", dt_s}, {"rayleigh_fraction", rayleigh_fraction},
           {"particles_initial", particles_initial}, {"particles_final", particles_final},
-          {"particles_lost", particles_lost}, {"lost_mass_kg", lost_mass_kg}, {"particle_steps_per_s", particle_steps_per_s},
+          {"particles_lost", particles_lost}, {"lost_mass_kg", lost_mass_kg},
+          {"lost_rate_g_per_min", lost_rate_g_per_min}, {"particle_steps_per_s", particle_steps_per_s},
           {"peak_memory_mb", peak_memory_mb},
           {"solid_mass_initial_kg", solid_mass_initial_kg}, {"solid_mass_final_kg", solid_mass_final_kg},
           {"molten_mass_percent", molten_mass_percent}, {"melting_rate_g_per_min", melting_rate_g_per_min},
@@ -483,6 +485,8 @@ void Simulation::checkpoint(StateArchive& ar) {
   ar.value("wall_before", wall_before_), ar.value("particle_steps_before", particle_steps_before_);
   ar.value("initial_mass", initial_mass_), ar.value("initial_count", initial_count_);
   ar.array_of<double>("molten_history", molten_history_, 2);
+  if (!ar.loading() || ar.has("lost_history")) ar.array_of<double>("lost_history", lost_history_, 2);
+  if (!ar.loading() || ar.has("warned_lost")) ar.value("warned_lost", warned_lost_);
   if (ar.loading()) restored_ = true;
 }
 
@@ -532,6 +536,7 @@ TimeseriesRow Simulation::make_row() const {
   row.drag_work_J = dem_->drag_work();
   row.wall_work_J = dem_->wall_work();
   row.mechanical_residual_J = dem_->mechanical_residual();
+  row.lost_mass_kg = dem_->lost_mass();
   return row;
 }
 
@@ -566,14 +571,26 @@ void Simulation::check_health() const {
   // particle created inside a wall): stop before NaNs reach the outputs.
   const double v_limit = 50.0;
   const auto& lost = dem_->fastest_lost();
-  if (!(lost.speed <= v_limit) || 2 * dem_->lost() > initial_count_) {
+  // More than half lost stops the run too, unless every one of them drifted out slowly (a ring
+  // carrying granules out under a wall in its grooves: a result of the geometry, warned about at
+  // 10 % of the mass and in the summary, not a blow-up).
+  const double drift = 1.0;  // m/s
+  if (!(lost.speed <= v_limit) || (2 * dem_->lost() > initial_count_ && lost.speed > drift)) {
     char buf[400];
-    std::snprintf(buf, sizeof buf,
-                  "numerical blow-up: particle %u left the domain at t = %.6g s at %.3g m/s from (%.4g, %.4g, %.4g) m "
-                  "(%zu of %zu particles lost); likely cause: the time step (%.3g s, %.0f %% of the Rayleigh time) is "
-                  "too large for the contact stiffness",
-                  lost.id, lost.time - time0_, lost.speed, lost.position.x(), lost.position.y(), lost.position.z(),
-                  dem_->lost(), initial_count_, dt_, 100 * dt_ / rayleigh_);
+    if (!(lost.speed <= v_limit))
+      std::snprintf(buf, sizeof buf,
+                    "numerical blow-up: particle %u left the domain at t = %.6g s at %.3g m/s from (%.4g, %.4g, %.4g) m "
+                    "(%zu of %zu particles lost); likely cause: the time step (%.3g s, %.0f %% of the Rayleigh time) is "
+                    "too large for the contact stiffness",
+                    lost.id, lost.time - time0_, lost.speed, lost.position.x(), lost.position.y(), lost.position.z(),
+                    dem_->lost(), initial_count_, dt_, 100 * dt_ / rayleigh_);
+    else
+      std::snprintf(buf, sizeof buf,
+                    "%zu of %zu particles lost: more than half left the domain, the fastest (particle %u) at t = %.6g s "
+                    "at %.3g m/s from (%.4g, %.4g, %.4g) m; likely cause: an opening in the walls (an open face, a gap "
+                    "under a wall) or a time step (%.3g s, %.0f %% of the Rayleigh time) too large for the contacts",
+                    dem_->lost(), initial_count_, lost.id, lost.time - time0_, lost.speed, lost.position.x(),
+                    lost.position.y(), lost.position.z(), dt_, 100 * dt_ / rayleigh_);
     throw RunFailure(buf);
   }
   // No source in a scene heats anything far past its hottest wall, granule or gas: a temperature
@@ -713,6 +730,7 @@ RunSummary Simulation::run(RunObserver& observer) {
       running_ = true;
       observer.row(make_row());
       molten_history_.emplace_back(0.0, molten_mass());
+      lost_history_.emplace_back(0.0, dem_->lost_mass());
       observer.snapshot(make_snapshot(snapshot_++));
       next_output_ = interval_;
     }
@@ -775,6 +793,19 @@ RunSummary Simulation::run(RunObserver& observer) {
         check_health();
         observer.row(make_row());
         molten_history_.emplace_back(t, molten_mass());
+        lost_history_.emplace_back(t, dem_->lost_mass());
+        if (!warned_lost_ && dem_->lost_mass() > 0.1 * initial_mass_) {
+          const auto& f = dem_->fastest_lost();
+          char buf[400];
+          std::snprintf(buf, sizeof buf,
+                        "%.3g g of solid (%zu particles, %.0f %% of the initial mass) has left the domain by t = %.4g s, "
+                        "at most %.3g m/s (the fastest from (%.1f, %.1f, %.1f) mm); it is counted as lost, neither "
+                        "molten nor solid left",
+                        dem_->lost_mass() * 1e3, dem_->lost(), 100 * dem_->lost_mass() / initial_mass_, t, f.speed,
+                        f.position.x() * 1e3, f.position.y() * 1e3, f.position.z() * 1e3);
+          observer.warning(buf);
+          warned_lost_ = true;
+        }
         observer.snapshot(make_snapshot(snapshot_++));
         next_output_ += interval_;
       }
@@ -821,6 +852,11 @@ RunSummary Simulation::run(RunObserver& observer) {
     for (std::size_t w = 0; w < walls.size(); ++w)
       sum.heat_by_part_J.push_back({walls.part(w).name, {dem_->heat_from_wall(w), dem_->friction_heat_from_wall(w)}});
   }
+  {
+    const bool window = sum.melting_rate_window_s[1] > sum.melting_rate_window_s[0];
+    sum.lost_rate_g_per_min = rate_over(lost_history_, window ? sum.melting_rate_window_s[0] : 0.0,
+                                        window ? sum.melting_rate_window_s[1] : sum.simulated_time_s);
+  }
   if (fluid_) {
     const auto& m = fluid_->melt();
     const auto& g = fluid_->grid();
@@ -865,11 +901,12 @@ RunSummary Simulation::run(RunObserver& observer) {
                          fluid_->melt().out_of_reach() * 1e3));
   if (dem_->lost()) {
     const auto& f = dem_->fastest_lost();
-    char buf[300];
+    char buf[400];
     std::snprintf(buf, sizeof buf,
-                  "%zu particles left the domain and were removed (%.3g g); the fastest, particle %u, at t = %.4g s "
-                  "from (%.1f, %.1f, %.1f) mm at %.3g m/s",
-                  dem_->lost(), dem_->lost_mass() * 1e3, f.id, f.time - time0_, f.position.x() * 1e3,
+                  "%zu particles left the domain and were removed (%.3g g, %.3g g/min over %s; neither molten nor "
+                  "solid left); the fastest, particle %u, at t = %.4g s from (%.1f, %.1f, %.1f) mm at %.3g m/s",
+                  dem_->lost(), dem_->lost_mass() * 1e3, sum.lost_rate_g_per_min,
+                  sum.melting_rate_window_s[1] > sum.melting_rate_window_s[0] ? "the melting rate's window" : "the run", f.id, f.time - time0_, f.position.x() * 1e3,
                   f.position.y() * 1e3, f.position.z() * 1e3, f.speed);
     observer.warning(buf);
   }

@@ -19,3 +19,6 @@ meltsim_add_test(NAME unit_melting_analysis LABEL unit
 meltsim_add_test(NAME unit_no_allocation LABEL unit
   SOURCES test_no_allocation.cpp
   LIBS meltsim::solver OpenMP::OpenMP_CXX)
+meltsim_add_test(NAME unit_run_writer LABEL unit
+  SOURCES test_run_writer.cpp
+  LIBS meltsim::postprocess)

@@ -70,3 +70,11 @@ TEST(MeltingAnalysis, TooFewRowsAfterTheOnsetAreNotSteady) {
   EXPECT_FALSE(a.steady);
   EXPECT_GT(a.rate_g_per_min, 0.0);
 }
+
+TEST(MeltingAnalysis, RateOverAWindowIsTheSlopeOfThatWindowOnly) {
+  // Lost mass: 1 g/min until 20 s, then 4 g/min; the window [30, 60] sees only the second slope.
+  const auto h = sample([](double t) { return (t < 20 ? t : 20 + 4 * (t - 20)) * 1e-3 / 60; }, 60, 0.5);
+  EXPECT_NEAR(meltsim::solver::rate_over(h, 30, 60), 4.0, 1e-9);
+  EXPECT_NEAR(meltsim::solver::rate_over(h, 0, 19.5), 1.0, 1e-9);
+  EXPECT_EQ(meltsim::solver::rate_over(h, 70, 80), 0.0);  // no rows: no rate
+}

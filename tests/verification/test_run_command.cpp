@@ -7,6 +7,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -233,4 +234,55 @@ TEST(RunCommand, ThermalIntervalErrorIsMeasured) {
     EXPECT_GT(molten, 10.0);
     if (k <= 100) EXPECT_NEAR(molten, reference, 0.01 * reference) << "interval " << k;
   }
+}
+
+// Particles that leave the domain: removed, counted and booked (lost_mass_kg in summary.json and the
+// timeseries, lost_rate_g_per_min), warned about at 10 % of the mass. Six granules coast out of a
+// box's open side without gravity: at 0.05 m/s (a slow drift, like granules a ring carries out
+// under a wall) the run completes although all are lost; at 5 m/s, more than half lost stops it.
+TEST(RunCommand, ParticlesThatDriftOutAreCountedAndOnlyFastLossesStopTheRun) {
+  const auto scene_at = [](double v) {
+    std::string list;
+    for (int k = 0; k < 6; ++k)
+      list += std::string(k ? "," : "") + "{\"position\": [\"15 mm\", \"" + std::to_string(5 + 4 * k) +
+              " mm\", \"15 mm\"], \"velocity\": [" + std::to_string(v) + ", 0, 0], \"diameter\": \"3.5 mm\"}";
+    return R"({
+      "geometry": {"kind": "box", "size": ["30 mm", "30 mm", "30 mm"], "walls": {"open": ["xmax"]}},
+      "particles": {"list": [)" + list + R"(], "temperature": "20 degC"},
+      "physics": {"gravity": [0, 0, 0], "contact": {"youngs_modulus": "1e7 Pa"}, "fluid": {"enabled": false}},
+      "numerics": {"settle_time": "0 s", "end_time": "0.6 s"},
+      "output": {"interval": "0.05 s", "vtk": false, "hdf5": false}
+    })";
+  };
+  const fs::path out = fs::temp_directory_path() / "meltsim_run_drift";
+  fs::remove_all(out);
+  auto r = run("run " + scene_file("drift.json", scene_at(0.05)).string() + " --out " + out.string() + " --quiet");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto summary = nlohmann::json::parse(slurp(out / "summary.json"));
+  EXPECT_EQ(summary["status"], "ok");
+  EXPECT_EQ(summary["particles_lost"], 6);
+  const double m = summary["solid_mass_initial_kg"].get<double>();
+  EXPECT_NEAR(summary["lost_mass_kg"].get<double>(), m, 1e-12 * m);
+  EXPECT_GT(summary["lost_rate_g_per_min"].get<double>(), 0);
+  EXPECT_NE(r.output.find("has left the domain by t ="), std::string::npos) << r.output;  // the 10 % warning
+  EXPECT_NE(r.output.find("6 particles left the domain"), std::string::npos) << r.output;
+  // The timeseries' last row books the same mass.
+  std::istringstream csv(slurp(out / "timeseries.csv"));
+  std::string header, line, last;
+  std::getline(csv, header);
+  while (std::getline(csv, line))
+    if (!line.empty()) last = line;
+  std::vector<std::string> names, values;
+  for (std::istringstream h(header); std::getline(h, line, ',');) names.push_back(line);
+  for (std::istringstream v(last); std::getline(v, line, ',');) values.push_back(line);
+  const auto col = std::find(names.begin(), names.end(), "lost_mass_kg") - names.begin();
+  ASSERT_LT(std::size_t(col), values.size()) << header;
+  EXPECT_NEAR(std::stod(values[std::size_t(col)]), m, 1e-9 * m);
+
+  fs::remove_all(out);
+  r = run("run " + scene_file("shot.json", scene_at(5.0)).string() + " --out " + out.string() + " --quiet");
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("6 of 6 particles lost: more than half left the domain"), std::string::npos) << r.output;
+  EXPECT_EQ(r.output.find("blow-up"), std::string::npos) << r.output;  // 5 m/s is not a blow-up's speed
+  EXPECT_EQ(nlohmann::json::parse(slurp(out / "summary.json"))["status"], "failed");
 }

@@ -16,6 +16,10 @@
 
 namespace meltsim::postprocess {
 
+// A checkpoint's timeseries.csv under this version's header: each value under its column's name, a
+// column the writing version did not have as 0 (the contract's value for columns that do not apply).
+std::string timeseries_under_current_columns(const std::string& csv);
+
 class RunWriter : public solver::RunObserver {
  public:
   // parts: the scene's mesh parts (Simulation::part_geometry()); they must outlive the writer.

@@ -29,4 +29,8 @@ inline constexpr int kMinRows = 4;
 // history: (time s, molten mass kg) in time order; initial_mass_kg: the solid mass at t = 0.
 MeltingAnalysis analyse_melting(const std::vector<std::pair<double, double>>& history, double initial_mass_kg);
 
+// The least-squares slope in g/min of the rows with from_s <= time <= to_s (0 for fewer than two):
+// the rate of another mass over the melting rate's window (the solid lost under the walls).
+double rate_over(const std::vector<std::pair<double, double>>& history, double from_s, double to_s);
+
 }  // namespace meltsim::solver

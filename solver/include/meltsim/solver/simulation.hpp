@@ -38,6 +38,7 @@ struct TimeseriesRow {
   double energy_balance_relative_error = 0;  // as in summary.json, at this row
   double wall_work_J = 0;            // work of the moving walls on the particles so far
   double mechanical_residual_J = 0;  // the mechanical energy book's remainder (DemSystem::mechanical_residual)
+  double lost_mass_kg = 0;           // of the particles that left the domain so far (not molten, not solid left)
   static std::vector<std::string> columns();
   std::vector<double> values() const;
 };
@@ -72,6 +73,7 @@ struct RunSummary {
   std::size_t steps = 0, particles_initial = 0, particles_final = 0, particles_lost = 0;
   double particle_steps_per_s = 0;
   double lost_mass_kg = 0;     // of the particles that left the domain
+  double lost_rate_g_per_min = 0;  // the slope of the lost mass over the melting rate's window (whole run without one)
   double peak_memory_mb = 0;  // the process' peak resident memory (the geometry build included)
   double solid_mass_initial_kg = 0, solid_mass_final_kg = 0, molten_mass_percent = 0;
   double melting_rate_g_per_min = 0, energy_balance_relative_error = 0;
@@ -158,6 +160,8 @@ class Simulation {
   int thermal_interval_ = 1;
   std::vector<std::uint8_t> molten_;
   std::vector<std::pair<double, double>> molten_history_;  // (time, molten mass kg) per row
+  std::vector<std::pair<double, double>> lost_history_;    // (time, lost mass kg) per row
+  bool warned_lost_ = false;                               // the 10 % lost warning was given
   int threads_ = 1;
   double dt_ = 0, rayleigh_ = 0, settle_ = 0, end_ = 0, interval_ = 0;
   double temperature_ = 293.15;
