@@ -54,6 +54,7 @@ json RunSummary::to_json() const {
           {"modules", modules}, {"not_run", not_run}, {"threads", threads}, {"contact_model", contact_model}};
   if (!fluid.is_null()) j["fluid"] = fluid;
   if (!mechanical_energy.is_null()) j["mechanical_energy"] = mechanical_energy;
+  if (!wall_time_breakdown.is_null()) j["wall_time_breakdown"] = wall_time_breakdown;
   json parts = json::object();
   for (const auto& [name, q] : heat_by_part_J) parts[name] = {{"conduction_J", q[0]}, {"friction_J", q[1]}};
   j["heat_by_part"] = parts;
@@ -198,6 +199,10 @@ json heat_options(const json& heat) {
     if (it.key() == "convection") h["convection"].update(it.value());
     else h[it.key()] = it.value();
   return h;
+}
+
+double seconds_since(std::chrono::steady_clock::time_point from) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - from).count();
 }
 
 std::string fmt(const char* f, double a, double b = 0) {
@@ -482,12 +487,30 @@ void Simulation::checkpoint(StateArchive& ar) {
   const auto s = ar.scope("run");
   ar.value("running", running_), ar.value("k", k_), ar.value("snapshot", snapshot_), ar.value("next_output", next_output_);
   ar.value("time0", time0_), ar.value("max_alpha", max_alpha_), ar.value("fluid_seconds", fluid_seconds_);
+  if (!ar.loading() || ar.has("dem_seconds")) {
+    ar.value("dem_seconds", dem_seconds_), ar.value("thermal_seconds", thermal_seconds_);
+    ar.value("output_seconds", output_seconds_);
+    std::vector<double> phases = dem_phases_before_;
+    if (!ar.loading()) {  // the phases so far: those before the last resume and this process's
+      const auto now = dem_phases();
+      for (std::size_t k = 0; k < phases.size(); ++k) phases[k] += now[k];
+    }
+    ar.array("dem_phases", phases);
+    if (ar.loading()) dem_phases_before_ = phases;
+  }
   ar.value("wall_before", wall_before_), ar.value("particle_steps_before", particle_steps_before_);
   ar.value("initial_mass", initial_mass_), ar.value("initial_count", initial_count_);
   ar.array_of<double>("molten_history", molten_history_, 2);
   if (!ar.loading() || ar.has("lost_history")) ar.array_of<double>("lost_history", lost_history_, 2);
   if (!ar.loading() || ar.has("warned_lost")) ar.value("warned_lost", warned_lost_);
   if (ar.loading()) restored_ = true;
+}
+
+std::vector<double> Simulation::dem_phases() const {
+  const auto all = dem_->phase_times();
+  if (all.empty()) return std::vector<double>(6, 0.0);
+  const auto& f = all[0];
+  return {f.forces - f.walls, f.walls, f.kick, f.serial, f.wait, f.finish};
 }
 
 double Simulation::molten_mass() const { return thermal_ ? thermal_->books().melted_mass : 0.0; }
@@ -688,7 +711,9 @@ RunSummary Simulation::run(RunObserver& observer) {
     const auto next_multiple = [](std::size_t k, std::size_t m) { return (k / m + 1) * m; };
     const auto run_dem = [&](std::size_t steps) {
       const std::size_t before = dem_->particle_steps();
+      const auto from = std::chrono::steady_clock::now();
       dem_->run(steps);
+      dem_seconds_ += seconds_since(from);
       particle_steps += dem_->particle_steps() - before;
     };
     // A checkpoint is due at multiples of checkpoint_steps_ DEM steps (settling included), and
@@ -698,11 +723,13 @@ RunSummary Simulation::run(RunObserver& observer) {
       const bool due = checkpoint_steps_ && dem_->steps() % checkpoint_steps_ == 0;
       const bool stop = observer.stop_requested();
       if (!due && !stop) return false;
+      const auto from = std::chrono::steady_clock::now();
       wall_before_ += elapsed(), particle_steps_before_ += particle_steps;
       start = std::chrono::steady_clock::now(), particle_steps = 0;
       StateArchive ar;
       checkpoint(ar);
       observer.checkpoint(ar);
+      output_seconds_ += seconds_since(from);
       interrupted = stop;
       return stop;
     };
@@ -745,6 +772,7 @@ RunSummary Simulation::run(RunObserver& observer) {
       run_dem(to - k);
       k = to;
       if (thermal_ && (k % thermal_interval_ == 0 || k == steps_total)) {
+        const auto thermal_from = std::chrono::steady_clock::now();
         const double since = (k % thermal_interval_ == 0 ? thermal_interval_ : k % thermal_interval_) * dt_;
         heat::FluidExchange exchange;
         if (fluid_) {  // convection sees the gas temperature of the particle's cell
@@ -771,6 +799,7 @@ RunSummary Simulation::run(RunObserver& observer) {
           }
         }
         if (gone) dem_->remove(molten_);
+        thermal_seconds_ += seconds_since(thermal_from);
       }
       if (fluid_ && (k % coupling_interval_ == 0 || k == steps_total)) {
         const double fluid_from = elapsed();
@@ -791,6 +820,7 @@ RunSummary Simulation::run(RunObserver& observer) {
       }
       if (t >= next_output_ - 0.5 * dt_ || k == steps_total) {
         check_health();
+        const auto output_from = std::chrono::steady_clock::now();
         observer.row(make_row());
         molten_history_.emplace_back(t, molten_mass());
         lost_history_.emplace_back(t, dem_->lost_mass());
@@ -808,6 +838,7 @@ RunSummary Simulation::run(RunObserver& observer) {
         }
         observer.snapshot(make_snapshot(snapshot_++));
         next_output_ += interval_;
+        output_seconds_ += seconds_since(output_from);
       }
       if (k < steps_total && at_checkpoint()) break;
     }
@@ -894,6 +925,19 @@ RunSummary Simulation::run(RunObserver& observer) {
                            {"drag_impulse_walls_Ns", {jw.x(), jw.y(), jw.z()}},
                            {"drag_impulse_relative_mismatch", (jp + jf + jw).norm() / scale}};
     }
+  }
+  {
+    const auto ph = dem_phases();
+    std::vector<double> phases(ph.size());
+    for (std::size_t k = 0; k < ph.size(); ++k) phases[k] = dem_phases_before_[k] + ph[k];
+    const double accounted = dem_seconds_ + thermal_seconds_ + fluid_seconds_ + output_seconds_;
+    sum.wall_time_breakdown = {
+        {"dem_s", dem_seconds_},
+        {"dem_thread0_s", {{"pair_forces", phases[0]}, {"wall_contacts", phases[1]}, {"integration", phases[2]},
+                           {"rebuild_and_first_barrier", phases[3]}, {"waiting_for_other_threads", phases[4]},
+                           {"ghost_sums_and_kick", phases[5]}}},
+        {"heat_shells_melting_s", thermal_seconds_}, {"fluid_s", fluid_seconds_}, {"output_s", output_seconds_},
+        {"other_s", std::max(0.0, sum.wall_time_s - accounted)}};
   }
   if (fluid_ && fluid_->melt().out_of_reach() > 0)
     observer.warning(fmt("%.3g g of melt formed in pockets cut off from the fluid domain (granules under a wall) and left "

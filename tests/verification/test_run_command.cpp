@@ -56,6 +56,25 @@ TEST(RunCommand, ShortBoxRunWritesTheContractFiles) {
   EXPECT_LT(summary["peak_memory_mb"].get<double>(), 2000.0);
   EXPECT_NEAR(summary["simulated_time_s"].get<double>(), 0.05, summary["dt_s"].get<double>());
   EXPECT_GT(summary["particle_steps_per_s"].get<double>(), 0);
+  // Where the wall time went: the parts measured add up to no more than the whole, the DEM's phases
+  // (thread 0, inside its chunks) to no more than the DEM's time and most of it.
+  const auto& b = summary["wall_time_breakdown"];
+  const double wall = summary["wall_time_s"].get<double>(), dem = b["dem_s"].get<double>();
+  double parts = 0, phases = 0;
+  for (const char* k : {"dem_s", "heat_shells_melting_s", "fluid_s", "output_s"}) {
+    EXPECT_GE(b[k].get<double>(), 0) << k;
+    parts += b[k].get<double>();
+  }
+  for (const auto& [name, v] : b["dem_thread0_s"].items()) {
+    EXPECT_GE(v.get<double>(), 0) << name;
+    phases += v.get<double>();
+  }
+  EXPECT_LE(parts, wall * (1 + 1e-6));
+  EXPECT_GT(dem, 0.2 * wall) << b.dump();
+  EXPECT_LE(phases, dem * 1.01) << b.dump();
+  EXPECT_GT(phases, 0.5 * dem) << b.dump();
+  EXPECT_GT(b["dem_thread0_s"]["pair_forces"].get<double>(), 0);
+  EXPECT_GT(b["dem_thread0_s"]["wall_contacts"].get<double>(), 0);
   const std::string csv = slurp(out / "timeseries.csv");
   EXPECT_EQ(csv.rfind("time_s,particles,solid_mass_kg,molten_mass_percent,melting_rate_g_per_min,zeta_eq28_percent,"
                       "mean_temperature_K,max_temperature_K,kinetic_energy_J,stamp_force_N,stamp_position_m,heat_walls_J,"

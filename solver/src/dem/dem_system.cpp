@@ -281,6 +281,7 @@ void DemSystem::advance(bool integrate, std::size_t steps) {
       // Room for one wall contact per particle of the whole bed, not of this range: the ranges move
       // with the balance, and a thread given the particles at the walls must not allocate for them.
       if (ts.contacts.capacity() < n) ts.contacts.reserve(n);
+      const double walls_from = omp_get_wtime();
       walls_.contacts(p_, lo, hi, t, ts.contacts);
       std::fill(ts.loads.begin(), ts.loads.end(), WallLoad{});
       ts.power += kernel_->walls(p_, ts.contacts.data(), ts.contacts.size(), settings_.particle_wall, heat,
@@ -322,7 +323,7 @@ void DemSystem::advance(bool integrate, std::size_t steps) {
       const double t5 = omp_get_wtime();
       ts.busy += t1 - t0 + t5 - t4;  // the balance weighs the integration passes too
       ts.phase.kick += t1 - t0, ts.phase.serial += busy_from - t1, ts.phase.forces += t3 - busy_from;
-      ts.phase.wait += t4 - t3, ts.phase.finish += t5 - t4;
+      ts.phase.wait += t4 - t3, ts.phase.finish += t5 - t4, ts.phase.walls += t3 - walls_from;
     }
   };
   if (threads == 1) {

@@ -98,6 +98,7 @@ class DemSystem {
   // threads' forces, the ghost sums and the second half kick.
   struct PhaseTimes {
     double kick = 0, serial = 0, forces = 0, wait = 0, finish = 0;
+    double walls = 0;  // of `forces`: the wall contacts (the rest: the pair forces)
   };
   std::vector<PhaseTimes> phase_times() const;
   // Saves or restores the whole solid phase: particles, walls, the neighbour list with its contact
