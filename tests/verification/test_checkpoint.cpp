@@ -107,7 +107,7 @@ int interrupt_when(pid_t pid, Ready ready, int sig) {
 
 json summary_without_timing(const fs::path& run) {
   json j = json::parse(slurp(run / "summary.json"));
-  for (const char* k : {"wall_time_s", "particle_steps_per_s", "peak_memory_mb"}) j.erase(k);
+  for (const char* k : {"wall_time_s", "particle_steps_per_s", "peak_memory_mb", "wall_time_breakdown"}) j.erase(k);
   if (j.contains("fluid")) j["fluid"].erase("wall_time_s"), j["fluid"].erase("wall_time_share");
   return j;
 }

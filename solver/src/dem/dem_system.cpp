@@ -100,7 +100,7 @@ void DemSystem::checkpoint(StateArchive& ar) {
   }
   {
     const auto s = ar.scope("walls");
-    walls_.checkpoint(ar);
+    walls_.checkpoint(ar, p_);
   }
   {
     const auto s = ar.scope("neighbors");

@@ -44,14 +44,23 @@ void Walls::attach(Particles& p, int history_per_contact, double skin) {
   // particle that meets more triangles than this still gets them, at the cost of one allocation).
   constexpr std::size_t kTypical = 24;  // the apparatus ring: about 17 a particle
   candidates_.assign(parts_.size(), {});
+  for (auto& c : check_) p.detach(&c);
+  check_.assign(parts_.size(), {});  // not resized again: the particles hold pointers to its arrays
   for (std::size_t w = 0; w < parts_.size(); ++w)
     if (!parts_[w].is_plane()) {
       candidates_[w].resize(max_id + 1);
       for (auto& c : candidates_[w]) c.triangles.reserve(kTypical);
+      unfound(check_[w], p.size());
+      p.attach(&check_[w], kCheck);
     }
 }
 
-void Walls::checkpoint(StateArchive& ar) {
+void Walls::unfound(std::vector<double>& check, std::size_t n) {
+  check.assign(n * kCheck, 1e300);  // never found: the first test refreshes
+  for (std::size_t i = 0; i < n; ++i) check[i * kCheck + 3] = 0;
+}
+
+void Walls::checkpoint(StateArchive& ar, const Particles& p) {
   for (std::size_t w = 0; w < parts_.size(); ++w) {
     const auto scope = ar.scope("part" + std::to_string(w));
     std::string name = parts_[w].name;
@@ -62,11 +71,17 @@ void Walls::checkpoint(StateArchive& ar) {
     // candidates per particle id: where they were found and the triangles, in one array each
     std::vector<Vec3> at;
     std::vector<std::uint32_t> counts, triangles;
-    if (!ar.loading())
+    if (!ar.loading()) {
+      at.assign(candidates_[w].size(), Vec3::Constant(1e300));  // by id (the particles that are left)
+      for (std::size_t i = 0; i < p.size(); ++i) {
+        const double* k = &check_[w][i * kCheck];
+        at[p.id[i]] = Vec3(k[0], k[1], k[2]);
+      }
       for (const auto& c : candidates_[w]) {
-        at.push_back(c.at), counts.push_back(std::uint32_t(c.triangles.size()));
+        counts.push_back(std::uint32_t(c.triangles.size()));
         triangles.insert(triangles.end(), c.triangles.begin(), c.triangles.end());
       }
+    }
     ar.array_of<double>("candidates_at", at, 3);
     ar.array("candidates_count", counts);
     ar.array("candidates", triangles);
@@ -76,13 +91,20 @@ void Walls::checkpoint(StateArchive& ar) {
       std::size_t k = 0;
       for (std::size_t i = 0; i < at.size(); ++i) {
         auto& c = candidates_[w][i];
-        c.at = at[i];
         if (k + counts[i] > triangles.size()) throw std::runtime_error("checkpoint: wall candidates do not match");
         c.triangles.assign(triangles.begin() + std::ptrdiff_t(k), triangles.begin() + std::ptrdiff_t(k + counts[i]));
         for (const std::uint32_t t : c.triangles)
           if (t >= parts_[w].mesh->triangles()) throw std::runtime_error("checkpoint: wall candidates do not match");
-        c.clearance = parts_[w].mesh->distance(c.at, c.triangles);
         k += counts[i];
+      }
+      // The test's arrays in the particles' order, the clearance computed anew (as at the refresh)
+      unfound(check_[w], p.size());
+      for (std::size_t i = 0; i < p.size(); ++i) {
+        if (p.id[i] >= at.size()) throw std::runtime_error("checkpoint: wall candidates do not match");
+        const Vec3& a = at[p.id[i]];
+        double* c = &check_[w][i * kCheck];
+        c[0] = a.x(), c[1] = a.y(), c[2] = a.z();
+        c[3] = a.x() < 1e299 ? parts_[w].mesh->distance(a, candidates_[w][p.id[i]].triangles) : 0.0;
       }
     }
   }
@@ -196,24 +218,25 @@ void Walls::mesh_contacts(std::size_t w, const Particles& p, std::size_t i, std:
   const auto& box = part.mesh->bounds();
   const double reach = r + skin_;
   if ((body.array() < box.lo.array() - reach).any() || (body.array() > box.hi.array() + reach).any()) return;
-  Candidates& c = candidates_[w][p.id[i]];
-  double moved2 = (body - c.at).squaredNorm();
+  double* check = &check_[w][i * kCheck];
+  double moved2 = (body - Vec3(check[0], check[1], check[2])).squaredNorm();
   if (moved2 > 0.25 * skin_ * skin_) {
     // The grid's candidates (boxes within r + skin), then only the triangles the particle can touch
     // before it has moved skin / 2 and this runs again: those nearer than r + skin / 2 (with a
     // relative 1e-6 spare for round-off). Fewer than the boxes give, often by half.
-    c.triangles.clear();
-    part.mesh->candidates(body, reach, c.triangles);
-    c.at = body;
-    c.clearance = part.mesh->keep_within(body, (r + 0.5 * skin_) * (1 + 1e-6), c.triangles);
+    auto& triangles = candidates_[w][p.id[i]].triangles;
+    triangles.clear();
+    part.mesh->candidates(body, reach, triangles);
+    check[0] = body.x(), check[1] = body.y(), check[2] = body.z();
+    check[3] = part.mesh->keep_within(body, (r + 0.5 * skin_) * (1 + 1e-6), triangles);
     moved2 = 0;
   }
   // Every candidate is at least clearance - |body - at| away (a relative 1e-6 spare for round-off);
   // none at all: clearance infinite.
-  const double gap = c.clearance - r * (1 + 1e-6);
+  const double gap = check[3] - r * (1 + 1e-6);
   if (gap > 0 && gap * gap > moved2) return;
   found.clear();
-  part.mesh->contacts(body, r, c.triangles, found);
+  part.mesh->contacts(body, r, candidates_[w][p.id[i]].triangles, found);
   const Vec3 spin = moving_ ? part.motion.angular_velocity() : Vec3::Zero();
   for (const auto& m : found) {
     const Vec3 n = part.motion.to_world_direction(m.normal);

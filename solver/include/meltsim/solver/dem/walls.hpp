@@ -58,10 +58,11 @@ class Walls {
   void contacts(const Particles& p, std::size_t lo, std::size_t hi, int thread, std::vector<WallContact>& out);
   // Saves or restores the parts' motions and the contact state (history slots, mesh candidates,
   // the particles near planes), so that a restored run finds the same contacts in the same order.
-  void checkpoint(StateArchive& ar);
+  void checkpoint(StateArchive& ar, const Particles& p);
 
  private:
   double* slot_for(std::size_t particle, double key);
+  static void unfound(std::vector<double>& check, std::size_t n);
   // Adds the contact of particle i with plane part w, if they touch.
   void plane_contact(const Particles& p, std::size_t i, std::size_t w, std::vector<WallContact>& out) const;
   void mesh_contacts(std::size_t part, const Particles& p, std::size_t i, std::vector<WallContact>& out,
@@ -79,14 +80,16 @@ class Walls {
   // Mesh candidate triangles per particle id and part, refreshed when the particle has moved
   // (in the part's body frame) more than skin / 2 since.
   struct Candidates {
-    Vec3 at = Vec3::Constant(1e300);
     std::vector<std::uint32_t> triangles;
-    // The distance from `at` to the nearest of `triangles`: a particle that moved less than this
-    // less its radius touches none of them, so the narrow phase is skipped (exactly: the same
-    // contacts, none).
-    double clearance = 0;
   };
   std::vector<std::vector<Candidates>> candidates_;  // [part][particle id]
+  // Per mesh part and particle index (attached: they follow the re-sorts, so the test every step
+  // makes reads them in order, not at random through the ids): where the candidates were found
+  // (body frame) and their clearance, the distance from there to the nearest of them. A particle
+  // that moved less than the clearance less its radius touches none of them, so the narrow phase
+  // is skipped (exactly: the same contacts, none).
+  static constexpr int kCheck = 4;  // at x, y, z, clearance
+  std::vector<std::vector<double>> check_;
   std::vector<std::uint8_t> near_plane_;  // per particle: within r + skin of a plane at the last refresh
   struct NearPlane {
     std::uint32_t particle, wall;
