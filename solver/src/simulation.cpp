@@ -490,11 +490,9 @@ void Simulation::checkpoint(StateArchive& ar) {
   if (!ar.loading() || ar.has("dem_seconds")) {
     ar.value("dem_seconds", dem_seconds_), ar.value("thermal_seconds", thermal_seconds_);
     ar.value("output_seconds", output_seconds_);
-    std::vector<double> phases = dem_phases_before_;
-    if (!ar.loading()) {  // the phases so far: those before the last resume and this process's
-      const auto now = dem_phases();
-      for (std::size_t k = 0; k < phases.size(); ++k) phases[k] += now[k];
-    }
+    std::vector<double> phases = dem_phases();
+    if (!ar.loading())  // the phases so far: those before the last resume and this process's
+      for (std::size_t k = 0; k < std::min(phases.size(), dem_phases_before_.size()); ++k) phases[k] += dem_phases_before_[k];
     ar.array("dem_phases", phases);
     if (ar.loading()) dem_phases_before_ = phases;
   }
@@ -507,10 +505,9 @@ void Simulation::checkpoint(StateArchive& ar) {
 }
 
 std::vector<double> Simulation::dem_phases() const {
-  const auto all = dem_->phase_times();
-  if (all.empty()) return std::vector<double>(6, 0.0);
-  const auto& f = all[0];
-  return {f.forces - f.walls, f.walls, f.kick, f.serial, f.wait, f.finish};
+  std::vector<double> out;
+  for (const auto& f : dem_->phase_times()) out.insert(out.end(), {f.forces - f.walls, f.walls, f.kick, f.serial, f.wait, f.finish});
+  return out;
 }
 
 double Simulation::molten_mass() const { return thermal_ ? thermal_->books().melted_mass : 0.0; }
@@ -927,15 +924,18 @@ RunSummary Simulation::run(RunObserver& observer) {
     }
   }
   {
-    const auto ph = dem_phases();
-    std::vector<double> phases(ph.size());
-    for (std::size_t k = 0; k < ph.size(); ++k) phases[k] = dem_phases_before_[k] + ph[k];
+    // Per thread (a resume on another thread count adds its threads' phases to the first ones)
+    auto phases = dem_phases();
+    if (phases.size() < dem_phases_before_.size()) phases.resize(dem_phases_before_.size(), 0.0);
+    for (std::size_t k = 0; k < dem_phases_before_.size(); ++k) phases[k] += dem_phases_before_[k];
+    json threads = json::array();
+    for (std::size_t t = 0; t + 6 <= phases.size(); t += 6)
+      threads.push_back({{"pair_forces", phases[t]}, {"wall_contacts", phases[t + 1]}, {"integration", phases[t + 2]},
+                         {"rebuild_and_first_barrier", phases[t + 3]}, {"waiting_for_other_threads", phases[t + 4]},
+                         {"ghost_sums_and_kick", phases[t + 5]}});
     const double accounted = dem_seconds_ + thermal_seconds_ + fluid_seconds_ + output_seconds_;
     sum.wall_time_breakdown = {
-        {"dem_s", dem_seconds_},
-        {"dem_thread0_s", {{"pair_forces", phases[0]}, {"wall_contacts", phases[1]}, {"integration", phases[2]},
-                           {"rebuild_and_first_barrier", phases[3]}, {"waiting_for_other_threads", phases[4]},
-                           {"ghost_sums_and_kick", phases[5]}}},
+        {"dem_s", dem_seconds_}, {"dem_threads_s", threads},
         {"heat_shells_melting_s", thermal_seconds_}, {"fluid_s", fluid_seconds_}, {"output_s", output_seconds_},
         {"other_s", std::max(0.0, sum.wall_time_s - accounted)}};
   }

@@ -65,7 +65,8 @@ TEST(RunCommand, ShortBoxRunWritesTheContractFiles) {
     EXPECT_GE(b[k].get<double>(), 0) << k;
     parts += b[k].get<double>();
   }
-  for (const auto& [name, v] : b["dem_thread0_s"].items()) {
+  ASSERT_GE(b["dem_threads_s"].size(), 1u) << b.dump();  // 200 particles: below the parallel minimum, one thread
+  for (const auto& [name, v] : b["dem_threads_s"][0].items()) {
     EXPECT_GE(v.get<double>(), 0) << name;
     phases += v.get<double>();
   }
@@ -73,8 +74,10 @@ TEST(RunCommand, ShortBoxRunWritesTheContractFiles) {
   EXPECT_GT(dem, 0.2 * wall) << b.dump();
   EXPECT_LE(phases, dem * 1.01) << b.dump();
   EXPECT_GT(phases, 0.5 * dem) << b.dump();
-  EXPECT_GT(b["dem_thread0_s"]["pair_forces"].get<double>(), 0);
-  EXPECT_GT(b["dem_thread0_s"]["wall_contacts"].get<double>(), 0);
+  for (const auto& t : b["dem_threads_s"]) {
+    EXPECT_GT(t["pair_forces"].get<double>(), 0);
+    EXPECT_GT(t["wall_contacts"].get<double>(), 0);
+  }
   const std::string csv = slurp(out / "timeseries.csv");
   EXPECT_EQ(csv.rfind("time_s,particles,solid_mass_kg,molten_mass_percent,melting_rate_g_per_min,zeta_eq28_percent,"
                       "mean_temperature_K,max_temperature_K,kinetic_energy_J,stamp_force_N,stamp_position_m,heat_walls_J,"

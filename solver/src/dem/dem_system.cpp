@@ -321,7 +321,10 @@ void DemSystem::advance(bool integrate, std::size_t steps) {
         particle_steps_ += p_.size();
       }
       const double t5 = omp_get_wtime();
-      ts.busy += t1 - t0 + t5 - t4;  // the balance weighs the integration passes too
+      // The balance weighs the force phase alone: the barrier after it makes the faster thread
+      // wait for the slower every step, and balancing forces plus kicks left both phases uneven
+      // (in the apparatus the thread with the wall-heavy particles was slower in the forces, the
+      // other in the kick: each waited for the other). Apparatus, 2 threads: 65.2 -> 60.0 s.
       ts.phase.kick += t1 - t0, ts.phase.serial += busy_from - t1, ts.phase.forces += t3 - busy_from;
       ts.phase.wait += t4 - t3, ts.phase.finish += t5 - t4, ts.phase.walls += t3 - walls_from;
     }

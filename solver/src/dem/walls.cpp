@@ -166,13 +166,13 @@ double* Walls::slot_for(std::size_t i, double key) {
 void Walls::begin_step(const Particles& p, int threads) {
   step_ += 1;
   if (near_plane_.size() != p.size()) refresh(p);
-  thread_found_.resize(threads);
+  per_thread_.resize(threads);
   // Room for the contacts of one particle with one mesh (a few: faces, edges, corners around it)
   // on every thread, before a thread meets its first particle in a corner.
-  for (auto& found : thread_found_)
-    if (found.capacity() < 16) found.reserve(16);
-  thread_scratch_.resize(threads);
-  for (auto& s : thread_scratch_) s.assign(std::max(history_, 1), 0.0);
+  for (auto& t : per_thread_) {
+    if (t.found.capacity() < 16) t.found.reserve(16);
+    t.scratch.assign(std::max(history_, 1), 0.0);
+  }
 }
 
 void Walls::plane_contact(const Particles& p, std::size_t i, std::size_t w, std::vector<WallContact>& out) const {
@@ -194,7 +194,7 @@ void Walls::contacts(const Particles& p, std::size_t lo, std::size_t hi, int thr
   } else {
     for (std::size_t i = lo; i < hi; ++i)
       for (std::size_t w = 0; w < parts_.size(); ++w) {
-        if (!parts_[w].is_plane()) mesh_contacts(w, p, i, out, thread_found_[thread]);
+        if (!parts_[w].is_plane()) mesh_contacts(w, p, i, out, per_thread_[thread].found);
         else if (near_plane_[i]) plane_contact(p, i, w, out);
       }
   }
@@ -202,7 +202,7 @@ void Walls::contacts(const Particles& p, std::size_t lo, std::size_t hi, int thr
     // keyed by wall and feature (the triangle of a mesh); exact in a double below 2^53
     c.history = slot_for(c.particle, double(c.wall) * 4294967296.0 + double(c.feature));
     if (!c.history) {  // more simultaneous wall contacts than slots: this one keeps no history
-      auto& scratch = thread_scratch_[thread];
+      auto& scratch = per_thread_[thread].scratch;
       std::fill(scratch.begin(), scratch.end(), 0.0);
       c.history = scratch.data();
     }

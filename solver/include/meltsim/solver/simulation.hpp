@@ -81,7 +81,7 @@ struct RunSummary {
   bool melting_rate_steady = false;           // the window passed the steadiness test (melting_analysis.hpp)
   std::optional<double> melting_onset_s;      // empty: nothing melted
   nlohmann::json mechanical_energy;            // the mechanical energy book, J (DemSystem::mechanical_residual)
-  nlohmann::json wall_time_breakdown;          // s: where the wall time went (the DEM's phases on thread 0)
+  nlohmann::json wall_time_breakdown;          // s: where the wall time went (the DEM's phases per thread)
   // Per wall part: heat conducted into the particles (J) and the frictional heat the particles got
   // at its contacts (J); they sum to heat_walls_J and heat_friction_J's wall share.
   std::vector<std::pair<std::string, std::array<double, 2>>> heat_by_part_J;
@@ -155,12 +155,12 @@ class Simulation {
   double max_alpha_ = 0;
   double fluid_seconds_ = 0;                      // wall time in the couplings
   // Wall time in the DEM chunks, the thermal updates (shells, melting, the melt's hand-over),
-  // the output (rows, snapshots, checkpoints); and the DEM's phases of thread 0 before a resume.
+  // the output (rows, snapshots, checkpoints); and the DEM's phases per thread before a resume.
   double dem_seconds_ = 0, thermal_seconds_ = 0, output_seconds_ = 0;
-  std::vector<double> dem_phases_before_ = std::vector<double>(6, 0.0);
-  // Thread 0's DEM phases in this process: pair forces, wall contacts, integration, neighbour
-  // rebuild, waiting, ghost sums and kick (s).
-  std::vector<double> dem_phases() const;                          // the largest alpha_melt after any coupling
+  std::vector<double> dem_phases_before_;
+  // Each thread's DEM phases in this process, 6 a thread: pair forces, wall contacts, integration,
+  // rebuild and first barrier, waiting, ghost sums and kick (s).
+  std::vector<double> dem_phases() const;
   std::vector<double> melted_, convective_;       // per particle in the last thermal update: kg melted, J from the gas
   std::vector<double> gas_temperature_;           // K, the fluid around each particle
   std::vector<double> conductance_;               // J/K per particle: h A times the thermal interval

@@ -9,6 +9,7 @@
 
 #include <array>
 #include <memory>
+#include <new>
 
 namespace meltsim::solver {
 class StateArchive;
@@ -124,15 +125,29 @@ class DemSystem {
   void balance(int threads);
   double contact_elastic_energy();  // the normal springs' energy now (the tangential ones start empty)
 
+  // Whole cache lines for a thread's small per-wall sums: two threads' buffers side by side in
+  // the heap would share a line that both write at every wall contact.
+  template <class T>
+  struct CacheLines {
+    using value_type = T;
+    CacheLines() = default;
+    template <class U>
+    CacheLines(const CacheLines<U>&) {}
+    static std::size_t bytes(std::size_t n) { return (n * sizeof(T) + 63) / 64 * 64; }
+    T* allocate(std::size_t n) { return static_cast<T*>(::operator new(bytes(n), std::align_val_t(64))); }
+    void deallocate(T* p, std::size_t) { ::operator delete(p, std::align_val_t(64)); }
+    template <class U>
+    bool operator==(const CacheLines<U>&) const { return true; }
+  };
   struct ThreadState {  // what one thread accumulates in a step; padded against false sharing
     alignas(64) double worst = 0, work = 0, drag = 0;
     std::array<double, 3> impulse{0, 0, 0};  // drag impulse of this step (flowing fluid)
     ContactPower power;
-    double busy = 0;  // s working (forces and integration) since the last balance
+    double busy = 0;  // s in the force phase since the last balance
     PhaseTimes phase;
     std::vector<WallContact> contacts;
-    std::vector<WallLoad> loads;
-    std::vector<std::array<double, 2>> wall_heat;  // J per wall part this advance(): conducted, friction
+    std::vector<WallLoad, CacheLines<WallLoad>> loads;
+    std::vector<std::array<double, 2>, CacheLines<std::array<double, 2>>> wall_heat;  // J per wall part this advance(): conducted, friction
     std::vector<double> ghost;  // 7 n: forces and heat on particles of later threads' ranges
   };
 

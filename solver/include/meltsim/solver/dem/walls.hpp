@@ -97,8 +97,13 @@ class Walls {
   std::vector<NearPlane> near_planes_;  // the same as pairs, in particle order: only these are tested
   bool has_planes_ = false, has_meshes_ = false;
   bool moving_ = true;
-  std::vector<std::vector<MeshContact>> thread_found_;
-  std::vector<std::vector<double>> thread_scratch_;  // history of a contact that found no free slot
+  // Per thread, each on cache lines of its own: the vectors' headers are written at every narrow
+  // phase, and side by side they made the two threads' caches trade the line (false sharing).
+  struct alignas(64) PerThread {
+    std::vector<MeshContact> found;
+    std::vector<double> scratch;  // history of a contact that found no free slot
+  };
+  std::vector<PerThread> per_thread_;
 };
 
 }  // namespace meltsim::solver::dem
