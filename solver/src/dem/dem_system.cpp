@@ -230,7 +230,7 @@ void DemSystem::advance(bool integrate, std::size_t steps) {
       if (integrate) {
         // The last step's second half kick (deferred to here: one pass over the arrays less), the
         // first half kick, the drift and the forces reset.
-        const std::size_t lo = ranges_[t], hi = ranges_[t + 1];
+        const std::size_t n = p_.size(), lo = n * t / threads, hi = n * (t + 1) / threads;  // the kick's share
         first_kick(lo, hi, step > 0, ts);
         ts.worst = step == 0 && first_rebuild ? 0.0 : list_.max_displacement2(p_, lo, hi);
       }
@@ -295,17 +295,22 @@ void DemSystem::advance(bool integrate, std::size_t steps) {
       ts.busy += t3 - busy_from;
 #pragma omp barrier
       const double t4 = omp_get_wtime();
-      // The ghost forces thread k's pairs left on my range (they reach [ranges_[k + 1],
-      // ghost_end_[k]); zeroed after use), then the second half kick.
-      for (int k = 0; k < t; ++k) {
+      // The kicks run over an even split of the particles, not over the force ranges: those are
+      // balanced for the forces (the walls' particles cost more there), and kicks over them left
+      // the thread with the cheap particles slower in the kick. Into my kick share first the ghost
+      // forces that the threads' pairs left (thread k's reach [ranges_[k + 1], ghost_end_[k]);
+      // zeroed after use; added in thread order, as when the shares were the force ranges), then
+      // the second half kick.
+      const std::size_t klo = n * t / threads, khi = n * (t + 1) / threads;
+      for (int k = 0; k + 1 < threads; ++k) {
         double* gh = threads_[k].ghost.data();
         double* f[7] = {p_.fx.data(), p_.fy.data(), p_.fz.data(), p_.tx.data(),
                         p_.ty.data(), p_.tz.data(), p_.heat.data()};
-        const std::size_t from = std::max(lo, ranges_[k + 1]), end = std::min(hi, ghost_end_[k]);
+        const std::size_t from = std::max(klo, ranges_[k + 1]), end = std::min(khi, ghost_end_[k]);
         for (int c = 0; c < (kernel_->heat() ? 7 : 6); ++c)
           for (std::size_t i = from; i < end; ++i) f[c][i] += gh[c * n + i], gh[c * n + i] = 0;
       }
-      if (integrate && step + 1 == steps) second_kick(lo, hi, ts);  // else in the next first pass
+      if (integrate && step + 1 == steps) second_kick(klo, khi, ts);  // else in the next first pass
       // The next step's walls, from this step's loads (complete after the barrier; no thread writes
       // them before the next barrier). The others go on with their kick meanwhile.
       if (t == 0 && integrate) {
