@@ -225,12 +225,16 @@ void DemSystem::advance(bool integrate, std::size_t steps) {
     const Vec3 g = settings_.gravity;
     const int t = omp_get_thread_num();
     ThreadState& ts = threads_[t];
+    // The kicks run over an even split of the particles, not over the force ranges: those are
+    // balanced for the forces (the walls' particles cost more there), and kicks over them left the
+    // thread with the cheap particles slower in the kick.
+    const auto kick_share = [&](std::size_t n) { return std::pair{n * t / threads, n * (t + 1) / threads}; };
     for (std::size_t step = 0; step < steps; ++step) {
       const double t0 = omp_get_wtime();
       if (integrate) {
         // The last step's second half kick (deferred to here: one pass over the arrays less), the
         // first half kick, the drift and the forces reset.
-        const std::size_t n = p_.size(), lo = n * t / threads, hi = n * (t + 1) / threads;  // the kick's share
+        const auto [lo, hi] = kick_share(p_.size());
         first_kick(lo, hi, step > 0, ts);
         ts.worst = step == 0 && first_rebuild ? 0.0 : list_.max_displacement2(p_, lo, hi);
       }
@@ -295,13 +299,10 @@ void DemSystem::advance(bool integrate, std::size_t steps) {
       ts.busy += t3 - busy_from;
 #pragma omp barrier
       const double t4 = omp_get_wtime();
-      // The kicks run over an even split of the particles, not over the force ranges: those are
-      // balanced for the forces (the walls' particles cost more there), and kicks over them left
-      // the thread with the cheap particles slower in the kick. Into my kick share first the ghost
-      // forces that the threads' pairs left (thread k's reach [ranges_[k + 1], ghost_end_[k]);
-      // zeroed after use; added in thread order, as when the shares were the force ranges), then
-      // the second half kick.
-      const std::size_t klo = n * t / threads, khi = n * (t + 1) / threads;
+      // Into my kick share first the ghost forces that the threads' pairs left (thread k's reach
+      // [ranges_[k + 1], ghost_end_[k]); zeroed after use; added in thread order, as when the
+      // shares were the force ranges), then the second half kick.
+      const auto [klo, khi] = kick_share(n);
       for (int k = 0; k + 1 < threads; ++k) {
         double* gh = threads_[k].ghost.data();
         double* f[7] = {p_.fx.data(), p_.fy.data(), p_.fz.data(), p_.tx.data(),
