@@ -1,4 +1,5 @@
 #include <meltsim/solver/dem/mesh_wall.hpp>
+#include <meltsim/solver/dem/walls.hpp>
 
 #include <gtest/gtest.h>
 
@@ -577,6 +578,19 @@ TEST(MeshWall, KeepWithinKeepsExactlyTheTrianglesInReachAndTheSameContacts) {
     if (!expect.empty()) EXPECT_NEAR(nearest, expect_nearest, 1e-12);
     else EXPECT_TRUE(kept.empty() ? std::isinf(nearest) : nearest >= keep - 1e-12);
     pruned += kept.size() < all.size();
+    // the same with each kept one's distance and the nearest dropped one's
+    std::vector<std::uint32_t> kept2 = all;
+    std::vector<double> distances;
+    double dropped = 0;
+    EXPECT_EQ(w.keep_within(p, keep, kept2, &distances, &dropped), nearest);
+    ASSERT_EQ(kept2, kept);
+    ASSERT_EQ(distances.size(), kept.size());
+    for (std::size_t k = 0; k < kept.size(); ++k) EXPECT_NEAR(distances[k], distance(m, kept[k], p), 1e-12);
+    double expect_dropped = std::numeric_limits<double>::infinity();
+    for (const std::uint32_t t : all)
+      if (std::find(kept.begin(), kept.end(), t) == kept.end()) expect_dropped = std::min(expect_dropped, distance(m, t, p));
+    if (std::isinf(expect_dropped)) EXPECT_TRUE(std::isinf(dropped));
+    else EXPECT_NEAR(dropped, expect_dropped, 1e-12);
     std::vector<MeshContact> from_all, from_kept;
     w.contacts(p, r, all, from_all);
     w.contacts(p, r, kept, from_kept);
@@ -590,4 +604,71 @@ TEST(MeshWall, KeepWithinKeepsExactlyTheTrianglesInReachAndTheSameContacts) {
   }
   EXPECT_GT(touching, 300);  // enough of them really touch
   EXPECT_GT(pruned, 300);    // and the exact distance drops triangles the boxes let in
+}
+
+// Walls keeps, per particle, the triangles found near it and the distance of each, and finds them
+// again only when the particle has moved far enough for another to come in reach; each step it looks
+// only at those within its radius plus the way moved since. Along random paths near a turning torus
+// (the body frame moves too), with radii that shrink as in melting, every step's contacts must be
+// those of the whole mesh: the same triangles, the same overlaps (up to the order's round-off).
+TEST(Walls, ContactsFromTheKeptCandidatesAreThoseOfTheWholeMesh) {
+  namespace dem = meltsim::solver::dem;
+  const TriangleMesh m = torus(0.1, 0.03, 80, 24);
+  const double r0 = 0.006, skin = 0.5 * r0, dt = 1e-4;
+  dem::Particles p;
+  p.density = 900;
+  std::mt19937 rng(31);
+  std::uniform_real_distribution<double> u(0, 1);
+  constexpr int kParticles = 60;
+  for (int k = 0; k < kParticles; ++k) {
+    const double a = 2 * std::numbers::pi * u(rng), b = 2 * std::numbers::pi * u(rng);
+    const Vec3 axis(std::cos(a), std::sin(a), 0);
+    const Vec3 x = 0.1 * axis + (0.03 + r0 * (0.2 + 1.5 * u(rng))) * (std::cos(b) * axis + std::sin(b) * Vec3::UnitZ());
+    p.add(x.x(), x.y(), x.z(), r0, 0, 0, 0);
+  }
+  dem::Walls walls;
+  walls.add_mesh("torus", m, dem::RigidMotion::rotate(Vec3::UnitZ(), Vec3::Zero(), 60), 450.0, 2 * r0);
+  walls.attach(p, 3, skin);
+  const MeshWall whole(m, 2 * r0);
+  std::vector<std::uint32_t> all(m.size());
+  for (std::uint32_t t = 0; t < all.size(); ++t) all[t] = t;
+  std::vector<dem::WallContact> got;
+  std::vector<MeshContact> expect;
+  std::normal_distribution<double> kick(0, 1);
+  long contacts = 0;
+  for (int step = 0; step < 4000; ++step) {
+    walls.move(dt, {});
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      // a random walk of about skin / 40 a step, kept near the surface; radii shrink to half
+      const Vec3 x(p.x[i], p.y[i], p.z[i]);
+      const Vec3 ring(x.x(), x.y(), 0);
+      const Vec3 centre = 0.1 * ring.normalized();
+      const Vec3 out = (x - centre).normalized();
+      const double lift = (x - centre).norm() - 0.03 - 0.8 * p.radius[i];
+      const Vec3 d = skin / 40 * Vec3(kick(rng), kick(rng), kick(rng)) - 0.02 * lift * out;
+      p.x[i] += d.x(), p.y[i] += d.y(), p.z[i] += d.z();
+      p.radius[i] = r0 * (1 - 0.5 * step / 4000.0);
+    }
+    walls.begin_step(p, 1);
+    walls.contacts(p, 0, p.size(), 0, got);
+    const auto& motion = walls.part(0).motion;
+    std::size_t g = 0;
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      expect.clear();
+      whole.contacts(motion.to_body(Vec3(p.x[i], p.y[i], p.z[i])), p.radius[i], all, expect);
+      std::vector<std::pair<std::uint32_t, double>> a, b;
+      for (const auto& e : expect) a.emplace_back(e.triangle, e.overlap);
+      for (; g < got.size() && got[g].particle == i; ++g) b.emplace_back(got[g].feature, got[g].overlap);
+      std::sort(a.begin(), a.end()), std::sort(b.begin(), b.end());
+      ASSERT_EQ(a.size(), b.size()) << "step " << step << " particle " << i;
+      for (std::size_t k = 0; k < a.size(); ++k) {
+        ASSERT_EQ(a[k].first, b[k].first) << "step " << step << " particle " << i;
+        ASSERT_NEAR(a[k].second, b[k].second, 1e-12 * r0) << "step " << step << " particle " << i;
+      }
+      contacts += long(a.size());
+    }
+    ASSERT_EQ(g, got.size());
+  }
+  std::printf("[ walls    ] %ld contacts over 4000 steps of %d particles\n", contacts, kParticles);
+  EXPECT_GT(contacts, 4000L * kParticles / 4);  // most of the particles touch most of the time
 }

@@ -67,7 +67,6 @@ MeshWall::MeshWall(const geometry::TriangleMesh& mesh, double bin_size) {
   const std::size_t n = mesh.triangles.size();
   tri_.resize(n);
   box_.resize(n);
-  plane_.resize(n);
   std::vector<bool> degenerate(n, false);
   for (std::size_t i = 0; i < n; ++i) {
     const auto& f = mesh.triangles[i];
@@ -87,7 +86,7 @@ MeshWall::MeshWall(const geometry::TriangleMesh& mesh, double bin_size) {
     degenerate[i] = !(cr.norm() > 1e-14 * (t.abab + t.acac));
     t.n = degenerate[i] ? Vec3::Constant(std::numeric_limits<double>::quiet_NaN()) : Vec3(cr.normalized());
     box_[i] = {a.cwiseMin(b).cwiseMin(c), a.cwiseMax(b).cwiseMax(c)};
-    plane_[i] = {t.n.x(), t.n.y(), t.n.z(), t.n.dot(a)};
+    t.d = t.n.dot(a);
     bounds_.expand(box_[i].lo);
     bounds_.expand(box_[i].hi);
   }
@@ -182,17 +181,24 @@ double MeshWall::distance(const Vec3& p, const std::vector<std::uint32_t>& trian
   return std::sqrt(d2);
 }
 
-double MeshWall::keep_within(const Vec3& p, double reach, std::vector<std::uint32_t>& triangles) const {
-  double d2 = std::numeric_limits<double>::infinity();
+double MeshWall::keep_within(const Vec3& p, double reach, std::vector<std::uint32_t>& triangles,
+                             std::vector<double>* distances, double* nearest_dropped) const {
+  double d2 = std::numeric_limits<double>::infinity(), dropped2 = d2;
   const double reach2 = reach * reach;
   std::size_t kept = 0;
+  if (distances) distances->clear();
   for (const std::uint32_t t : triangles) {
     const double e2 = (closest(tri_[t], p).q - p).squaredNorm();
-    if (e2 >= reach2) continue;
+    if (e2 >= reach2) {
+      dropped2 = std::min(dropped2, e2);
+      continue;
+    }
     triangles[kept++] = t;
+    if (distances) distances->push_back(std::sqrt(e2));
     d2 = std::min(d2, e2);
   }
   triangles.resize(kept);
+  if (nearest_dropped) *nearest_dropped = std::sqrt(dropped2);
   return std::sqrt(d2);
 }
 
@@ -230,11 +236,10 @@ std::size_t MeshWall::contacts(const Vec3& p, double r, const std::vector<std::u
   std::size_t kept = 0;
   bool overflow = false;
   for (const std::uint32_t t : candidates) {
-    const auto& P = plane_[t];
-    // cheap plane reject (and degenerate ones: NaN), then the box: candidates reach r + skin
-    if (!(std::abs(P[0] * p.x() + P[1] * p.y() + P[2] * p.z() - P[3]) < r)) continue;
-    if (box_distance2(box_[t], p) >= r2) continue;
+    // cheap plane reject (and degenerate ones: NaN); the callers pass few that do not touch, so
+    // no box test: it would read another cache line for nothing
     const Tri& T = tri_[t];
+    if (!(std::abs(T.n.x() * p.x() + T.n.y() * p.y() + T.n.z() * p.z() - T.d) < r)) continue;
     const Closest c = closest(T, p);
     const double d2 = (p - c.q).squaredNorm();
     if (d2 >= r2) continue;

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace meltsim::solver::dem {
 
@@ -49,7 +50,7 @@ void Walls::attach(Particles& p, int history_per_contact, double skin) {
   for (std::size_t w = 0; w < parts_.size(); ++w)
     if (!parts_[w].is_plane()) {
       candidates_[w].resize(max_id + 1);
-      for (auto& c : candidates_[w]) c.triangles.reserve(kTypical);
+      for (auto& c : candidates_[w]) c.triangles.reserve(kTypical), c.distance.reserve(kTypical);
       unfound(check_[w], p.size());
       p.attach(&check_[w], kCheck);
     }
@@ -57,7 +58,7 @@ void Walls::attach(Particles& p, int history_per_contact, double skin) {
 
 void Walls::unfound(std::vector<double>& check, std::size_t n) {
   check.assign(n * kCheck, 1e300);  // never found: the first test refreshes
-  for (std::size_t i = 0; i < n; ++i) check[i * kCheck + 3] = 0;
+  for (std::size_t i = 0; i < n; ++i) check[i * kCheck + 3] = check[i * kCheck + 4] = 0;
 }
 
 void Walls::checkpoint(StateArchive& ar, const Particles& p) {
@@ -70,12 +71,15 @@ void Walls::checkpoint(StateArchive& ar, const Particles& p) {
     if (parts_[w].is_plane() || candidates_.size() <= w) continue;
     // candidates per particle id: where they were found and the triangles, in one array each
     std::vector<Vec3> at;
+    std::vector<double> refresh;
     std::vector<std::uint32_t> counts, triangles;
     if (!ar.loading()) {
       at.assign(candidates_[w].size(), Vec3::Constant(1e300));  // by id (the particles that are left)
+      refresh.assign(candidates_[w].size(), 0.0);
       for (std::size_t i = 0; i < p.size(); ++i) {
         const double* k = &check_[w][i * kCheck];
         at[p.id[i]] = Vec3(k[0], k[1], k[2]);
+        refresh[p.id[i]] = k[4];
       }
       for (const auto& c : candidates_[w]) {
         counts.push_back(std::uint32_t(c.triangles.size()));
@@ -85,7 +89,12 @@ void Walls::checkpoint(StateArchive& ar, const Particles& p) {
     ar.array_of<double>("candidates_at", at, 3);
     ar.array("candidates_count", counts);
     ar.array("candidates", triangles);
+    // Checkpoints before the refresh distance kept the triangles within r + skin / 2 and refound
+    // them after skin / 2.
+    if (!ar.loading() || ar.has("candidates_refresh")) ar.array("candidates_refresh", refresh);
+    else refresh.assign(at.size(), 0.5 * skin_);
     if (ar.loading()) {
+      if (refresh.size() != at.size()) throw std::runtime_error("checkpoint: wall candidates do not match");
       if (at.size() != counts.size()) throw std::runtime_error("checkpoint: wall candidates do not match");
       candidates_[w].resize(at.size());
       std::size_t k = 0;
@@ -103,8 +112,15 @@ void Walls::checkpoint(StateArchive& ar, const Particles& p) {
         if (p.id[i] >= at.size()) throw std::runtime_error("checkpoint: wall candidates do not match");
         const Vec3& a = at[p.id[i]];
         double* c = &check_[w][i * kCheck];
-        c[0] = a.x(), c[1] = a.y(), c[2] = a.z();
-        c[3] = a.x() < 1e299 ? parts_[w].mesh->distance(a, candidates_[w][p.id[i]].triangles) : 0.0;
+        c[0] = a.x(), c[1] = a.y(), c[2] = a.z(), c[4] = refresh[p.id[i]];
+        auto& found = candidates_[w][p.id[i]];
+        if (a.x() < 1e299) {
+          c[3] = parts_[w].mesh->keep_within(a, std::numeric_limits<double>::infinity(), found.triangles,
+                                             &found.distance);
+        } else {
+          c[3] = 0.0;
+          found.distance.assign(found.triangles.size(), 0.0);  // never found: all may touch
+        }
       }
     }
   }
@@ -171,6 +187,7 @@ void Walls::begin_step(const Particles& p, int threads) {
   // on every thread, before a thread meets its first particle in a corner.
   for (auto& t : per_thread_) {
     if (t.found.capacity() < 16) t.found.reserve(16);
+    if (t.near.capacity() < 32) t.near.reserve(32);
     t.scratch.assign(std::max(history_, 1), 0.0);
   }
 }
@@ -194,7 +211,7 @@ void Walls::contacts(const Particles& p, std::size_t lo, std::size_t hi, int thr
   } else {
     for (std::size_t i = lo; i < hi; ++i)
       for (std::size_t w = 0; w < parts_.size(); ++w) {
-        if (!parts_[w].is_plane()) mesh_contacts(w, p, i, out, per_thread_[thread].found);
+        if (!parts_[w].is_plane()) mesh_contacts(w, p, i, out, per_thread_[thread]);
         else if (near_plane_[i]) plane_contact(p, i, w, out);
       }
   }
@@ -210,7 +227,7 @@ void Walls::contacts(const Particles& p, std::size_t lo, std::size_t hi, int thr
 }
 
 void Walls::mesh_contacts(std::size_t w, const Particles& p, std::size_t i, std::vector<WallContact>& out,
-                          std::vector<MeshContact>& found) {
+                          PerThread& scratch) {
   WallPart& part = parts_[w];
   const Vec3 world(p.x[i], p.y[i], p.z[i]);
   const Vec3 body = part.motion.to_body(world);
@@ -220,23 +237,37 @@ void Walls::mesh_contacts(std::size_t w, const Particles& p, std::size_t i, std:
   if ((body.array() < box.lo.array() - reach).any() || (body.array() > box.hi.array() + reach).any()) return;
   double* check = &check_[w][i * kCheck];
   double moved2 = (body - Vec3(check[0], check[1], check[2])).squaredNorm();
-  if (moved2 > 0.25 * skin_ * skin_) {
-    // The grid's candidates (boxes within r + skin), then only the triangles the particle can touch
-    // before it has moved skin / 2 and this runs again: those nearer than r + skin / 2 (with a
-    // relative 1e-6 spare for round-off). Fewer than the boxes give, often by half.
-    auto& triangles = candidates_[w][p.id[i]].triangles;
-    triangles.clear();
-    part.mesh->candidates(body, reach, triangles);
+  if (moved2 > check[4] * check[4]) {
+    // The grid's candidates (boxes within r + skin: all others are farther), then only those nearer
+    // than r + kKeep * skin (with a relative 1e-6 spare for round-off). The dropped ones cannot
+    // touch before the particle has moved their distance less r (the nearest sets the refresh
+    // distance), the others not before it has moved skin.
+    auto& c = candidates_[w][p.id[i]];
+    c.triangles.clear();
+    part.mesh->candidates(body, reach, c.triangles);
+    double dropped = 0;
     check[0] = body.x(), check[1] = body.y(), check[2] = body.z();
-    check[3] = part.mesh->keep_within(body, (r + 0.5 * skin_) * (1 + 1e-6), triangles);
+    check[3] = part.mesh->keep_within(body, (r + kKeep * skin_) * (1 + 1e-6), c.triangles, &c.distance, &dropped);
+    check[4] = std::min(skin_, dropped - r * (1 + 1e-6));
     moved2 = 0;
   }
   // Every candidate is at least clearance - |body - at| away (a relative 1e-6 spare for round-off);
   // none at all: clearance infinite.
   const double gap = check[3] - r * (1 + 1e-6);
   if (gap > 0 && gap * gap > moved2) return;
+  // The same bound per triangle: only those within r + moved of where they were found may touch,
+  // often a third of the candidates. The narrow phase only ever uses the touching ones, so the
+  // contacts are the same (in the same order).
+  const auto& c = candidates_[w][p.id[i]];
+  const double within = r * (1 + 1e-6) + std::sqrt(moved2);
+  auto& near = scratch.near;
+  near.clear();
+  for (std::size_t k = 0; k < c.triangles.size(); ++k)
+    if (c.distance[k] < within) near.push_back(c.triangles[k]);
+  if (near.empty()) return;
+  auto& found = scratch.found;
   found.clear();
-  part.mesh->contacts(body, r, candidates_[w][p.id[i]].triangles, found);
+  part.mesh->contacts(body, r, near, found);
   const Vec3 spin = moving_ ? part.motion.angular_velocity() : Vec3::Zero();
   for (const auto& m : found) {
     const Vec3 n = part.motion.to_world_direction(m.normal);

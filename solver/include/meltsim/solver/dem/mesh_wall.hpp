@@ -47,8 +47,11 @@ class MeshWall {
   // The distance from p to the nearest of `triangles` (infinity for none).
   double distance(const geometry::Vec3& p, const std::vector<std::uint32_t>& triangles) const;
   // Removes from `triangles` those at `reach` or farther from p (exact distance, not the box), keeping
-  // the order; returns distance(p, triangles) of what is left.
-  double keep_within(const geometry::Vec3& p, double reach, std::vector<std::uint32_t>& triangles) const;
+  // the order; returns distance(p, triangles) of what is left. With `distances`, it is set to the
+  // distance from p of each triangle kept (same order); with `nearest_dropped`, to the distance of
+  // the nearest one removed (infinity for none).
+  double keep_within(const geometry::Vec3& p, double reach, std::vector<std::uint32_t>& triangles,
+                     std::vector<double>* distances = nullptr, double* nearest_dropped = nullptr) const;
 
   // Contacts of a sphere (centre p, radius r) with the given candidate triangles, by the rule above:
   // appends to `out` and returns the number appended.
@@ -62,10 +65,11 @@ class MeshWall {
 
  private:
   // Precomputed for Ericson's closest-point test: two dot products per query, the rest is reuse.
-  // Two cache lines: the narrow phase is bound by memory latency when queries jump around.
+  // Two cache lines, all the narrow phase reads of a triangle: it is bound by memory latency.
   struct alignas(64) Tri {
     geometry::Vec3 a, ab, ac, n;   // vertex a, edges a->b and a->c, unit outward normal
     double abab, abac, acac;       // ab.ab, ab.ac, ac.ac
+    double d;                      // n.a: the plane is n.x = d
   };
   struct Box {
     geometry::Vec3 lo, hi;
@@ -78,8 +82,6 @@ class MeshWall {
 
   std::vector<Tri> tri_;
   std::vector<Box> box_;
-  // Per triangle its plane (n, n.a) in 32 bytes: the first reject reads this, not the 128-byte Tri.
-  std::vector<std::array<double, 4>> plane_;
   geometry::Aabb bounds_;
   double eps_ = 0;                         // absolute round-off scale of the part
   geometry::Vec3 origin_;                  // grid corner

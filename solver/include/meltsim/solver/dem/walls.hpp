@@ -61,12 +61,13 @@ class Walls {
   void checkpoint(StateArchive& ar, const Particles& p);
 
  private:
+  struct PerThread;
   double* slot_for(std::size_t particle, double key);
   static void unfound(std::vector<double>& check, std::size_t n);
   // Adds the contact of particle i with plane part w, if they touch.
   void plane_contact(const Particles& p, std::size_t i, std::size_t w, std::vector<WallContact>& out) const;
   void mesh_contacts(std::size_t part, const Particles& p, std::size_t i, std::vector<WallContact>& out,
-                     std::vector<MeshContact>& found);
+                     PerThread& scratch);
 
   std::vector<WallPart> parts_;
   int history_ = 0;
@@ -77,18 +78,25 @@ class Walls {
   std::vector<double> keys_, seen_;
   std::vector<double> history_values_;
   double step_ = 0;
-  // Mesh candidate triangles per particle id and part, refreshed when the particle has moved
-  // (in the part's body frame) more than skin / 2 since.
+  // Mesh candidate triangles per particle id and part: those within r + skin / 8 of where they were
+  // found (body frame), found again once the particle has moved farther than any other triangle
+  // could come (at most skin); and each one's distance from there: a triangle farther than the
+  // radius plus the way moved since cannot touch.
   struct Candidates {
     std::vector<std::uint32_t> triangles;
+    std::vector<double> distance;
   };
   std::vector<std::vector<Candidates>> candidates_;  // [part][particle id]
   // Per mesh part and particle index (attached: they follow the re-sorts, so the test every step
   // makes reads them in order, not at random through the ids): where the candidates were found
-  // (body frame) and their clearance, the distance from there to the nearest of them. A particle
-  // that moved less than the clearance less its radius touches none of them, so the narrow phase
-  // is skipped (exactly: the same contacts, none).
-  static constexpr int kCheck = 4;  // at x, y, z, clearance
+  // (body frame), their clearance, the distance from there to the nearest of them, and how far the
+  // particle may move before they must be found again. A particle that moved less than the
+  // clearance less its radius touches none of them, so the narrow phase is skipped (exactly: the
+  // same contacts, none).
+  static constexpr int kCheck = 5;  // at x, y, z, clearance, refresh distance
+  // The candidates keep the triangles within r + kKeep * skin: a band so thin that few of them do
+  // not touch, refound often (a query on the grid) but far fewer candidates every step.
+  static constexpr double kKeep = 0.125;
   std::vector<std::vector<double>> check_;
   std::vector<std::uint8_t> near_plane_;  // per particle: within r + skin of a plane at the last refresh
   struct NearPlane {
@@ -101,6 +109,7 @@ class Walls {
   // phase, and side by side they made the two threads' caches trade the line (false sharing).
   struct alignas(64) PerThread {
     std::vector<MeshContact> found;
+    std::vector<std::uint32_t> near;  // this step's candidates that may touch
     std::vector<double> scratch;  // history of a contact that found no free slot
   };
   std::vector<PerThread> per_thread_;
