@@ -175,12 +175,6 @@ void MeshWall::candidates(const Vec3& p, double reach, std::vector<std::uint32_t
   }
 }
 
-double MeshWall::distance(const Vec3& p, const std::vector<std::uint32_t>& triangles) const {
-  double d2 = std::numeric_limits<double>::infinity();
-  for (const std::uint32_t t : triangles) d2 = std::min(d2, (closest(tri_[t], p).q - p).squaredNorm());
-  return std::sqrt(d2);
-}
-
 double MeshWall::keep_within(const Vec3& p, double reach, std::vector<std::uint32_t>& triangles,
                              std::vector<double>* distances, double* nearest_dropped) const {
   double d2 = std::numeric_limits<double>::infinity(), dropped2 = d2;

@@ -44,12 +44,10 @@ class MeshWall {
   // once. Appends to `out` (does not clear it); use reach >= the sphere radius.
   void candidates(const geometry::Vec3& p, double reach, std::vector<std::uint32_t>& out) const;
 
-  // The distance from p to the nearest of `triangles` (infinity for none).
-  double distance(const geometry::Vec3& p, const std::vector<std::uint32_t>& triangles) const;
   // Removes from `triangles` those at `reach` or farther from p (exact distance, not the box), keeping
-  // the order; returns distance(p, triangles) of what is left. With `distances`, it is set to the
-  // distance from p of each triangle kept (same order); with `nearest_dropped`, to the distance of
-  // the nearest one removed (infinity for none).
+  // the order; returns the distance from p to the nearest one left (infinity for none). With
+  // `distances`, it is set to the distance from p of each triangle kept (same order); with
+  // `nearest_dropped`, to the distance of the nearest one removed (infinity for none).
   double keep_within(const geometry::Vec3& p, double reach, std::vector<std::uint32_t>& triangles,
                      std::vector<double>* distances = nullptr, double* nearest_dropped = nullptr) const;
 
