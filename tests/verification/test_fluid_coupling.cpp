@@ -206,31 +206,124 @@ TEST(FluidSystem, OpenFractionFollowsMovingParts) {
   }
 }
 
-// Gas between a hot and a cold wall (the grid's -x and +x faces) reaches the linear profile of
-// steady conduction, T = T1 + (T2 - T1) x / L at the cell centres, and carries k A (T1 - T2) / L.
+// Gas between a hot and a cold wall (two opposite faces of the grid, along x, y and z in turn)
+// reaches the linear profile of steady conduction, T = T1 + (T2 - T1) x / L at the cell centres,
+// and carries k A (T1 - T2) / L.
 TEST(FluidEnergy, SteadyConductionBetweenTwoWallsIsLinear) {
-  const auto g = grid(10, 2, 2, 2e-3);
-  fluid::FluidProperties props{1.0, 1000.0, 0.03, 750, 2000, 0.2, 418.15};
-  fluid::FluidEnergy e(g, props, 300.0, 293.15);
-  e.set_contents(std::vector<double>(g.cells(), g.cell_volume()), std::vector<double>(g.cells(), 0.0));
-  const double T1 = 400, T2 = 300, L = 10 * g.h;
-  const std::vector<int> wall_of(g.cells(), -1);
-  const std::vector<double> wall_T = {T1, T2};
-  const std::array<int, 6> faces{0, 1, -1, -1, -1, -1};  // -x: wall 0, +x: wall 1, the others adiabatic
-  for (int s = 0; s < 400; ++s) e.conduct(0.1, wall_of, wall_T, faces);  // 40 s >> L^2 / alpha = 13 s
-  double worst = 0;
-  for (int i = 0; i < g.nx; ++i) {
-    const double x = (i + 0.5) * g.h, exact = T1 + (T2 - T1) * x / L;
-    worst = std::max(worst, std::abs(e.temperature(g.index(i, 1, 1)) - exact) / (T1 - T2));
+  for (int axis = 0; axis < 3; ++axis) {
+    int n[3] = {8, 8, 8};  // 640 cells: the sub-steps run in parallel
+    n[axis] = 10;
+    const auto g = grid(n[0], n[1], n[2], 2e-3);
+    fluid::FluidProperties props{1.0, 1000.0, 0.03, 750, 2000, 0.2, 418.15};
+    fluid::FluidEnergy e(g, props, 300.0, 293.15);
+    e.set_contents(std::vector<double>(g.cells(), g.cell_volume()), std::vector<double>(g.cells(), 0.0));
+    const double T1 = 400, T2 = 300, L = 10 * g.h;
+    const std::vector<int> wall_of(g.cells(), -1);
+    const std::vector<double> wall_T = {T1, T2};
+    std::array<int, 6> faces{-1, -1, -1, -1, -1, -1};  // the others adiabatic
+    faces[2 * axis] = 0, faces[2 * axis + 1] = 1;       // low side: wall 0, high side: wall 1
+    for (int s = 0; s < 400; ++s) e.conduct(0.1, wall_of, wall_T, faces);  // 40 s >> L^2 / alpha = 13 s
+    const auto at = [&](int c) {
+      int ijk[3] = {1, 1, 1};
+      ijk[axis] = c;
+      return g.index(ijk[0], ijk[1], ijk[2]);
+    };
+    double worst = 0;
+    for (int i = 0; i < 10; ++i) {
+      const double x = (i + 0.5) * g.h, exact = T1 + (T2 - T1) * x / L;
+      worst = std::max(worst, std::abs(e.temperature(at(i)) - exact) / (T1 - T2));
+    }
+    // the heat through the middle face against k A (T1 - T2) / L
+    const double A = 64 * g.h * g.h, q = props.gas_conductivity * A * (e.temperature(at(4)) - e.temperature(at(5))) / g.h;
+    const double q_exact = props.gas_conductivity * A * (T1 - T2) / L;
+    std::printf("steady conduction along %c: worst deviation from the linear profile %.2e of T1 - T2, flux %.6g W "
+                "(exact %.6g W)\n", "xyz"[axis], worst, q, q_exact);
+    EXPECT_LT(worst, 1e-6);
+    EXPECT_NEAR(q / q_exact, 1.0, 1e-6);
+    EXPECT_LT(e.balance_error(), 1e-10);
   }
-  // the heat through the middle face against k A (T1 - T2) / L
-  const double A = 4 * g.h * g.h, q = props.gas_conductivity * A * (e.temperature(g.index(4, 1, 1)) - e.temperature(g.index(5, 1, 1))) / g.h;
-  const double q_exact = props.gas_conductivity * A * (T1 - T2) / L;
-  std::printf("steady conduction: worst deviation from the linear profile %.2e of T1 - T2, flux %.6g W (exact %.6g W)\n",
-              worst, q, q_exact);
-  EXPECT_LT(worst, 1e-6);
-  EXPECT_NEAR(q / q_exact, 1.0, 1e-6);
-  EXPECT_LT(e.balance_error(), 1e-10);
+}
+
+// One conduction step on a grid of mixed cells (gas and melt in any share, partly open, closed
+// cells of two walls at other temperatures, an adiabatic one, hot and adiabatic grid faces) against
+// the heat of each face summed on its own, as the model states it: between open cells the harmonic
+// mean conductivity over h (times the face h^2, over the distance h), to a wall half a cell away 2 k h.
+TEST(FluidEnergy, AConductionStepIsTheSumOfItsFacesFlows) {
+  const auto g = grid(7, 6, 5, 1e-3);
+  fluid::FluidProperties props{1.2, 1005.0, 0.026, 750, 2000, 0.2, 438.15};
+  fluid::FluidEnergy e(g, props, 300.0, 293.15);
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  std::vector<double> room(g.cells()), melt(g.cells());
+  std::vector<int> wall_of(g.cells(), -1);
+  for (std::size_t c = 0; c < g.cells(); ++c) {
+    const double r = u(rng);
+    if (r < 0.2) {
+      room[c] = 0, wall_of[c] = r < 0.08 ? 0 : r < 0.16 ? 1 : 2;  // closed: walls 0 and 1 hot, 2 adiabatic
+    } else {
+      room[c] = (0.5 + 0.5 * u(rng)) * g.cell_volume(), melt[c] = u(rng) < 0.3 ? 0.0 : u(rng) * room[c];
+    }
+  }
+  e.set_contents(room, melt);
+  // an uneven start: heat put into each open cell
+  for (std::size_t c = 0; c < g.cells(); ++c)
+    if (e.holds_fluid(c)) e.add_heat(c, e.heat_capacity(c) * 100 * u(rng));
+  const std::vector<double> wall_T = {473.15, 403.15, std::nan("")};
+  const std::array<int, 6> faces{0, -1, -1, 1, 2, -1};  // -x wall 0, +y wall 1, -z adiabatic wall 2
+  const std::vector<double> before = e.temperature();
+  const double walls_before = e.books().walls;
+
+  const auto k = [&](std::size_t c) {
+    const double a = std::clamp(melt[c] / room[c], 0.0, 1.0);
+    return a * props.melt_conductivity + (1 - a) * props.gas_conductivity;
+  };
+  const double dt = 1e-5;  // below the explicit limit of the smallest cell: one sub-step
+  std::vector<double> dH(g.cells(), 0.0);
+  double from_walls = 0;
+  for (int kk = 0; kk < g.nz; ++kk)
+    for (int j = 0; j < g.ny; ++j)
+      for (int i = 0; i < g.nx; ++i) {
+        const std::size_t c = g.index(i, j, kk);
+        if (room[c] <= 0) continue;
+        const int ijk[3] = {i, j, kk}, n[3] = {g.nx, g.ny, g.nz};
+        for (int face = 0; face < 6; ++face) {
+          int q[3] = {ijk[0], ijk[1], ijk[2]};
+          q[face / 2] += face % 2 ? 1 : -1;
+          double tw = std::nan("");
+          if (q[face / 2] < 0 || q[face / 2] >= n[face / 2]) {
+            tw = faces[face] >= 0 ? wall_T[faces[face]] : std::nan("");
+          } else {
+            const std::size_t m = g.index(q[0], q[1], q[2]);
+            if (room[m] > 0) {
+              dH[c] += 2 * k(c) * k(m) / (k(c) + k(m)) * g.h * (before[m] - before[c]) * dt;
+              continue;
+            }
+            tw = wall_T[wall_of[m]];
+          }
+          if (std::isnan(tw)) continue;
+          const double q_wall = 2 * k(c) * g.h * (tw - before[c]) * dt;
+          dH[c] += q_wall, from_walls += q_wall;
+        }
+      }
+  e.conduct(dt, wall_of, wall_T, faces);
+  double worst = 0, largest = 0;
+  int open = 0;
+  for (std::size_t c = 0; c < g.cells(); ++c) {
+    if (room[c] <= 0) {
+      EXPECT_EQ(e.temperature(c), before[c]) << "closed cell " << c;
+      continue;
+    }
+    ++open;
+    const double expected = dH[c] / e.heat_capacity(c), got = e.temperature(c) - before[c];
+    worst = std::max(worst, std::abs(got - expected)), largest = std::max(largest, std::abs(expected));
+  }
+  std::printf("conduction step: %d open cells, largest change %.3g K, worst deviation from the faces' sum %.2e K; "
+              "from the walls %.6g J (faces' sum %.6g J)\n", open, largest, worst, e.books().walls - walls_before,
+              from_walls);
+  EXPECT_GT(largest, 1e-3);
+  EXPECT_LT(worst, 1e-12 * largest + 1e-12);
+  EXPECT_NEAR(e.books().walls - walls_before, from_walls, 1e-12 * std::abs(from_walls));
+  EXPECT_LT(e.balance_error(), 1e-12);
 }
 
 // A whole run: 60 granules just below the melting temperature in hot gas, on hot walls, melt

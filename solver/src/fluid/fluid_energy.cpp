@@ -138,51 +138,78 @@ void FluidEnergy::conduct(double dt, const std::vector<int>& wall_of, const std:
                           const std::array<int, 6>& boundary_wall) {
   const Grid& g = grid_;
   const double h = g.h;
+  const std::size_t cells = T_.size();
   const auto wall_T = [&](int w) { return w >= 0 ? wall_temperature[std::size_t(w)] : std::nan(""); };
-  // the explicit limit: C / (sum of conductances) of the most tightly coupled cell
-  double limit = 1e300;
-  for (std::size_t c = 0; c < T_.size(); ++c)
-    if (room_[c] > 0) limit = std::min(limit, capacity(c) / (6 * 2 * std::max(conductivity(c), props_.melt_conductivity) * h));
+  // The conductances do not change over the sub-steps: each face's (W/K, to the +d neighbour, 0
+  // where that is closed or outside), each cell's to the walls it touches (sum G, sum G T_wall) and
+  // its 1 / capacity (0: closed), found once.
+  for (auto& G : face_G_) G.assign(cells, 0.0);
+  wall_G_.assign(cells, 0.0), wall_GT_.assign(cells, 0.0), wall_heat_.assign(cells, 0.0), inv_C_.assign(cells, 0.0);
+  double limit = 1e300;  // the explicit limit: C / (sum of conductances) of the most tightly coupled cell
+  for (int k = 0; k < g.nz; ++k)
+    for (int j = 0; j < g.ny; ++j)
+      for (int i = 0; i < g.nx; ++i) {
+        const std::size_t c = g.index(i, j, k);
+        if (room_[c] <= 0) continue;
+        const double kc = conductivity(c);
+        limit = std::min(limit, capacity(c) / (6 * 2 * std::max(kc, props_.melt_conductivity) * h));
+        inv_C_[c] = 1 / capacity(c);
+        const int n[3] = {g.nx, g.ny, g.nz};
+        for (int d = 0; d < 3; ++d)
+          for (int side : {-1, 1}) {
+            int q[3] = {i, j, k};
+            q[d] += side;
+            double tw = std::nan("");
+            if (q[d] < 0 || q[d] >= n[d]) {
+              tw = wall_T(boundary_wall[2 * d + (side > 0)]);
+            } else {
+              const std::size_t m = g.index(q[0], q[1], q[2]);
+              if (room_[m] > 0) {
+                // cell to cell, each face once (from the lower cell): harmonic mean conductivity
+                if (side > 0) {
+                  const double km = conductivity(m);
+                  face_G_[d][c] = 2 * kc * km / (kc + km) * h;
+                }
+                continue;
+              }
+              tw = wall_T(wall_of[m]);
+            }
+            if (std::isnan(tw)) continue;  // adiabatic
+            wall_G_[c] += 2 * kc * h, wall_GT_[c] += 2 * kc * h * tw;  // the wall half a cell away
+          }
+      }
   const int sub = std::max(1, int(std::ceil(dt / (0.5 * limit))));
   const double step = dt / sub;
+  next_T_.resize(cells);
+  const std::ptrdiff_t stride[3] = {1, g.nx, std::ptrdiff_t(g.nx) * g.ny};
+  // Each cell gathers its six faces' flows (the same products from either side, so what one cell
+  // gains its neighbour loses exactly) and its walls', from the last sub-step's temperatures into
+  // the next's: the cells are independent, one barrier a sub-step.
+#pragma omp parallel if (cells * std::size_t(sub) > 16384)
   for (int s = 0; s < sub; ++s) {
-    std::fill(dH_.begin(), dH_.end(), 0.0);
+    const double* T = s % 2 ? next_T_.data() : T_.data();
+    double* out = s % 2 ? T_.data() : next_T_.data();
+#pragma omp for schedule(static)
     for (int k = 0; k < g.nz; ++k)
-      for (int j = 0; j < g.ny; ++j)
+      for (int j = 0; j < g.ny; ++j) {
+        const std::size_t row = g.index(0, j, k);
         for (int i = 0; i < g.nx; ++i) {
-          const std::size_t c = g.index(i, j, k);
-          if (room_[c] <= 0) continue;
-          const double kc = conductivity(c);
+          const std::size_t c = row + std::size_t(i);
+          double flow = 0;
           const int at[3] = {i, j, k}, n[3] = {g.nx, g.ny, g.nz};
-          for (int d = 0; d < 3; ++d)
-            for (int side : {-1, 1}) {
-              int q[3] = {i, j, k};
-              q[d] += side;
-              double tw = std::nan("");
-              if (q[d] < 0 || q[d] >= n[d]) {
-                tw = wall_T(boundary_wall[2 * d + (side > 0)]);
-              } else {
-                const std::size_t m = g.index(q[0], q[1], q[2]);
-                if (room_[m] > 0) {
-                  // cell to cell, each face once (from the lower cell): harmonic mean conductivity
-                  if (side < 0) continue;
-                  const double km = conductivity(m), G = 2 * kc * km / (kc + km) * h;
-                  const double flow = G * (T_[m] - T_[c]) * step;
-                  dH_[c] += flow, dH_[m] -= flow;
-                  continue;
-                }
-                tw = wall_T(wall_of[m]);
-              }
-              if (std::isnan(tw)) continue;  // adiabatic
-              const double flow = 2 * kc * h * (tw - T_[c]) * step;  // the wall half a cell away
-              dH_[c] += flow;
-              books_.walls += flow;
-              (void)at;
-            }
+          for (int d = 0; d < 3; ++d) {
+            if (at[d] + 1 < n[d]) flow += face_G_[d][c] * (T[c + stride[d]] - T[c]) * step;
+            if (at[d] > 0) flow -= face_G_[d][c - stride[d]] * (T[c] - T[c - stride[d]]) * step;
+          }
+          const double from_walls = (wall_GT_[c] - wall_G_[c] * T[c]) * step;
+          wall_heat_[c] += from_walls;
+          out[c] = T[c] + (flow + from_walls) * inv_C_[c];  // closed cells: unchanged
         }
-    for (std::size_t c = 0; c < T_.size(); ++c)
-      if (room_[c] > 0) T_[c] += dH_[c] / capacity(c);
+      }
   }
+  if (sub % 2) T_.swap(next_T_);
+  // The walls' heat summed in cell order: the books do not depend on the thread count.
+  for (std::size_t c = 0; c < cells; ++c) books_.walls += wall_heat_[c];
 }
 
 void FluidEnergy::checkpoint(StateArchive& ar) {

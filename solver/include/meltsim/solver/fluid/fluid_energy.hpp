@@ -87,6 +87,10 @@ class FluidEnergy {
   FluidProperties props_;
   double t_ref_;
   std::vector<double> T_, room_, melt_, dH_, dMelt_, dRoom_, dOut_;
+  // conduct's conductances (W/K) per face to the +x, +y, +z neighbour and per cell to its walls
+  // (sum G and sum G T_wall), 1 / capacity, the walls' heat per cell and the next temperatures
+  std::array<std::vector<double>, 3> face_G_;
+  std::vector<double> wall_G_, wall_GT_, inv_C_, wall_heat_, next_T_;
   double initial_ = 0;
   bool started_ = false;
   FluidEnergyBooks books_;
