@@ -591,12 +591,12 @@ void Simulation::check_health() const {
   // particle created inside a wall): stop before NaNs reach the outputs.
   const double v_limit = 50.0;
   const auto& lost = dem_->fastest_lost();
-  // More than half lost stops the run too, unless every one of them drifted out slowly (a ring
-  // carrying granules out under a wall in its grooves: a result of the geometry, warned about at
-  // 10 % of the mass and in the summary, not a blow-up).
-  const double drift = 1.0;  // m/s
-  if (!(lost.speed <= v_limit) || (2 * dem_->lost() > initial_count_ && lost.speed > drift)) {
-    char buf[400];
+  // More than half lost fast (faster than a drift) stops the run too. Those that drift out slowly,
+  // however many (a ring carrying granules out under a wall in its grooves: a result of the
+  // geometry, warned about at 10 % of the mass and in the summary), do not count, nor does the odd
+  // one squeezed out fast among them.
+  if (!(lost.speed <= v_limit) || 2 * dem_->lost_fast() > initial_count_) {
+    char buf[512];
     if (!(lost.speed <= v_limit))
       std::snprintf(buf, sizeof buf,
                     "numerical blow-up: particle %u left the domain at t = %.6g s at %.3g m/s from (%.4g, %.4g, %.4g) m "
@@ -606,11 +606,13 @@ void Simulation::check_health() const {
                     dem_->lost(), initial_count_, dt_, 100 * dt_ / rayleigh_);
     else
       std::snprintf(buf, sizeof buf,
-                    "%zu of %zu particles lost: more than half left the domain, the fastest (particle %u) at t = %.6g s "
-                    "at %.3g m/s from (%.4g, %.4g, %.4g) m; likely cause: an opening in the walls (an open face, a gap "
-                    "under a wall) or a time step (%.3g s, %.0f %% of the Rayleigh time) too large for the contacts",
-                    dem_->lost(), initial_count_, lost.id, lost.time - time0_, lost.speed, lost.position.x(),
-                    lost.position.y(), lost.position.z(), dt_, 100 * dt_ / rayleigh_);
+                    "%zu of %zu particles left the domain faster than %.3g m/s (more than half; %zu lost in all), the "
+                    "fastest (particle %u) at t = %.6g s at %.3g m/s from (%.4g, %.4g, %.4g) m; likely cause: an opening "
+                    "in the walls (an open face, a gap under a wall) or a time step (%.3g s, %.0f %% of the Rayleigh "
+                    "time) too large for the contacts",
+                    dem_->lost_fast(), initial_count_, dem::DemSystem::kDriftSpeed, dem_->lost(), lost.id,
+                    lost.time - time0_, lost.speed, lost.position.x(), lost.position.y(), lost.position.z(), dt_,
+                    100 * dt_ / rayleigh_);
     throw RunFailure(buf);
   }
   // No source in a scene heats anything far past its hottest wall, granule or gas: a temperature

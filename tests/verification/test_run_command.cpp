@@ -263,11 +263,13 @@ TEST(RunCommand, ThermalIntervalErrorIsMeasured) {
 // box's open side without gravity: at 0.05 m/s (a slow drift, like granules a ring carries out
 // under a wall) the run completes although all are lost; at 5 m/s, more than half lost stops it.
 TEST(RunCommand, ParticlesThatDriftOutAreCountedAndOnlyFastLossesStopTheRun) {
-  const auto scene_at = [](double v) {
+  // Six particles heading out through the open face, the first `fast` of them at v_fast.
+  const auto scene_at = [](double v, int fast = 0, double v_fast = 0) {
     std::string list;
     for (int k = 0; k < 6; ++k)
       list += std::string(k ? "," : "") + "{\"position\": [\"15 mm\", \"" + std::to_string(5 + 4 * k) +
-              " mm\", \"15 mm\"], \"velocity\": [" + std::to_string(v) + ", 0, 0], \"diameter\": \"3.5 mm\"}";
+              " mm\", \"15 mm\"], \"velocity\": [" + std::to_string(k < fast ? v_fast : v) +
+              ", 0, 0], \"diameter\": \"3.5 mm\"}";
     return R"({
       "geometry": {"kind": "box", "size": ["30 mm", "30 mm", "30 mm"], "walls": {"open": ["xmax"]}},
       "particles": {"list": [)" + list + R"(], "temperature": "20 degC"},
@@ -304,7 +306,24 @@ TEST(RunCommand, ParticlesThatDriftOutAreCountedAndOnlyFastLossesStopTheRun) {
   fs::remove_all(out);
   r = run("run " + scene_file("shot.json", scene_at(5.0)).string() + " --out " + out.string() + " --quiet");
   EXPECT_EQ(r.exit_code, 1) << r.output;
-  EXPECT_NE(r.output.find("6 of 6 particles lost: more than half left the domain"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("6 of 6 particles left the domain faster than 1 m/s (more than half; 6 lost in all)"),
+            std::string::npos)
+      << r.output;
   EXPECT_EQ(r.output.find("blow-up"), std::string::npos) << r.output;  // 5 m/s is not a blow-up's speed
   EXPECT_EQ(nlohmann::json::parse(slurp(out / "summary.json"))["status"], "failed");
+
+  // One shot out among those drifting out (the apparatus: a granule squeezed out under a wall while
+  // the grooves carry the others out) does not make them an opening's losses: the run goes on.
+  fs::remove_all(out);
+  r = run("run " + scene_file("drift_one_shot.json", scene_at(0.05, 1, 5.0)).string() + " --out " + out.string() +
+          " --quiet");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_EQ(nlohmann::json::parse(slurp(out / "summary.json"))["status"], "ok");
+  EXPECT_EQ(nlohmann::json::parse(slurp(out / "summary.json"))["particles_lost"], 6);
+  // More than half of them fast stops it.
+  fs::remove_all(out);
+  r = run("run " + scene_file("four_shot.json", scene_at(0.05, 4, 5.0)).string() + " --out " + out.string() +
+          " --quiet");
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("4 of 6 particles left the domain faster than 1 m/s"), std::string::npos) << r.output;
 }

@@ -79,7 +79,7 @@ double DemSystem::kinetic_energy() const {
 void DemSystem::remove_lost() {
   const auto& d = settings_.domain;
   flags_.assign(p_.size(), 0);
-  std::size_t n = 0;
+  std::size_t n = 0, fast = 0;
   for (std::size_t i = 0; i < p_.size(); ++i) {
     const bool out = !(p_.x[i] >= d.lo.x() && p_.x[i] <= d.hi.x() && p_.y[i] >= d.lo.y() && p_.y[i] <= d.hi.y() &&
                        p_.z[i] >= d.lo.z() && p_.z[i] <= d.hi.z());  // NaN counts as out
@@ -89,8 +89,9 @@ void DemSystem::remove_lost() {
     removed_kinetic_ += kinetic_energy_of(p_, i);
     const double v = std::sqrt(p_.vx[i] * p_.vx[i] + p_.vy[i] * p_.vy[i] + p_.vz[i] * p_.vz[i]);
     if (!(v <= fastest_lost_.speed)) fastest_lost_ = {p_.id[i], v, time_, Vec3(p_.x[i], p_.y[i], p_.z[i])};
+    if (!(v <= kDriftSpeed)) ++fast;  // NaN counts as fast
   }
-  if (n) lost_ += list_.remove(p_, flags_);
+  if (n) lost_ += list_.remove(p_, flags_), lost_fast_ += fast;
 }
 
 void DemSystem::checkpoint(StateArchive& ar) {
@@ -129,6 +130,9 @@ void DemSystem::checkpoint(StateArchive& ar) {
   std::vector<double> lost{double(fastest_lost_.id), fastest_lost_.speed, fastest_lost_.time, fastest_lost_.position.x(),
                            fastest_lost_.position.y(), fastest_lost_.position.z()};
   ar.array("fastest_lost", lost);
+  // Checkpoints from before the count: all lost ones fast if the fastest was (the rule they ran by).
+  if (!ar.loading() || ar.has("lost_fast")) ar.value("lost_fast", lost_fast_);
+  else lost_fast_ = lost.size() == 6 && !(lost[1] <= kDriftSpeed) ? lost_ : 0;
   if (ar.loading()) {
     if (impulse.size() != 3 || lost.size() != 6 || loads_.size() != walls_.size())
       throw std::runtime_error("checkpoint: the DEM books do not fit this scene");

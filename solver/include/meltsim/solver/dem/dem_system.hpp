@@ -60,6 +60,10 @@ class DemSystem {
   const NeighborList& neighbors() const { return list_; }
   const ForceKernel& kernel() const { return *kernel_; }
   std::size_t lost() const { return lost_; }            // particles that left the domain
+  // Slower than this a particle drifts out (a ring's grooves carry it under a wall); faster, it fell
+  // through an opening or was shot out.
+  static constexpr double kDriftSpeed = 1.0;  // m/s
+  std::size_t lost_fast() const { return lost_fast_; }  // of lost(), those that left faster than kDriftSpeed
   double lost_mass() const { return lost_mass_; }       // kg
   // The fastest particle that left the domain so far (a blow-up leaves at high speed).
   struct LostParticle {
@@ -167,7 +171,7 @@ class DemSystem {
   bool fluid_forces_ = false, fluid_moving_ = false;
   Vec3 drag_impulse_ = Vec3::Zero();
   double time_ = 0;
-  std::size_t steps_ = 0, lost_ = 0, particle_steps_ = 0;
+  std::size_t steps_ = 0, lost_ = 0, lost_fast_ = 0, particle_steps_ = 0;
   double lost_mass_ = 0, dissipated_ = 0, gravity_work_ = 0, drag_work_ = 0, wall_work_ = 0;
   double initial_kinetic_ = 0, initial_elastic_ = 0, removed_kinetic_ = 0;
   double heat_walls_ = 0, friction_particles_ = 0, friction_walls_ = 0;
