@@ -131,7 +131,8 @@ SceneWalls apparatus_walls(const Scene& scene, double d_max, double bin) {
   add_part(s, *model.find("prechamber"), dem::RigidMotion::fixed(), g["prechamber"]["temperature"], bin);
   s.stamp = int(s.walls.size());
   add_part(s, *model.find("stamp"),
-           dem::RigidMotion::servo(-Vec3::UnitZ(), g["stamp"]["force"], g["stamp"]["max_speed"]),
+           // Its face stops at the prechamber's floor, the ring's top (z = 0).
+           dem::RigidMotion::servo(-Vec3::UnitZ(), g["stamp"]["force"], g["stamp"]["max_speed"], spec.stamp.position),
            g["stamp"]["temperature"], bin);
   s.stamp_face = spec.stamp.position;
   const auto& c = spec.prechamber;

@@ -251,3 +251,26 @@ TEST(DemCore, FillByMassAndDistributions) {
   for (std::size_t i = 0; i < t.size(); ++i) (t.radius[i] < 1.75e-3 ? m3 : m4) += t.mass[i];
   EXPECT_NEAR(m3 / (m3 + m4), 0.5, 0.1);  // mass fractions as given
 }
+
+TEST(DemCore, ServoStopsAtItsEndStopAndBacksOffFromIt) {
+  // Nothing under it: the servo runs at full speed (0.1 m/s down) until its 12 mm stroke is used,
+  // then rests there; a load above the target backs it off again.
+  auto m = RigidMotion::servo(-Vec3::UnitZ(), 1000.0, 0.1, 0.012);
+  const double dt = 1e-3;
+  for (int k = 0; k < 119; ++k) m.advance(dt, Vec3::Zero());
+  EXPECT_NEAR(m.shift().z(), -0.0119, 1e-12);
+  EXPECT_FALSE(m.at_end_stop());
+  for (int k = 0; k < 100; ++k) m.advance(dt, Vec3::Zero());
+  EXPECT_NEAR(m.shift().z(), -0.012, 1e-15);
+  EXPECT_TRUE(m.at_end_stop());
+  EXPECT_EQ(m.servo_speed(), 0.0);
+  EXPECT_EQ(m.velocity_at(Vec3::Zero()), Vec3::Zero());
+  m.advance(dt, Vec3(0, 0, 2000.0));  // the bed pushes up with twice the target
+  EXPECT_LT(m.servo_speed(), 0.0);
+  EXPECT_GT(m.shift().z(), -0.012);
+  EXPECT_FALSE(m.at_end_stop());
+  // Without a stroke it would have gone on.
+  auto free = RigidMotion::servo(-Vec3::UnitZ(), 1000.0, 0.1);
+  for (int k = 0; k < 219; ++k) free.advance(dt, Vec3::Zero());
+  EXPECT_NEAR(free.shift().z(), -0.0219, 1e-12);
+}

@@ -24,12 +24,13 @@ RigidMotion RigidMotion::translate(const Vec3& velocity) {
   return m;
 }
 
-RigidMotion RigidMotion::servo(const Vec3& direction, double force, double max_speed) {
+RigidMotion RigidMotion::servo(const Vec3& direction, double force, double max_speed, double stroke) {
   RigidMotion m;
   m.kind_ = Kind::servo;
   m.axis_ = direction.normalized();
   m.target_ = force;
   m.max_speed_ = max_speed;
+  m.stroke_ = stroke;
   return m;
 }
 
@@ -51,6 +52,10 @@ void RigidMotion::advance(double dt, const Vec3& load) {
       measured_ = -load.dot(axis_);
       const double error = (target_ - measured_) / std::max(target_, 1.0);  // a 0 N target holds still
       speed_ = max_speed_ * std::clamp(5.0 * error, -1.0, 1.0);
+      // The end stop: once the bed under it is gone, the servo rests on its stop (the stamp on the
+      // ring) instead of pushing through.
+      const double travel = shift_.dot(axis_);
+      if (speed_ > 0 && travel + speed_ * dt > stroke_) speed_ = std::max(0.0, stroke_ - travel) / dt;
       shift_ += axis_ * (speed_ * dt);
       return;
     }

@@ -6,6 +6,8 @@
 
 #include <Eigen/Geometry>
 
+#include <limits>
+
 namespace meltsim::solver {
 class StateArchive;
 }
@@ -21,8 +23,10 @@ class RigidMotion {
   static RigidMotion fixed() { return {}; }
   static RigidMotion rotate(const Vec3& axis, const Vec3& origin, double rpm);
   static RigidMotion translate(const Vec3& velocity);
-  // `direction`: where the servo pushes (unit); force: target (N), max_speed (m/s).
-  static RigidMotion servo(const Vec3& direction, double force, double max_speed);
+  // `direction`: where the servo pushes (unit); force: target (N), max_speed (m/s); stroke: how far
+  // (m) it may travel along `direction` before it meets its end stop (the stamp, the ring).
+  static RigidMotion servo(const Vec3& direction, double force, double max_speed,
+                           double stroke = std::numeric_limits<double>::infinity());
 
   Kind kind() const { return kind_; }
   bool moving() const { return kind_ != Kind::fixed; }
@@ -41,6 +45,7 @@ class RigidMotion {
   double servo_force() const { return measured_; }       // N, last measured force along the push direction
   double servo_speed() const { return speed_; }          // m/s, along the push direction
   double target_force() const { return target_; }
+  bool at_end_stop() const { return kind_ == Kind::servo && shift_.dot(axis_) >= stroke_; }
   const Vec3& axis() const { return axis_; }
   const Vec3& origin() const { return origin_; }         // a point on the rotation axis
   // Saves or restores where the motion is (angle, shift, rotation, servo speed and force).
@@ -52,6 +57,7 @@ class RigidMotion {
   double omega_ = 0, angle_ = 0;
   Eigen::Matrix3d rotation_ = Eigen::Matrix3d::Identity();
   double target_ = 0, max_speed_ = 0, speed_ = 0, measured_ = 0;
+  double stroke_ = std::numeric_limits<double>::infinity();
 };
 
 }  // namespace meltsim::solver::dem
