@@ -4,6 +4,7 @@
 #include <meltsim/solver/dem/dem_system.hpp>
 #include <meltsim/solver/dem/force_kernel.hpp>
 #include <meltsim/solver/dem/neighbor_list.hpp>
+#include <meltsim/solver/dem/spin_barrier.hpp>
 #include <meltsim/solver/particle_fill.hpp>
 #include <meltsim/solver/scene.hpp>
 
@@ -12,6 +13,7 @@
 #include <cmath>
 #include <random>
 #include <set>
+#include <thread>
 
 using namespace meltsim::solver;
 using namespace meltsim::solver::dem;
@@ -273,4 +275,32 @@ TEST(DemCore, ServoStopsAtItsEndStopAndBacksOffFromIt) {
   auto free = RigidMotion::servo(-Vec3::UnitZ(), 1000.0, 0.1);
   for (int k = 0; k < 219; ++k) free.advance(dt, Vec3::Zero());
   EXPECT_NEAR(free.shift().z(), -0.0219, 1e-12);
+}
+
+TEST(DemCore, SpinBarrierLetsNoThreadAheadOfTheOthers) {
+  // Each round every thread writes its slot, waits, checks that all slots hold this round, waits
+  // again. A thread let through early would see a slot of the last round (or, after the second
+  // barrier, its own next write would be seen by a thread still checking). Three threads on this
+  // two-core machine also take the yielding path.
+  for (const int threads : {2, 3}) {
+    const int rounds = threads == 2 ? 20000 : 300;
+    SpinBarrier barrier(threads);
+    std::vector<std::atomic<int>> slot(threads);
+    for (auto& s : slot) s.store(-1);
+    std::atomic<int> wrong{0};
+    std::vector<std::thread> team;
+    for (int t = 0; t < threads; ++t)
+      team.emplace_back([&, t] {
+        bool sense = false;
+        for (int round = 0; round < rounds; ++round) {
+          slot[t].store(round, std::memory_order_relaxed);
+          barrier.wait(sense);
+          for (int u = 0; u < threads; ++u)
+            if (slot[u].load(std::memory_order_relaxed) != round) ++wrong;
+          barrier.wait(sense);
+        }
+      });
+    for (auto& th : team) th.join();
+    EXPECT_EQ(wrong.load(), 0) << threads << " threads";
+  }
 }

@@ -1,4 +1,5 @@
 #include <meltsim/solver/dem/dem_system.hpp>
+#include <meltsim/solver/dem/spin_barrier.hpp>
 #include <meltsim/solver/state_archive.hpp>
 
 #include <algorithm>
@@ -222,9 +223,13 @@ void DemSystem::advance(bool integrate, std::size_t steps) {
   for (auto& ts : threads_) ts.work = ts.drag = 0, ts.power = ContactPower{}, ts.impulse = {0, 0, 0};
 
   // `steps` steps in one parallel region, two barriers a step (and the one-thread section only
-  // when the list is rebuilt). The barriers and singles are orphaned, so they bind to the calling
+  // when the list is rebuilt). The step's two are a SpinBarrier (spin_barrier.hpp says why not
+  // omp's); the rebuild's barriers and singles are omp's, orphaned, so they bind to the calling
   // team (none for one thread).
+  SpinBarrier barrier(threads);
   const auto region = [&] {
+    bool sense = false;  // this thread's, for `barrier`
+    const auto step_barrier = [&] { barrier.wait(sense); };
     const double dt = step_dt;
     const Vec3 g = settings_.gravity;
     const int t = omp_get_thread_num();
@@ -243,7 +248,7 @@ void DemSystem::advance(bool integrate, std::size_t steps) {
         ts.worst = step == 0 && first_rebuild ? 0.0 : list_.max_displacement2(p_, lo, hi);
       }
       const double t1 = omp_get_wtime();
-#pragma omp barrier
+      if (threads > 1) step_barrier();
       // Every thread takes the same decision from the same numbers.
       bool rebuild = step == 0 && first_rebuild;
       if (integrate)
@@ -301,7 +306,7 @@ void DemSystem::advance(bool integrate, std::size_t steps) {
       }
       const double t3 = omp_get_wtime();
       ts.busy += t3 - busy_from;
-#pragma omp barrier
+      if (threads > 1) step_barrier();
       const double t4 = omp_get_wtime();
       // Into my kick share first the ghost forces that the threads' pairs left (thread k's reach
       // [ranges_[k + 1], ghost_end_[k]); zeroed after use; added in thread order, as when the
