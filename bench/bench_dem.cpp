@@ -4,6 +4,7 @@
 // both reach (mean height, kinetic energy) as a check that they computed the same thing.
 //   bench_dem [steps] [runs] [threads [heat]]   (with threads: only that meltsim run, and the heat
 //   case after it with `heat`, for profiling)
+//   bench_dem handover                           (only the machine's cache line hand-over time, ns)
 #include "liggghts_reference.hpp"
 
 #include <meltsim/solver/dem/dem_system.hpp>
@@ -13,12 +14,15 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <limits>
 #include <string>
+#include <thread>
+#include <vector>
 
 using namespace meltsim;
 using solver::dem::DemSettings;
@@ -134,7 +138,37 @@ Ours median(const bench::DemBenchCase& c, int threads, int runs) {
 }
 }  // namespace
 
+// How long a cache line takes from one core to the other (one way; two threads hand a counter back
+// and forth): what every barrier and every particle shared across a thread boundary pays. The
+// median of 5 rounds of 200 000 hand-overs.
+double handover_ns() {
+  std::vector<double> rounds;
+  for (int round = 0; round < 5; ++round) {
+    alignas(64) std::atomic<long> turn{0};
+    const long n = 200000;
+    const auto t0 = std::chrono::steady_clock::now();
+    std::thread other([&] {
+      for (long k = 1; k < n; k += 2) {
+        while (turn.load(std::memory_order_acquire) != k) {}
+        turn.store(k + 1, std::memory_order_release);
+      }
+    });
+    for (long k = 0; k < n; k += 2) {
+      while (turn.load(std::memory_order_acquire) != k) {}
+      turn.store(k + 1, std::memory_order_release);
+    }
+    other.join();
+    rounds.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() / n * 1e9);
+  }
+  std::sort(rounds.begin(), rounds.end());
+  return rounds[rounds.size() / 2];
+}
+
 int main(int argc, char** argv) {
+  if (argc > 1 && std::string(argv[1]) == "handover") {  // the machine figure alone (bench/apparatus_threads)
+    std::printf("%.0f\n", handover_ns());
+    return 0;
+  }
   bench::DemBenchCase c;
   if (argc > 1) c.steps = std::atoi(argv[1]);
   const int runs = argc > 2 ? std::atoi(argv[2]) : 3;
@@ -156,6 +190,9 @@ int main(int argc, char** argv) {
   std::printf("%-28s %14.4g %12.3f %14.4g\n", "meltsim, 1 thread", one.rate, one.mean_z * 1e3, one.kinetic);
   std::printf("%-28s %14.4g %12.3f %14.4g\n", "meltsim, 2 threads", two.rate, two.mean_z * 1e3, two.kinetic);
   std::printf("speed-up 1 -> 2 threads: %.2f (target >= 1.7)\n", two.rate / one.rate);
+  std::printf("this machine: a cache line takes %.0f ns from one core to the other (a step of 2 threads pays it at "
+              "each barrier and for each line of particles shared across the thread boundary)\n",
+              handover_ns());
   if (!bench::liggghts_available()) {
     std::printf("LIGGGHTS not found on PATH (apt-get install liggghts): no comparison\n");
     return 0;

@@ -9,6 +9,7 @@
 #include <meltsim/solver/scene.hpp>
 
 #include <gtest/gtest.h>
+#include <omp.h>
 
 #include <cmath>
 #include <random>
@@ -303,4 +304,38 @@ TEST(DemCore, SpinBarrierLetsNoThreadAheadOfTheOthers) {
     for (auto& th : team) th.join();
     EXPECT_EQ(wrong.load(), 0) << threads << " threads";
   }
+}
+
+TEST(DemCore, PhaseTimesOutliveAChangeOfTheTeam) {
+  // 300 granules run on 2 threads; with 100 removed (below kParallelMin) the system goes on with
+  // one. Each thread's times keep what it spent before: the run's breakdown covers the whole run.
+  omp_set_num_threads(2);
+  Particles p;
+  p.density = 900;
+  const double r = 1.5e-3;
+  for (int k = 0; k < 300; ++k) p.add(0.004 + 0.0035 * (k % 10), 0.004 + 0.0035 * ((k / 10) % 10), 0.004 + 0.0035 * (k / 100), r);
+  Walls walls;
+  const char* names[6] = {"xmin", "xmax", "ymin", "ymax", "zmin", "zmax"};
+  for (int f = 0; f < 6; ++f) walls.add_plane(names[f], f / 2, (f % 2) * 0.042, f % 2 ? -1 : 1, 293.15);
+  DemSettings s;
+  s.particle_particle = s.particle_wall = MaterialPair::between(1e8, 0.4, 1e8, 0.4, 0.6, 0.3, 0, 1, false);
+  s.dt = 0.2 * rayleigh_time(r, 900, 1e8, 0.4);
+  s.skin = 0.5 * r;
+  s.domain.expand(Vec3::Constant(-0.01));
+  s.domain.expand(Vec3::Constant(0.052));
+  DemSystem dem(std::move(p), std::move(walls), s);
+  dem.run(300);
+  const auto two = dem.phase_times();
+  ASSERT_EQ(two.size(), 2u);
+  ASSERT_GT(two[1].forces, 0.0);
+  std::vector<std::uint8_t> flags(300, 0);
+  for (int k = 0; k < 100; ++k) flags[std::size_t(k)] = 1;
+  EXPECT_EQ(dem.remove(flags), 100u);
+  dem.run(300);
+  const auto after = dem.phase_times();
+  ASSERT_EQ(after.size(), 2u);
+  EXPECT_EQ(after[1].forces, two[1].forces);  // thread 1 did nothing since
+  EXPECT_GT(after[0].forces, two[0].forces);
+  EXPECT_GE(after[0].kick, two[0].kick);
+  omp_set_num_threads(omp_get_num_procs());
 }

@@ -162,6 +162,9 @@ class DemSystem {
   NeighborList list_;
   std::vector<WallLoad> loads_;
   std::vector<ThreadState> threads_;
+  // Phase times of teams before the current one (a bed that falls below kParallelMin goes on with
+  // one thread): thread t's times are phase_before_[t] + threads_[t].phase.
+  std::vector<PhaseTimes> phase_before_;
   std::vector<std::size_t> ranges_;     // thread t owns particles [ranges_[t], ranges_[t + 1])
   std::vector<std::size_t> ghost_end_;  // thread t's pairs reach particles below ghost_end_[t]
   std::vector<double> balance_weight_;
