@@ -201,12 +201,7 @@ void DemSystem::advance(bool integrate, std::size_t steps) {
   const int threads = p_.size() > kParallelMin ? omp_get_max_threads() : 1;
   if (threads_.size() != std::size_t(threads)) {
     if (phase_before_.size() < threads_.size()) phase_before_.resize(threads_.size());
-    for (std::size_t t = 0; t < threads_.size(); ++t) {
-      PhaseTimes& b = phase_before_[t];
-      const PhaseTimes& f = threads_[t].phase;
-      b.kick += f.kick, b.serial += f.serial, b.forces += f.forces, b.wait += f.wait, b.finish += f.finish;
-      b.walls += f.walls;
-    }
+    for (std::size_t t = 0; t < threads_.size(); ++t) phase_before_[t] += threads_[t].phase;
     threads_.clear();
     threads_.resize(threads);
     ranges_.clear();
@@ -574,12 +569,7 @@ void DemSystem::run(std::size_t steps) {
 std::vector<DemSystem::PhaseTimes> DemSystem::phase_times() const {
   std::vector<PhaseTimes> out = phase_before_;
   if (out.size() < threads_.size()) out.resize(threads_.size());
-  for (std::size_t t = 0; t < threads_.size(); ++t) {
-    PhaseTimes& o = out[t];
-    const PhaseTimes& f = threads_[t].phase;
-    o.kick += f.kick, o.serial += f.serial, o.forces += f.forces, o.wait += f.wait, o.finish += f.finish;
-    o.walls += f.walls;
-  }
+  for (std::size_t t = 0; t < threads_.size(); ++t) out[t] += threads_[t].phase;
   return out;
 }
 

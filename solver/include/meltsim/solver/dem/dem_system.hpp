@@ -104,6 +104,10 @@ class DemSystem {
   struct PhaseTimes {
     double kick = 0, serial = 0, forces = 0, wait = 0, finish = 0;
     double walls = 0;  // of `forces`: the wall contacts (the rest: the pair forces)
+    PhaseTimes& operator+=(const PhaseTimes& o) {
+      kick += o.kick, serial += o.serial, forces += o.forces, wait += o.wait, finish += o.finish, walls += o.walls;
+      return *this;
+    }
   };
   std::vector<PhaseTimes> phase_times() const;
   // Saves or restores the whole solid phase: particles, walls, the neighbour list with its contact
