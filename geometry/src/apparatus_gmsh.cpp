@@ -18,6 +18,8 @@ namespace {
 
 // Grooves are cut from a little outside the ring to their depth, and run past both ring faces.
 constexpr double kOvershoot = 0.002;
+// Element size of the flat parts' planes and straight edges, in units of the mesh size.
+constexpr double kFlatSize = 8;
 
 // Rotation about the ring's axis (x, through (0, 0, -R)) that moves angle 0 (the top, +z) to phi,
 // phi counted from +z towards +y.
@@ -136,6 +138,8 @@ GeometryModel build_apparatus(const ApparatusParams& p, const BuildOptions& opti
       const int prechamber = make_prechamber(p);
       const int stamp = make_stamp(p);
       occ::synchronize();
+      // The prechamber and the stamp are flat but where the prechamber's walls follow the ring.
+      gmsh_util::coarsen_flat({prechamber, stamp}, p.mesh_size, kFlatSize * p.mesh_size);
       gmsh::model::mesh::generate(2);
       model.parts.push_back({"ring", gmsh_util::boundary_mesh({ring}, "ring"), analytic::ring_volume(p)});
       model.parts.push_back({"prechamber", gmsh_util::boundary_mesh({prechamber}, "prechamber"),

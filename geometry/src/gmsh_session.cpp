@@ -5,6 +5,7 @@
 #include <gmsh.h>
 
 #include <array>
+#include <set>
 #include <cmath>
 #include <stdexcept>
 #include <unordered_map>
@@ -48,6 +49,37 @@ Session::Session(const std::string& model_name, double mesh_size) : lock_(gmsh_m
     gmsh::finalize();
     throw std::runtime_error("gmsh initialisation failed: " + e);
   }
+}
+
+void coarsen_flat(const std::vector<int>& volume_tags, double fine, double coarse) {
+  DimTags faces, edges;
+  gmsh::model::getBoundary(as_volumes(volume_tags), faces, false, false, false);
+  std::set<std::pair<int, int>> flat;
+  std::string type;
+  for (auto [dim, tag] : faces) {
+    tag = std::abs(tag);
+    gmsh::model::getType(2, tag, type);
+    if (type == "Plane") flat.emplace(2, tag);
+    DimTags curves;
+    gmsh::model::getBoundary({{2, tag}}, curves, false, false, false);
+    for (auto [cdim, ctag] : curves) {
+      // A line that bounds a curved face keeps the fine size: that face's elements span from it.
+      gmsh::model::getType(1, std::abs(ctag), type);
+      if (type != "Line") continue;
+      std::vector<int> up, down;
+      gmsh::model::getAdjacencies(1, std::abs(ctag), up, down);
+      bool planes_only = true;
+      for (int f : up) {
+        gmsh::model::getType(2, f, type);
+        planes_only = planes_only && type == "Plane";
+      }
+      if (planes_only) flat.emplace(1, std::abs(ctag));
+    }
+  }
+  gmsh::option::setNumber("Mesh.MeshSizeMax", coarse);
+  gmsh::model::mesh::setSizeCallback([flat, fine, coarse](int dim, int tag, double, double, double) {
+    return flat.count({dim, tag}) ? coarse : fine;
+  });
 }
 
 Session::~Session() {

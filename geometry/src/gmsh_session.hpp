@@ -35,6 +35,12 @@ std::vector<int> intersect(const std::vector<int>& objects, const std::vector<in
 
 double occ_volume(int volume_tag);     // exact BRep volume (before meshing)
 
+// Before mesh::generate: the planar faces and straight edges of the given volumes get elements of
+// `coarse` size, everything else (curved faces and edges, other volumes) keeps `fine`. A plane is
+// exact at any element size, and a wall made of few large triangles costs the contact search far
+// less. Call after occ::synchronize(); lasts until the session ends.
+void coarsen_flat(const std::vector<int>& volume_tags, double fine, double coarse);
+
 // After mesh::generate(2 or 3): the triangles on the boundary of the given volumes, with shared
 // nodes merged, oriented outward (CGAL). Throws when the result is not closed.
 TriangleMesh boundary_mesh(const std::vector<int>& volume_tags, const std::string& part_name);

@@ -185,3 +185,25 @@ TEST(ApparatusGeometry, QueriesMatchTheCylinderWithinChordError) {
   EXPECT_EQ(checked, 400);
   RecordProperty("chord_error_m", std::to_string(chord));
 }
+
+// The prechamber and the stamp are flat except where the prechamber's walls follow the ring: their
+// planes get coarse triangles (exact at any size), their arcs keep the mesh size. So the gap under a
+// wall is the gap all along the arc, within the chord error of the mesh size (a coarse arc, 8 mesh
+// sizes a chord, would sag 0.2 mm there and close it), and the stamp is a few hundred triangles.
+TEST(ApparatusGeometry, FlatPartsAreCoarseAndTheWallsStillFollowTheRing) {
+  const auto& m = model(GroovePattern::none);
+  const ApparatusParams p = with_grooves(GroovePattern::none, 0);
+  const double R = p.ring.diameter / 2, gap = p.prechamber.gap;
+  const double chord = p.mesh_size * p.mesh_size / (8 * (R + gap));
+  EXPECT_LT(m.find("stamp")->mesh.triangles.size(), 1000u);      // 2 806 at the mesh size everywhere
+  EXPECT_LT(m.find("prechamber")->mesh.triangles.size(), 5000u);  // 27 200
+  const SurfaceQuery wall(m.find("prechamber")->mesh);
+  const double x = p.prechamber.depth / 2 + p.prechamber.wall_thickness / 2;  // under a wall across the ring
+  const double half_span = p.prechamber.width / 2 + p.prechamber.wall_thickness - 0.001;
+  for (int i = 0; i <= 100; ++i) {
+    const double y = -half_span + 2 * half_span * i / 100.0, r = R + gap / 2;
+    const double phi = std::asin(y / r);
+    const Vec3 q(x, r * std::sin(phi), -R + r * std::cos(phi));
+    EXPECT_NEAR(wall.signed_distance(q), gap / 2, chord + 1e-9) << "y " << y;
+  }
+}
