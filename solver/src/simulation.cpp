@@ -476,6 +476,11 @@ void Simulation::checkpoint(StateArchive& ar) {
   {
     const auto s = ar.scope("dem");
     dem_->checkpoint(ar);
+    if (ar.loading())
+      for (const std::string& part : dem_->walls().remeshed())
+        warnings_.push_back("checkpoint: the " + part + "'s triangles are not those the checkpoint was made with (another or "
+                            "an older meltsim meshed it): its wall contacts are found anew and their friction history "
+                            "starts afresh");
   }
   if (thermal_) {
     const auto s = ar.scope("thermal");

@@ -1,5 +1,6 @@
 #include <meltsim/solver/dem/mesh_wall.hpp>
 #include <meltsim/solver/dem/walls.hpp>
+#include <meltsim/solver/state_archive.hpp>
 
 #include <gtest/gtest.h>
 
@@ -671,4 +672,55 @@ TEST(Walls, ContactsFromTheKeptCandidatesAreThoseOfTheWholeMesh) {
   }
   std::printf("[ walls    ] %ld contacts over 4000 steps of %d particles\n", contacts, kParticles);
   EXPECT_GT(contacts, 4000L * kParticles / 4);  // most of the particles touch most of the time
+}
+
+// A checkpoint knows its walls' triangles by id. Restored onto the same mesh, the contacts keep their
+// friction history; onto another triangulation of the same part (another meltsim's mesher), the
+// ids mean other triangles: the contacts are found anew on the new mesh and their history starts
+// at zero, and the part is named so that the run can say so.
+TEST(Walls, ARestoreOntoAnotherMeshFindsItsContactsAnewAndDropsTheirHistory) {
+  namespace dem = meltsim::solver::dem;
+  const double r = 0.05, skin = 0.5 * r;
+  const TriangleMesh coarse = cube(2), fine = cube(5);
+  dem::Particles p;
+  p.density = 900;
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(0.1, 0.9);
+  for (int k = 0; k < 40; ++k) p.add(u(rng), u(rng), 1 + 0.6 * r, r, 0, 0, 0);  // on the top face
+  const auto make = [&](const TriangleMesh& m) {
+    auto w = std::make_unique<dem::Walls>();
+    w->add_mesh("box", m, dem::RigidMotion::fixed(), 450.0, 4 * r);
+    w->attach(p, 3, skin);
+    return w;
+  };
+  std::vector<dem::WallContact> got;
+  auto saved = make(coarse);
+  saved->begin_step(p, 1);
+  saved->contacts(p, 0, p.size(), 0, got);
+  ASSERT_EQ(got.size(), p.size());
+  for (auto& c : got) c.history[0] = 1.0;  // a tangential spring that has been stretched
+  meltsim::solver::StateArchive out;
+  saved->checkpoint(out, p);
+
+  for (const bool same : {true, false}) {
+    auto restored = make(same ? coarse : fine);
+    meltsim::solver::StateArchive in(out.entries());
+    restored->checkpoint(in, p);
+    EXPECT_EQ(restored->remeshed().size(), same ? 0u : 1u);
+    restored->begin_step(p, 1);
+    restored->contacts(p, 0, p.size(), 0, got);
+    const MeshWall wall(same ? coarse : fine, 4 * r);
+    std::vector<std::uint32_t> all((same ? coarse : fine).size());
+    for (std::uint32_t t = 0; t < all.size(); ++t) all[t] = t;
+    std::vector<MeshContact> expect;
+    ASSERT_EQ(got.size(), p.size()) << (same ? "same mesh" : "another mesh");
+    for (const auto& c : got) {
+      expect.clear();
+      wall.contacts(Vec3(p.x[c.particle], p.y[c.particle], p.z[c.particle]), r, all, expect);
+      ASSERT_EQ(expect.size(), 1u);
+      EXPECT_EQ(c.feature, expect[0].triangle);
+      EXPECT_NEAR(c.overlap, 0.4 * r, 1e-12);
+      EXPECT_EQ(c.history[0], same ? 1.0 : 0.0) << "particle " << c.particle;
+    }
+  }
 }

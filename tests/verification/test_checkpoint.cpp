@@ -215,6 +215,19 @@ TEST(Checkpoint, SigtermWritesACheckpointAndResumesEvenFromASpoiltOne) {
   EXPECT_TRUE(fs::exists(part / "run.h5")) << "an interrupted run's run.h5 is readable";
   ASSERT_EQ(count_checkpoints(part), 2u);
 
+  // Resumed on more threads than it was saved with: the threads that join have buffers too (this
+  // crashed until session 17). Other round-off, so the molten mass alike and the books balanced.
+  const fs::path grown = r.dir / "grown";
+  fs::copy(part, grown, fs::copy_options::recursive);
+  const auto two = run("run --resume " + grown.string() + " --threads 2 --quiet");
+  ASSERT_EQ(two.exit_code, 0) << two.output;
+  const json s2 = json::parse(slurp(grown / "summary.json"));
+  const json s_full = json::parse(slurp(r.full / "summary.json"));
+  EXPECT_EQ(s2["threads"], 2);
+  EXPECT_NEAR(s2["molten_mass_percent"].get<double>(), s_full["molten_mass_percent"].get<double>(),
+              0.15 * s_full["molten_mass_percent"].get<double>());
+  EXPECT_LT(std::abs(s2["energy_balance_relative_error"].get<double>()), 1e-9);
+
   // The newest checkpoint spoilt (a disk error): the resume takes the one before, says so, and
   // still ends where the run left alone does (both lie on its path).
   std::vector<fs::path> files;

@@ -207,6 +207,10 @@ void DemSystem::advance(bool integrate, std::size_t steps) {
     ranges_.clear();
   }
   for (auto& ts : threads_) ts.loads.resize(walls_.size()), ts.wall_heat.assign(walls_.size(), {0.0, 0.0});
+  // The ghost buffers are sized at each rebuild; a team that grew since (a run resumed on more
+  // threads than it was saved with) has threads without one until then.
+  for (int k = 0; k + 1 < threads; ++k)
+    if (threads_[k].ghost.size() != 7 * p_.size()) threads_[k].ghost.assign(7 * p_.size(), 0.0);
   wall_heat_.resize(walls_.size(), {0.0, 0.0});
   const bool first_rebuild = !integrate || !list_.built_for(p_);
   if (ranges_.size() != std::size_t(threads) + 1 || ranges_.back() != p_.size()) {

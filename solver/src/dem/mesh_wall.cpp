@@ -90,6 +90,14 @@ MeshWall::MeshWall(const geometry::TriangleMesh& mesh, double bin_size) {
     bounds_.expand(box_[i].lo);
     bounds_.expand(box_[i].hi);
   }
+  // FNV-1a over the triangle count and each triangle's vertices, as stored
+  fingerprint_ = 14695981039346656037ull;
+  const auto mix = [&](const void* data, std::size_t bytes) {
+    for (std::size_t k = 0; k < bytes; ++k)
+      fingerprint_ = (fingerprint_ ^ static_cast<const unsigned char*>(data)[k]) * 1099511628211ull;
+  };
+  mix(&n, sizeof n);
+  for (const Tri& t : tri_) mix(t.a.data(), 3 * sizeof(double)), mix(t.ab.data(), 3 * sizeof(double)), mix(t.ac.data(), 3 * sizeof(double));
   const double scale = bounds_.lo.cwiseAbs().cwiseMax(bounds_.hi.cwiseAbs()).maxCoeff();
   eps_ = 1e-12 * std::max(bounds_.size().norm(), scale);
   if (!(eps_ > 0)) eps_ = std::numeric_limits<double>::min();

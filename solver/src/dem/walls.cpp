@@ -62,6 +62,7 @@ void Walls::unfound(std::vector<double>& check, std::size_t n) {
 }
 
 void Walls::checkpoint(StateArchive& ar, const Particles& p) {
+  if (ar.loading()) remeshed_.clear();
   for (std::size_t w = 0; w < parts_.size(); ++w) {
     const auto scope = ar.scope("part" + std::to_string(w));
     std::string name = parts_[w].name;
@@ -69,6 +70,10 @@ void Walls::checkpoint(StateArchive& ar, const Particles& p) {
     if (name != parts_[w].name) throw std::runtime_error("checkpoint: wall " + std::to_string(w) + " is '" + name + "', the scene's is '" + parts_[w].name + "'");
     parts_[w].motion.checkpoint(ar);
     if (parts_[w].is_plane() || candidates_.size() <= w) continue;
+    std::uint64_t fingerprint = parts_[w].mesh->fingerprint();
+    const bool known = !ar.loading() || ar.has("mesh_fingerprint");
+    if (known) ar.value("mesh_fingerprint", fingerprint);
+    const bool same_mesh = known && fingerprint == parts_[w].mesh->fingerprint();
     // candidates per particle id: where they were found and the triangles, in one array each
     std::vector<Vec3> at;
     std::vector<double> refresh;
@@ -93,7 +98,14 @@ void Walls::checkpoint(StateArchive& ar, const Particles& p) {
     // them after skin / 2.
     if (!ar.loading() || ar.has("candidates_refresh")) ar.array("candidates_refresh", refresh);
     else refresh.assign(at.size(), 0.5 * skin_);
-    if (ar.loading()) {
+    if (ar.loading() && !same_mesh) {
+      // Other triangles: the candidates (by id) are found anew at each particle's first test, and
+      // the history of this part's contacts (keyed by triangle id) is cleared below.
+      remeshed_.push_back(parts_[w].name);
+      for (auto& c : candidates_[w]) c.triangles.clear(), c.distance.clear();
+      candidates_[w].resize(std::max(candidates_[w].size(), at.size()));
+      unfound(check_[w], p.size());
+    } else if (ar.loading()) {
       if (refresh.size() != at.size()) throw std::runtime_error("checkpoint: wall candidates do not match");
       if (at.size() != counts.size()) throw std::runtime_error("checkpoint: wall candidates do not match");
       candidates_[w].resize(at.size());
@@ -125,6 +137,11 @@ void Walls::checkpoint(StateArchive& ar, const Particles& p) {
     }
   }
   ar.array("keys", keys_), ar.array("seen", seen_), ar.array("history", history_values_);
+  for (const std::string& name : remeshed_)
+    for (std::size_t w = 0; w < parts_.size(); ++w)
+      if (parts_[w].name == name)
+        for (double& key : keys_)
+          if (key >= 0 && std::floor(key / 4294967296.0) == double(w)) key = -1;
   ar.value("step", step_);
   ar.array("near_plane", near_plane_);
   ar.array_of<std::uint32_t>("near_planes", near_planes_, 2);

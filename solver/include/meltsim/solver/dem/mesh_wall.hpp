@@ -58,6 +58,9 @@ class MeshWall {
 
   const geometry::Aabb& bounds() const { return bounds_; }
   std::size_t triangles() const { return tri_.size(); }
+  // A hash of the triangles (their count, order and vertices): a checkpoint made against another
+  // mesh of the part (another meltsim's mesher) does not know this one's triangle ids.
+  std::uint64_t fingerprint() const { return fingerprint_; }
 
   static constexpr std::size_t kMaxCells = std::size_t{1} << 22;
 
@@ -81,6 +84,7 @@ class MeshWall {
   std::vector<Tri> tri_;
   std::vector<Box> box_;
   geometry::Aabb bounds_;
+  std::uint64_t fingerprint_ = 0;
   double eps_ = 0;                         // absolute round-off scale of the part
   geometry::Vec3 origin_;                  // grid corner
   double inv_bin_ = 0;

@@ -58,7 +58,11 @@ class Walls {
   void contacts(const Particles& p, std::size_t lo, std::size_t hi, int thread, std::vector<WallContact>& out);
   // Saves or restores the parts' motions and the contact state (history slots, mesh candidates,
   // the particles near planes), so that a restored run finds the same contacts in the same order.
+  // A mesh part whose triangles differ from the checkpoint's (another mesher made them, or the
+  // checkpoint predates the fingerprint) has its candidates found anew and its contacts' history
+  // started afresh: its triangle ids meant other triangles. remeshed() names those parts.
   void checkpoint(StateArchive& ar, const Particles& p);
+  const std::vector<std::string>& remeshed() const { return remeshed_; }
 
  private:
   struct PerThread;
@@ -70,6 +74,7 @@ class Walls {
                      PerThread& scratch);
 
   std::vector<WallPart> parts_;
+  std::vector<std::string> remeshed_;  // mesh parts whose checkpointed triangles were not these
   int history_ = 0;
   double skin_ = 0;
   // Per particle, kSlots history slots: the contact's key (wall << 32 | feature, -1 = free), the
