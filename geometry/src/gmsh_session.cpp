@@ -52,7 +52,7 @@ Session::Session(const std::string& model_name, double mesh_size) : lock_(gmsh_m
 }
 
 void coarsen_flat(const std::vector<int>& volume_tags, double fine, double coarse) {
-  DimTags faces, edges;
+  DimTags faces;
   gmsh::model::getBoundary(as_volumes(volume_tags), faces, false, false, false);
   std::set<std::pair<int, int>> flat;
   std::string type;

@@ -35,8 +35,9 @@ std::vector<int> intersect(const std::vector<int>& objects, const std::vector<in
 
 double occ_volume(int volume_tag);     // exact BRep volume (before meshing)
 
-// Before mesh::generate: the planar faces and straight edges of the given volumes get elements of
-// `coarse` size, everything else (curved faces and edges, other volumes) keeps `fine`. A plane is
+// Before mesh::generate: the planar faces of the given volumes, and their straight edges that lie
+// between planar faces only, get elements of `coarse` size; everything else (curved faces and the
+// edges that bound them, other volumes) keeps `fine`. A plane is
 // exact at any element size, and a wall made of few large triangles costs the contact search far
 // less. Call after occ::synchronize(); lasts until the session ends.
 void coarsen_flat(const std::vector<int>& volume_tags, double fine, double coarse);
