@@ -63,6 +63,7 @@ void Walls::unfound(std::vector<double>& check, std::size_t n) {
 
 void Walls::checkpoint(StateArchive& ar, const Particles& p) {
   if (ar.loading()) remeshed_.clear();
+  std::vector<std::size_t> remeshed;  // their indices: the history keys below hold the index
   for (std::size_t w = 0; w < parts_.size(); ++w) {
     const auto scope = ar.scope("part" + std::to_string(w));
     std::string name = parts_[w].name;
@@ -101,7 +102,7 @@ void Walls::checkpoint(StateArchive& ar, const Particles& p) {
     if (ar.loading() && !same_mesh) {
       // Other triangles: the candidates (by id) are found anew at each particle's first test, and
       // the history of this part's contacts (keyed by triangle id) is cleared below.
-      remeshed_.push_back(parts_[w].name);
+      remeshed_.push_back(parts_[w].name), remeshed.push_back(w);
       for (auto& c : candidates_[w]) c.triangles.clear(), c.distance.clear();
       candidates_[w].resize(std::max(candidates_[w].size(), at.size()));
       unfound(check_[w], p.size());
@@ -137,11 +138,9 @@ void Walls::checkpoint(StateArchive& ar, const Particles& p) {
     }
   }
   ar.array("keys", keys_), ar.array("seen", seen_), ar.array("history", history_values_);
-  for (const std::string& name : remeshed_)
-    for (std::size_t w = 0; w < parts_.size(); ++w)
-      if (parts_[w].name == name)
-        for (double& key : keys_)
-          if (key >= 0 && std::floor(key / 4294967296.0) == double(w)) key = -1;
+  for (const std::size_t w : remeshed)
+    for (double& key : keys_)
+      if (key >= 0 && std::floor(key / 4294967296.0) == double(w)) key = -1;
   ar.value("step", step_);
   ar.array("near_plane", near_plane_);
   ar.array_of<std::uint32_t>("near_planes", near_planes_, 2);
