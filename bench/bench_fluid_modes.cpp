@@ -37,7 +37,7 @@ Result run(const std::string& mode, double end_time) {
     std::fprintf(stderr, "%s run failed: %s\n", mode.c_str(), s.reason.c_str());
     std::exit(1);
   }
-  Result r{s.wall_time_s, s.melting_rate_g_per_min, s.molten_mass_percent, s.fluid.value("wall_time_share", 0.0)};
+  Result r{s.wall_time_s, s.melted_rate_g_per_min, s.melted_mass_percent, s.fluid.value("wall_time_share", 0.0)};
   if (s.fluid.contains("flow")) {
     r.flow_steps = s.fluid["flow"]["steps"].get<double>();
     r.iterations = s.fluid["flow"]["linear_iterations"].get<double>();

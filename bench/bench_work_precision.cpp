@@ -2,7 +2,8 @@
 // then with one numerical knob changed at a time from the `paper` preset, and in combinations,
 // among them the `accurate` and `fast` presets. Each case gives its wall time (the time loop, one
 // thread unless the case is about threads) and its errors against the reference:
-//   molten_l2   the L2 norm over the run of the molten mass (% of the bed) less the reference's,
+//   molten_l2   the L2 norm over the run of the melted mass (melted_mass_percent: % of the bed, the
+//               solid lost under the walls not counted) less the reference's,
 //               relative to the reference's final molten mass
 //   rate        the melting rate: the least-squares slope of the molten mass over the second half
 //               of the run (g/min; a fixed window, so that every case is measured the same way)
@@ -82,7 +83,7 @@ class Rows : public solver::RunObserver {
   std::vector<double> t, molten;
   double heat_walls = 0, heat_friction = 0, particles = 0;
   void row(const solver::TimeseriesRow& r) override {
-    t.push_back(r.time_s), molten.push_back(r.molten_mass_percent);
+    t.push_back(r.time_s), molten.push_back(r.melted_mass_percent);  // what melted, not the solid lost
     heat_walls = r.heat_walls_J, heat_friction = r.heat_friction_J, particles = double(r.particles);
   }
 };

@@ -427,20 +427,29 @@ void build_molten_chart(const std::filesystem::path& run_dir, const RenderOption
   const auto& t = s.column("time_s", file);
   const auto& molten = s.column("molten_mass_percent", file);
   const auto& zeta = s.column("zeta_eq28_percent", file);
-  vtkNew<vtkDoubleArray> ct, cm, cz;
+  // What melted, apart from the solid that left the domain (absent in an older meltsim's run)
+  const bool has_melted =
+      std::find(s.names.begin(), s.names.end(), "melted_mass_percent") != s.names.end();
+  const std::vector<double>* melted = has_melted ? &s.column("melted_mass_percent", file) : nullptr;
+  vtkNew<vtkDoubleArray> ct, cm, cz, cd;
   ct->SetName("time [s]");
   cm->SetName("molten mass (molten_mass_percent)");
   cz->SetName("Eq. 28 (zeta_eq28_percent)");
-  for (std::size_t i = 0; i < t.size(); ++i) ct->InsertNextValue(t[i]), cm->InsertNextValue(molten[i]), cz->InsertNextValue(zeta[i]);
+  cd->SetName("melted, without the solid that left (melted_mass_percent)");
+  for (std::size_t i = 0; i < t.size(); ++i) {
+    ct->InsertNextValue(t[i]), cm->InsertNextValue(molten[i]), cz->InsertNextValue(zeta[i]);
+    if (melted) cd->InsertNextValue((*melted)[i]);
+  }
   m.table->AddColumn(ct);
   m.table->AddColumn(cm);
   m.table->AddColumn(cz);
+  if (melted) m.table->AddColumn(cd);
   m.view->GetRenderer()->SetBackground(1, 1, 1);
   m.view->GetRenderWindow()->SetOffScreenRendering(1);
   m.view->GetRenderWindow()->SetSize(o.width, o.height);
   m.view->GetScene()->AddItem(m.chart);
-  const unsigned char colours[2][3] = {{200, 30, 30}, {30, 60, 200}};
-  for (int k = 0; k < 2; ++k) {
+  const unsigned char colours[3][3] = {{200, 30, 30}, {30, 60, 200}, {20, 140, 60}};
+  for (int k = 0; k < (melted ? 3 : 2); ++k) {
     vtkPlot* line = m.chart->AddPlot(vtkChart::LINE);
     line->SetInputData(m.table, 0, k + 1);
     line->SetColor(colours[k][0], colours[k][1], colours[k][2], 255);

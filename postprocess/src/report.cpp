@@ -56,8 +56,11 @@ ReportFiles write_report(const std::filesystem::path& run_dir, const std::filesy
   std::vector<std::array<std::string, 3>> rows{
       {"status", status + (summary.value("reason", "").empty() ? "" : ": " + summary.value("reason", "")), ""},
       {"simulated time", number(summary, "simulated_time_s", "%.4g"), "s"},
-      {"molten mass", number(summary, "molten_mass_percent", "%.4g"), "% of the initial solid mass"},
-      {"melting rate", number(summary, "melting_rate_g_per_min", "%.4g"), "g/min"},
+      {"molten mass", number(summary, "molten_mass_percent", "%.4g"),
+       "% of the initial solid mass (melted + solid that left the domain)"},
+      {"melting rate", number(summary, "melting_rate_g_per_min", "%.4g"), "g/min (melted + solid that left)"},
+      {"melted", number(summary, "melted_mass_percent", "%.4g") + " %, " + number(summary, "melted_rate_g_per_min", "%.4g"),
+       "g/min over the melting rate's window"},
       {"particles (start / end / lost)",
        number(summary, "particles_initial", "%.0f") + " / " + number(summary, "particles_final", "%.0f") + " / " +
            number(summary, "particles_lost", "%.0f"),

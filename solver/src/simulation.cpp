@@ -26,7 +26,7 @@ std::vector<std::string> TimeseriesRow::columns() {
           "stamp_position_m", "heat_walls_J", "heat_friction_J", "heat_convection_J", "latent_heat_J",
           "melt_volume_m3", "melt_out_kg", "dissipated_J", "sensible_heat_J", "heat_friction_walls_J",
           "energy_balance_relative_error", "drag_work_J", "wall_work_J", "mechanical_residual_J",
-          "lost_mass_kg"};
+          "lost_mass_kg", "melted_mass_percent", "melted_rate_g_per_min"};
 }
 
 std::vector<double> TimeseriesRow::values() const {
@@ -34,7 +34,7 @@ std::vector<double> TimeseriesRow::values() const {
           mean_temperature_K, max_temperature_K, kinetic_energy_J, stamp_force_N, stamp_position_m, heat_walls_J,
           heat_friction_J, heat_convection_J, latent_heat_J, melt_volume_m3, melt_out_kg, dissipated_J,
           sensible_heat_J, heat_friction_walls_J, energy_balance_relative_error, drag_work_J, wall_work_J,
-          mechanical_residual_J, lost_mass_kg};
+          mechanical_residual_J, lost_mass_kg, melted_mass_percent, melted_rate_g_per_min};
 }
 
 json RunSummary::to_json() const {
@@ -46,6 +46,7 @@ json RunSummary::to_json() const {
           {"peak_memory_mb", peak_memory_mb},
           {"solid_mass_initial_kg", solid_mass_initial_kg}, {"solid_mass_final_kg", solid_mass_final_kg},
           {"molten_mass_percent", molten_mass_percent}, {"melting_rate_g_per_min", melting_rate_g_per_min},
+          {"melted_mass_percent", melted_mass_percent}, {"melted_rate_g_per_min", melted_rate_g_per_min},
           {"melting_rate_window_s", melting_rate_window_s[1] > melting_rate_window_s[0]
                                         ? json::array({melting_rate_window_s[0], melting_rate_window_s[1]}) : json()},
           {"melting_rate_steady", melting_rate_steady},
@@ -518,21 +519,37 @@ std::vector<double> Simulation::dem_phases() const {
 
 double Simulation::molten_mass() const { return thermal_ ? thermal_->books().melted_mass : 0.0; }
 
+std::vector<std::pair<double, double>> Simulation::molten_and_lost_history() const {
+  // A checkpoint from before lost_history was kept has fewer lost rows: those count the first known.
+  auto h = molten_history_;
+  const std::size_t skip = h.size() - std::min(h.size(), lost_history_.size());
+  for (std::size_t i = 0; i < h.size(); ++i)
+    h[i].second += lost_history_.empty() ? 0.0 : lost_history_[i < skip ? 0 : i - skip].second;
+  return h;
+}
+
 TimeseriesRow Simulation::make_row() const {
   TimeseriesRow row;
   const auto& p = dem_->particles();
   row.time_s = std::max(0.0, dem_->time() - time0_);
   row.particles = p.size();
   for (double m : p.mass) row.solid_mass_kg += m;
-  // Of the solid that stayed in the domain (lost particles neither melted nor stayed)
-  const double total = initial_mass_ - dem_->lost_mass();
-  // (1 - m / m_total) 100, m_total the solid that stayed in the domain; from the melt books when
-  // heat runs (the same number without the round-off of a difference of sums)
-  row.molten_mass_percent = total > 0 ? (thermal_ ? 100 * molten_mass() / total : 100 * (1 - row.solid_mass_kg / total)) : 0.0;
-  row.zeta_eq28_percent = row.solid_mass_kg > 0 ? 100 * (total / row.solid_mass_kg - 1) : 0.0;
+  // shared/SCENE.md: (1 - m / m_total) 100, m the solid left in the domain, m_total the initial
+  // solid; the solid lost out of the domain counts, as in the paper's Eq. 28. From the books when
+  // heat runs (melted + lost, without the round-off of a difference of sums).
+  const double lost = dem_->lost_mass();
+  const double gone = thermal_ ? molten_mass() + lost : initial_mass_ - row.solid_mass_kg;
+  row.molten_mass_percent = initial_mass_ > 0 ? 100 * gone / initial_mass_ : 0.0;
+  row.melted_mass_percent = initial_mass_ > 0 ? 100 * (gone - lost) / initial_mass_ : 0.0;
+  row.zeta_eq28_percent = row.solid_mass_kg > 0 ? 100 * (initial_mass_ / row.solid_mass_kg - 1) : 0.0;
   if (!molten_history_.empty()) {
     const auto [t0, m0] = molten_history_.back();
-    if (row.time_s > t0) row.melting_rate_g_per_min = (molten_mass() - m0) * 1e3 * 60 / (row.time_s - t0);
+    const double l0 = lost_history_.empty() ? lost : lost_history_.back().second;
+    if (row.time_s > t0) {
+      const double per_min = 1e3 * 60 / (row.time_s - t0);
+      row.melted_rate_g_per_min = (molten_mass() - m0) * per_min;
+      row.melting_rate_g_per_min = (molten_mass() - m0 + lost - l0) * per_min;
+    }
   }
   if (thermal_) {
     row.mean_temperature_K = thermal_->mean_temperature();
@@ -834,8 +851,8 @@ RunSummary Simulation::run(RunObserver& observer) {
           char buf[400];
           std::snprintf(buf, sizeof buf,
                         "%.3g g of solid (%zu particles, %.0f %% of the initial mass) has left the domain by t = %.4g s, "
-                        "at most %.3g m/s (the fastest from (%.1f, %.1f, %.1f) mm); it is counted as lost, neither "
-                        "molten nor solid left",
+                        "at most %.3g m/s (the fastest from (%.1f, %.1f, %.1f) mm); it is counted as lost (lost_mass_kg) "
+                        "and, as solid no longer in the domain, in molten_mass_percent; melted_mass_percent is what melted",
                         dem_->lost_mass() * 1e3, dem_->lost(), 100 * dem_->lost_mass() / initial_mass_, t, f.speed,
                         f.position.x() * 1e3, f.position.y() * 1e3, f.position.z() * 1e3);
           observer.warning(buf);
@@ -872,26 +889,32 @@ RunSummary Simulation::run(RunObserver& observer) {
                            {"dissipated_J", dem_->dissipated()}, {"residual_J", dem_->mechanical_residual()}};
   sum.particle_steps_per_s = double(particle_steps_before_ + particle_steps) / std::max(sum.wall_time_s, 1e-9);
   for (double m : p.mass) sum.solid_mass_final_kg += m;
-  const double total = initial_mass_ - dem_->lost_mass();
-  sum.molten_mass_percent =
-      total > 0 ? (thermal_ ? 100 * molten_mass() / total : 100 * (1 - sum.solid_mass_final_kg / total)) : 0.0;
+  const double lost = dem_->lost_mass();
+  const double gone = thermal_ ? molten_mass() + lost : initial_mass_ - sum.solid_mass_final_kg;
+  sum.molten_mass_percent = initial_mass_ > 0 ? 100 * gone / initial_mass_ : 0.0;  // as make_row's
+  sum.melted_mass_percent = initial_mass_ > 0 ? 100 * (gone - lost) / initial_mass_ : 0.0;
+  // The rate and its window from the molten mass of the contract (melted + lost); the onset from
+  // what melted, since solid can leave before anything melts.
+  const auto melting = analyse_melting(molten_and_lost_history(), initial_mass_);
+  sum.melting_rate_g_per_min = melting.rate_g_per_min;
+  sum.melting_rate_window_s[0] = melting.window_s[0], sum.melting_rate_window_s[1] = melting.window_s[1];
+  sum.melting_rate_steady = melting.steady;
   if (thermal_) {
+    sum.melting_onset_s = analyse_melting(molten_history_, initial_mass_).onset_s;
     sum.energy_balance_relative_error =
         thermal_->balance_error(p, dem_->heat_from_walls() + dem_->friction_heat_particles() +
                                        (fluid_ ? fluid_->drag_heat_to_particles() : 0.0));
-    const auto melting = analyse_melting(molten_history_, total);
-    sum.melting_rate_g_per_min = melting.rate_g_per_min;
-    sum.melting_rate_window_s[0] = melting.window_s[0], sum.melting_rate_window_s[1] = melting.window_s[1];
-    sum.melting_rate_steady = melting.steady;
-    sum.melting_onset_s = melting.onset_s;
     const auto& walls = dem_->walls();
     for (std::size_t w = 0; w < walls.size(); ++w)
       sum.heat_by_part_J.push_back({walls.part(w).name, {dem_->heat_from_wall(w), dem_->friction_heat_from_wall(w)}});
   }
   {
+    // Over the same rows, so melted + lost = the melting rate (least-squares slopes add).
     const bool window = sum.melting_rate_window_s[1] > sum.melting_rate_window_s[0];
-    sum.lost_rate_g_per_min = rate_over(lost_history_, window ? sum.melting_rate_window_s[0] : 0.0,
-                                        window ? sum.melting_rate_window_s[1] : sum.simulated_time_s);
+    const double from = window ? sum.melting_rate_window_s[0] : 0.0;
+    const double to = window ? sum.melting_rate_window_s[1] : sum.simulated_time_s;
+    sum.lost_rate_g_per_min = rate_over(lost_history_, from, to);
+    sum.melted_rate_g_per_min = thermal_ ? rate_over(molten_history_, from, to) : 0.0;
   }
   if (fluid_) {
     const auto& m = fluid_->melt();
@@ -955,8 +978,8 @@ RunSummary Simulation::run(RunObserver& observer) {
     const auto& f = dem_->fastest_lost();
     char buf[400];
     std::snprintf(buf, sizeof buf,
-                  "%zu particles left the domain and were removed (%.3g g, %.3g g/min over %s; neither molten nor "
-                  "solid left); the fastest, particle %u, at t = %.4g s from (%.1f, %.1f, %.1f) mm at %.3g m/s",
+                  "%zu particles left the domain and were removed (%.3g g, %.3g g/min over %s; in molten_mass_percent "
+                  "and melting_rate_g_per_min, not in melted_*); the fastest, particle %u, at t = %.4g s from (%.1f, %.1f, %.1f) mm at %.3g m/s",
                   dem_->lost(), dem_->lost_mass() * 1e3, sum.lost_rate_g_per_min,
                   sum.melting_rate_window_s[1] > sum.melting_rate_window_s[0] ? "the melting rate's window" : "the run", f.id, f.time - time0_, f.position.x() * 1e3,
                   f.position.y() * 1e3, f.position.z() * 1e3, f.speed);

@@ -111,6 +111,8 @@ CaseResult read_result(const std::filesystem::path& dir) {
   r.melting_onset_s = number(s, "melting_onset_s");  // null or absent: melting did not start, or an older run
   r.molten_mass_percent = number(s, "molten_mass_percent");
   r.wall_time_s = number(s, "wall_time_s");
+  r.melted_rate_g_per_min = number(s, "melted_rate_g_per_min");
+  r.lost_rate_g_per_min = number(s, "lost_rate_g_per_min");
   return r;
 }
 

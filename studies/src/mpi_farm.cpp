@@ -57,7 +57,8 @@ constexpr int kReady = 1, kWork = 2;
 nlohmann::json to_json(std::size_t index, const CaseResult& r) {
   auto opt = [](const std::optional<double>& v) { return v ? nlohmann::json(*v) : nlohmann::json(); };
   return {{"index", index}, {"status", r.status}, {"reason", r.reason}, {"rate", opt(r.melting_rate_g_per_min)},
-          {"onset", opt(r.melting_onset_s)}, {"molten", opt(r.molten_mass_percent)}, {"wall", opt(r.wall_time_s)}};
+          {"onset", opt(r.melting_onset_s)}, {"molten", opt(r.molten_mass_percent)}, {"wall", opt(r.wall_time_s)},
+          {"melted", opt(r.melted_rate_g_per_min)}, {"lost", opt(r.lost_rate_g_per_min)}};
 }
 
 CaseResult from_json(const nlohmann::json& j) {
@@ -65,7 +66,7 @@ CaseResult from_json(const nlohmann::json& j) {
   CaseResult r;
   r.status = j["status"], r.reason = j["reason"];
   r.melting_rate_g_per_min = opt("rate"), r.melting_onset_s = opt("onset"), r.molten_mass_percent = opt("molten"),
-  r.wall_time_s = opt("wall");
+  r.wall_time_s = opt("wall"), r.melted_rate_g_per_min = opt("melted"), r.lost_rate_g_per_min = opt("lost");
   return r;
 }
 

@@ -40,9 +40,15 @@ std::vector<std::string> split_csv_line(const std::string& line) {
   return cells;
 }
 
-const std::vector<std::string> kResultColumns{"status", "melting_rate_g_per_min", "melting_onset_s",
-                                              "molten_mass_percent", "wall_time_s"};
+const std::vector<std::string> kResultColumns{"status",      "melting_rate_g_per_min", "melting_onset_s",
+                                              "molten_mass_percent", "wall_time_s", "melted_rate_g_per_min",
+                                              "lost_rate_g_per_min"};
 }  // namespace
+
+std::size_t ResultsTable::parameters() const {
+  const auto it = std::find(header.begin(), header.end(), "status");
+  return it == header.end() ? 0 : std::size_t(it - header.begin()) - 1;
+}
 
 std::size_t ResultsTable::column(const std::string& name) const {
   const auto it = std::find(header.begin(), header.end(), name);
@@ -64,7 +70,8 @@ ResultsTable results_table(const Study& study, const std::vector<CaseResult>& re
     std::vector<std::string> row{c.name};
     for (const auto& v : c.values) row.push_back(value_cell(v));
     row.insert(row.end(), {r.status, cell(r.melting_rate_g_per_min), cell(r.melting_onset_s),
-                           cell(r.molten_mass_percent), cell(r.wall_time_s)});
+                           cell(r.molten_mass_percent), cell(r.wall_time_s), cell(r.melted_rate_g_per_min),
+                           cell(r.lost_rate_g_per_min)});
     t.rows.push_back(std::move(row));
   }
   return t;

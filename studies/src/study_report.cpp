@@ -75,10 +75,12 @@ StudyReportFiles write_study_report(const std::filesystem::path& dir, const std:
     html << "</p>\n";
     md << "\n\n";
   }
-  html << "<h2>Results</h2>\n<p>Melting rate in g/min, onset of melting in s, molten mass in % of the initial solid "
-          "mass, wall time in s (results.csv).</p>\n<table>\n<tr>";
-  md << "## Results\n\nMelting rate in g/min, onset of melting in s, molten mass in % of the initial solid mass, wall "
-        "time in s (results.csv).\n\n|";
+  const char* legend =
+      "Melting rate in g/min, onset of melting in s, molten mass in % of the initial solid mass, wall time in s "
+      "(results.csv). Molten mass and melting rate count the solid that left the domain (shared/SCENE.md); "
+      "melted_rate_g_per_min is what melted, lost_rate_g_per_min what left as solid.";
+  html << "<h2>Results</h2>\n<p>" << legend << "</p>\n<table>\n<tr>";
+  md << "## Results\n\n" << legend << "\n\n|";
   for (const auto& h : table.header) html << "<th>" << html_escape(h) << "</th>", md << " " << h << " |";
   html << "</tr>\n";
   md << "\n|";

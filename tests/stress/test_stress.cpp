@@ -174,7 +174,7 @@ TEST_P(Stress, CompletesWithTheBooksClosedOrStopsWithADiagnostic) {
                           m["dissipated_J"].get<double>();
   o.created = turnover > 0 ? std::max(0.0, -100 * m["residual_J"].get<double>() / turnover) : 0.0;
   const double initial = s["solid_mass_initial_kg"], lost_mass = s["lost_mass_kg"];
-  const double molten = s["molten_mass_percent"].get<double>() / 100 * (initial - lost_mass);
+  const double molten = s["melted_mass_percent"].get<double>() / 100 * initial;  // melted, not lost
   o.mass = std::abs(s["solid_mass_final_kg"].get<double>() + molten + lost_mass - initial) / initial;
   if (s.contains("fluid"))
     o.mass = std::max(o.mass, std::abs(s["fluid"]["melted_in_kg"].get<double>() - molten) / initial);

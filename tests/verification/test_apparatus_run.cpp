@@ -56,10 +56,10 @@ TEST(ApparatusRun, StampRingHeatMeltingAndMeltTransportAllAct) {
   const auto ts = meltsim::test::read_csv(out / "timeseries.csv");
   ASSERT_EQ(s["status"], "ok");
   const auto& force = ts.at("stamp_force_N");
-  std::printf("stamp %.1f -> %.1f N; mean T %.3f -> %.3f K; molten %.3f %% (onset %.3f s, %.3g g/min); melt moved %.3g g, "
-              "in the grid %.3g g; ring heat %.3g J\n",
+  std::printf("stamp %.1f -> %.1f N; mean T %.3f -> %.3f K; molten %.3f %%, melted %.3f %% (onset %.3f s, %.3g g/min); "
+              "melt moved %.3g g, in the grid %.3g g; ring heat %.3g J\n",
               force.front(), force.back(), ts.at("mean_temperature_K").front(), ts.at("mean_temperature_K").back(),
-              s["molten_mass_percent"].get<double>(), s["melting_onset_s"].get<double>(),
+              s["molten_mass_percent"].get<double>(), s["melted_mass_percent"].get<double>(), s["melting_onset_s"].get<double>(),
               s["melting_rate_g_per_min"].get<double>(), s["fluid"]["melt_moved_kg"].get<double>() * 1e3,
               s["fluid"]["melt_mass_kg"].get<double>() * 1e3, s["heat_by_part"]["ring"]["conduction_J"].get<double>());
 
@@ -88,8 +88,23 @@ TEST(ApparatusRun, StampRingHeatMeltingAndMeltTransportAllAct) {
   ASSERT_TRUE(s["melting_onset_s"].is_number());
   // (0.38 % measured; 4.8 % before the drag's heat was booked as its power: most of that was heat
   // from nothing, the mechanical energy book below found it)
-  EXPECT_GT(s["molten_mass_percent"].get<double>(), 0.1);
-  EXPECT_GT(ts.at("molten_mass_percent").back(), ts.at("molten_mass_percent")[ts.at("molten_mass_percent").size() / 2]);
+  // What melted (melted_mass_percent), not the solid the grooves carry out, which
+  // molten_mass_percent counts as well (shared/SCENE.md: 1 - m / m_total, m the solid left).
+  const auto& melted = ts.at("melted_mass_percent");
+  EXPECT_GT(s["melted_mass_percent"].get<double>(), 0.1);
+  EXPECT_GT(melted.back(), melted[melted.size() / 2]);
+  // the mass books: molten = melted + lost, in the summary, in every row and in the rates
+  const double m0 = s["solid_mass_initial_kg"].get<double>();
+  EXPECT_NEAR(s["molten_mass_percent"].get<double>(),
+              s["melted_mass_percent"].get<double>() + 100 * s["lost_mass_kg"].get<double>() / m0, 1e-9);
+  for (std::size_t i = 0; i < melted.size(); ++i) {
+    EXPECT_NEAR(ts.at("molten_mass_percent")[i], melted[i] + 100 * ts.at("lost_mass_kg")[i] / m0, 1e-6) << i;
+    EXPECT_NEAR(100 - ts.at("molten_mass_percent")[i], 100 * ts.at("solid_mass_kg")[i] / m0, 1e-6) << i;
+  }
+  EXPECT_NEAR(s["melting_rate_g_per_min"].get<double>(),
+              s["melted_rate_g_per_min"].get<double>() + s["lost_rate_g_per_min"].get<double>(),
+              1e-9 * std::abs(s["melting_rate_g_per_min"].get<double>()) + 1e-12);
+  EXPECT_GT(s["melted_rate_g_per_min"].get<double>(), 0.0);
 
   // the melt in the fluid grid, moved between cells (spilled, pushed by granules and the ring)
   const auto& f = s["fluid"];

@@ -76,7 +76,7 @@ TEST(FlowCouplingRun, AWholeMeltingRunKeepsTheBooks) {
               flow["drag_impulse_walls_Ns"][2].get<double>(), flow["drag_impulse_relative_mismatch"].get<double>());
   EXPECT_EQ(f["mode"], "flow");
   EXPECT_TRUE(s["not_run"].empty());
-  const double molten = s["molten_mass_percent"].get<double>() / 100 * s["solid_mass_initial_kg"].get<double>();
+  const double molten = s["melted_mass_percent"].get<double>() / 100 * s["solid_mass_initial_kg"].get<double>();
   EXPECT_GT(molten, 0.3 * s["solid_mass_initial_kg"].get<double>());
   EXPECT_NEAR(melted / molten, 1.0, 1e-9);  // what the particles melted reached the field
   EXPECT_LT(std::abs(melted - in_grid - out) / melted, 1e-10);
@@ -95,7 +95,7 @@ TEST(FlowCouplingRun, AWholeMeltingRunKeepsTheBooks) {
   ASSERT_GE(rows.size(), 6u);
   const double m0 = s["solid_mass_initial_kg"];
   for (const auto& r : rows) {
-    const double melted_so_far = r[3] / 100 * m0;  // molten_mass_percent
+    const double melted_so_far = r[25] / 100 * m0;  // melted_mass_percent
     EXPECT_NEAR(r[15] * 753 + r[16], melted_so_far, 1e-9 * m0) << "t = " << r[0];
   }
 }

@@ -343,7 +343,7 @@ TEST(FluidRun, MeltBooksCloseOverAWholeMeltingRun) {
               f["alpha_melt_max"].get<double>());
   // most of it melts (granules held by the melt's drag touch the hot walls less), and what the
   // particles' books melted went to the melt field
-  const double molten = s["molten_mass_percent"].get<double>() / 100 * s["solid_mass_initial_kg"].get<double>();
+  const double molten = s["melted_mass_percent"].get<double>() / 100 * s["solid_mass_initial_kg"].get<double>();
   EXPECT_GT(molten, 0.5 * s["solid_mass_initial_kg"].get<double>());
   EXPECT_NEAR(f["melted_in_kg"].get<double>() / molten, 1.0, 1e-9);
   EXPECT_LT(f["melt_balance_relative_error"].get<double>(), 1e-10);

@@ -263,11 +263,12 @@ TEST(RunCommand, ThermalIntervalErrorIsMeasured) {
 // box's open side without gravity: at 0.05 m/s (a slow drift, like granules a ring carries out
 // under a wall) the run completes although all are lost; at 5 m/s, more than half lost stops it.
 TEST(RunCommand, ParticlesThatDriftOutAreCountedAndOnlyFastLossesStopTheRun) {
-  // Six particles heading out through the open face, the first `fast` of them at v_fast.
+  // Six particles heading out through the open face, the first `fast` of them at v_fast; at
+  // staggered depths, so that the slow ones leave one by one (0.25-0.55 s at 0.05 m/s).
   const auto scene_at = [](double v, int fast = 0, double v_fast = 0) {
     std::string list;
     for (int k = 0; k < 6; ++k)
-      list += std::string(k ? "," : "") + "{\"position\": [\"15 mm\", \"" + std::to_string(5 + 4 * k) +
+      list += std::string(k ? "," : "") + "{\"position\": [\"" + std::to_string(10 + 3 * k) + " mm\", \"" + std::to_string(5 + 4 * k) +
               " mm\", \"15 mm\"], \"velocity\": [" + std::to_string(k < fast ? v_fast : v) +
               ", 0, 0], \"diameter\": \"3.5 mm\"}";
     return R"({
@@ -288,6 +289,13 @@ TEST(RunCommand, ParticlesThatDriftOutAreCountedAndOnlyFastLossesStopTheRun) {
   const double m = summary["solid_mass_initial_kg"].get<double>();
   EXPECT_NEAR(summary["lost_mass_kg"].get<double>(), m, 1e-12 * m);
   EXPECT_GT(summary["lost_rate_g_per_min"].get<double>(), 0);
+  // shared/SCENE.md: molten_mass_percent = (1 - m / m_total) 100 with m the solid left in the
+  // domain, so all of it, and the melting rate is the lost rate; nothing melted at 20 degC.
+  EXPECT_NEAR(summary["molten_mass_percent"].get<double>(), 100.0, 1e-9);
+  EXPECT_EQ(summary["melted_mass_percent"].get<double>(), 0.0);
+  EXPECT_EQ(summary["melted_rate_g_per_min"].get<double>(), 0.0);
+  EXPECT_NEAR(summary["melting_rate_g_per_min"].get<double>(), summary["lost_rate_g_per_min"].get<double>(),
+              1e-9 * summary["lost_rate_g_per_min"].get<double>());
   EXPECT_NE(r.output.find("has left the domain by t ="), std::string::npos) << r.output;  // the 10 % warning
   EXPECT_NE(r.output.find("6 particles left the domain"), std::string::npos) << r.output;
   // The timeseries' last row books the same mass.
@@ -302,6 +310,8 @@ TEST(RunCommand, ParticlesThatDriftOutAreCountedAndOnlyFastLossesStopTheRun) {
   const auto col = std::find(names.begin(), names.end(), "lost_mass_kg") - names.begin();
   ASSERT_LT(std::size_t(col), values.size()) << header;
   EXPECT_NEAR(std::stod(values[std::size_t(col)]), m, 1e-9 * m);
+  const auto molten_col = std::find(names.begin(), names.end(), "molten_mass_percent") - names.begin();
+  EXPECT_NEAR(std::stod(values[std::size_t(molten_col)]), 100.0, 1e-6);
 
   fs::remove_all(out);
   r = run("run " + scene_file("shot.json", scene_at(5.0)).string() + " --out " + out.string() + " --quiet");

@@ -4,6 +4,7 @@
 #include "../support/files.hpp"
 #include "../support/run_command.hpp"
 
+#include <algorithm>
 #include <nlohmann/json.hpp>
 
 #include <gtest/gtest.h>
@@ -62,7 +63,10 @@ std::vector<std::vector<std::string>> csv(const fs::path& file) {
 
 // All columns but wall_time_s (the last).
 std::vector<std::vector<std::string>> without_wall_time(std::vector<std::vector<std::string>> rows) {
-  for (auto& r : rows) r.pop_back();
+  if (rows.empty()) return rows;
+  const auto at = std::find(rows[0].begin(), rows[0].end(), "wall_time_s") - rows[0].begin();
+  for (auto& r : rows)
+    if (std::size_t(at) < r.size()) r.erase(r.begin() + at);
   return rows;
 }
 
@@ -86,7 +90,7 @@ TEST(StudyCommand, TwoCasesRunThenOnlyTheDeletedOneReruns) {
   ASSERT_EQ(rows.size(), 3u) << slurp(f.out / "results.csv");
   EXPECT_EQ(rows[0], (std::vector<std::string>{"case", "physics.heat.convection.fluid_temperature", "status",
                                                "melting_rate_g_per_min", "melting_onset_s", "molten_mass_percent",
-                                               "wall_time_s"}));
+                                               "wall_time_s", "melted_rate_g_per_min", "lost_rate_g_per_min"}));
   EXPECT_EQ(rows[1][0], "fluid_temperature-200degC");
   EXPECT_EQ(rows[2][0], "fluid_temperature-250degC");
   EXPECT_EQ(rows[1][1], "200 degC");
@@ -99,6 +103,8 @@ TEST(StudyCommand, TwoCasesRunThenOnlyTheDeletedOneReruns) {
     EXPECT_GT(std::stod(rows[i][5]), 0) << "molten mass";
     EXPECT_LT(std::stod(rows[i][5]), 100) << "molten mass";
     EXPECT_GT(std::stod(rows[i][6]), 0) << "wall time";
+    // what melted and what left as solid add up to the melting rate (the case's summary.json)
+    EXPECT_NEAR(std::stod(rows[i][7]) + std::stod(rows[i][8]), std::stod(rows[i][3]), 1e-5 * std::stod(rows[i][3]));
   }
   EXPECT_GT(std::stod(rows[2][3]), 1.2 * std::stod(rows[1][3])) << "hotter gas melts faster";
   // The case folder holds the scene it ran: runnable by hand, the varied value applied.

@@ -26,7 +26,10 @@ class FluidSystem;
 struct TimeseriesRow {
   double time_s = 0;
   std::size_t particles = 0;
+  // molten_mass_percent (1 - m / m_total) 100 counts the solid lost out of the domain (SCENE.md);
+  // melted_mass_percent only what melted, of the same m_total. Rates: between this row and the last.
   double solid_mass_kg = 0, molten_mass_percent = 0, melting_rate_g_per_min = 0, zeta_eq28_percent = 0;
+  double melted_mass_percent = 0, melted_rate_g_per_min = 0;
   double mean_temperature_K = 0, max_temperature_K = 0, kinetic_energy_J = 0;
   double stamp_force_N = 0, stamp_position_m = 0;
   double heat_walls_J = 0, heat_friction_J = 0, heat_convection_J = 0, latent_heat_J = 0;
@@ -77,6 +80,9 @@ struct RunSummary {
   double peak_memory_mb = 0;  // the process' peak resident memory (the geometry build included)
   double solid_mass_initial_kg = 0, solid_mass_final_kg = 0, molten_mass_percent = 0;
   double melting_rate_g_per_min = 0, energy_balance_relative_error = 0;
+  // What melted (not lost): % of the initial solid, and its rate over the melting rate's window;
+  // melting_rate_g_per_min = melted_rate_g_per_min + lost_rate_g_per_min.
+  double melted_mass_percent = 0, melted_rate_g_per_min = 0;
   double melting_rate_window_s[2] = {0, 0};  // the window the rate is the slope over
   bool melting_rate_steady = false;           // the window passed the steadiness test (melting_analysis.hpp)
   std::optional<double> melting_onset_s;      // empty: nothing melted
@@ -167,7 +173,8 @@ class Simulation {
   bool conduction_ = false, friction_heating_ = false;
   int thermal_interval_ = 1;
   std::vector<std::uint8_t> molten_;
-  std::vector<std::pair<double, double>> molten_history_;  // (time, molten mass kg) per row
+  std::vector<std::pair<double, double>> molten_history_;  // (time, melted mass kg) per row
+  std::vector<std::pair<double, double>> molten_and_lost_history() const;  // (time, melted + lost kg)
   std::vector<std::pair<double, double>> lost_history_;    // (time, lost mass kg) per row
   bool warned_lost_ = false;                               // the 10 % lost warning was given
   int threads_ = 1;

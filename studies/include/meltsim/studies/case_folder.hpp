@@ -18,6 +18,7 @@ struct CaseResult {
   std::string status = "missing";  // ok | failed (summary.json), crashed (the run ended without one), missing (not run)
   std::string reason;
   std::optional<double> melting_rate_g_per_min, melting_onset_s, molten_mass_percent, wall_time_s;
+  std::optional<double> melted_rate_g_per_min, lost_rate_g_per_min;  // absent in an older meltsim's summary
   bool skipped = false;  // finished before this study run
 };
 
