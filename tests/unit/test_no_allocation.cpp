@@ -99,6 +99,7 @@ void with_bed(int count, double height, Then&& then) {
   const double r = 1.75e-3, L = 0.03;
   dem::Particles p;
   p.density = 900;
+  p.reserve(std::size_t(count));  // as the fills do: the arrays hold no room to spare
   for (int k = 0; k < count; ++k)
     p.add(0.003 + 0.0034 * (k % 8), 0.003 + 0.0034 * (k / 8 % 8), 0.014 + 0.0038 * (k / 64), r, 0, 0, 0);
   for (auto& t : p.temperature) t = 400;
@@ -167,17 +168,19 @@ TEST(NoAllocation, TheTimeStepAllocatesNothingOnTwoThreads) { EXPECT_EQ(allocati
 // What a granule with 3 shells and its contact history costs (pairs, wall contacts, mesh
 // candidates, with the room every buffer keeps to grow without allocating): the difference of two
 // bed sizes, so that the walls, the paddle's mesh and the threads' fixed buffers cancel. Issue 8's
-// budget is 1 KB, not met yet: 1707 B measured (2205 B before the plane walls' candidate lists and
-// the permutation's scratch copy went). Where the rest goes, per granule: the particle arrays 320 B,
-// the wall contact history 320 B (8 slots), the paddle's candidate list 144 B, the pair list with
-// its history 180-210 B and the rebuild's saved history 210 B (both at twice the pair count),
-// a wall contact per granule reserved per thread 104 B. This guards against growth.
-TEST(Memory, AGranuleWithThreeShellsAndItsContactHistoryCostsUnderTwoKilobytes) {
+// budget is 1 KB, not met yet: 1527 B measured alone, 1637 B after the other tests of this binary
+// (the lists grow in steps of twice their size; 1838 B alone before the candidates went to 8 B each with
+// room for 12, the grid's query to a buffer per thread, and this bed's arrays were reserved as the
+// fills reserve them). Where the rest goes, per granule (live allocations by size, 800 granules):
+// the particle arrays 336 B, the wall contact history 320 B (8 slots), the pairs about 480 B (list,
+// history, the rebuild's saved history and the vector loop's scratch, at twice the pair count),
+// the paddle's candidates 128 B, one wall contact reserved per thread 104 B. This guards against growth.
+TEST(Memory, AGranuleWithThreeShellsAndItsContactHistoryCostsUnderSeventeenHundredFiftyBytes) {
   const long small = live_bytes(400), large = live_bytes(800);
   const double per_particle = double(large - small) / 400;
   std::printf("heap held by the running bed: 400 granules %.1f kB, 800 granules %.1f kB: %.0f B per granule "
               "(issue 8's budget: 1024 B)\n", small / 1024.0, large / 1024.0, per_particle);
-  EXPECT_LT(per_particle, 2048);
+  EXPECT_LT(per_particle, 1750);
 }
 #else
 TEST(NoAllocation, TheTimeStepRunsRaceFreeOnTwoThreads) {

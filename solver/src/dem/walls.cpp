@@ -41,19 +41,29 @@ void Walls::attach(Particles& p, int history_per_contact, double skin) {
   std::uint32_t max_id = 0;
   for (auto id : p.id) max_id = std::max(max_id, id);
   // Candidates per mesh part and particle (planes need none: 48 B a particle and plane saved).
-  // Room for the candidates a particle usually has, so that the step does not grow them (a
-  // particle that meets more triangles than this still gets them, at the cost of one allocation).
-  constexpr std::size_t kTypical = 24;  // the apparatus ring: about 17 a particle
+  // Room for the candidates a particle usually keeps, so that the step does not grow them (a
+  // particle that keeps more still gets them, at the cost of one allocation). The grid's wider
+  // query goes to a buffer per thread.
+  constexpr std::size_t kTypical = 12;
   candidates_.assign(parts_.size(), {});
   for (auto& c : check_) p.detach(&c);
   check_.assign(parts_.size(), {});  // not resized again: the particles hold pointers to its arrays
   for (std::size_t w = 0; w < parts_.size(); ++w)
     if (!parts_[w].is_plane()) {
       candidates_[w].resize(max_id + 1);
-      for (auto& c : candidates_[w]) c.triangles.reserve(kTypical), c.distance.reserve(kTypical);
+      for (auto& c : candidates_[w]) c.reserve(kTypical);
       unfound(check_[w], p.size());
       p.attach(&check_[w], kCheck);
     }
+}
+
+void Walls::keep(Candidates& c, const std::vector<std::uint32_t>& triangles, const std::vector<double>& distance) {
+  c.clear();
+  for (std::size_t k = 0; k < triangles.size(); ++k) {
+    float d = float(distance[k]);
+    if (double(d) > distance[k]) d = std::nextafter(d, 0.0f);  // rounded down: never drops a triangle that may touch
+    c.push_back({triangles[k], d});
+  }
 }
 
 void Walls::unfound(std::vector<double>& check, std::size_t n) {
@@ -88,8 +98,8 @@ void Walls::checkpoint(StateArchive& ar, const Particles& p) {
         refresh[p.id[i]] = k[4];
       }
       for (const auto& c : candidates_[w]) {
-        counts.push_back(std::uint32_t(c.triangles.size()));
-        triangles.insert(triangles.end(), c.triangles.begin(), c.triangles.end());
+        counts.push_back(std::uint32_t(c.size()));
+        for (const Candidate& k : c) triangles.push_back(k.triangle);
       }
     }
     ar.array_of<double>("candidates_at", at, 3);
@@ -103,22 +113,24 @@ void Walls::checkpoint(StateArchive& ar, const Particles& p) {
       // Other triangles: the candidates (by id) are found anew at each particle's first test, and
       // the history of this part's contacts (keyed by triangle id) is cleared below.
       remeshed_.push_back(parts_[w].name), remeshed.push_back(w);
-      for (auto& c : candidates_[w]) c.triangles.clear(), c.distance.clear();
+      for (auto& c : candidates_[w]) c.clear();
       candidates_[w].resize(std::max(candidates_[w].size(), at.size()));
       unfound(check_[w], p.size());
     } else if (ar.loading()) {
       if (refresh.size() != at.size()) throw std::runtime_error("checkpoint: wall candidates do not match");
       if (at.size() != counts.size()) throw std::runtime_error("checkpoint: wall candidates do not match");
       candidates_[w].resize(at.size());
+      std::vector<std::vector<std::uint32_t>> saved(at.size());  // by id, until their distances are known
       std::size_t k = 0;
       for (std::size_t i = 0; i < at.size(); ++i) {
-        auto& c = candidates_[w][i];
         if (k + counts[i] > triangles.size()) throw std::runtime_error("checkpoint: wall candidates do not match");
-        c.triangles.assign(triangles.begin() + std::ptrdiff_t(k), triangles.begin() + std::ptrdiff_t(k + counts[i]));
-        for (const std::uint32_t t : c.triangles)
+        saved[i].assign(triangles.begin() + std::ptrdiff_t(k), triangles.begin() + std::ptrdiff_t(k + counts[i]));
+        for (const std::uint32_t t : saved[i])
           if (t >= parts_[w].mesh->triangles()) throw std::runtime_error("checkpoint: wall candidates do not match");
         k += counts[i];
+        candidates_[w][i].clear();
       }
+      std::vector<double> distance;
       // The test's arrays in the particles' order, the clearance computed anew (as at the refresh)
       unfound(check_[w], p.size());
       for (std::size_t i = 0; i < p.size(); ++i) {
@@ -126,14 +138,14 @@ void Walls::checkpoint(StateArchive& ar, const Particles& p) {
         const Vec3& a = at[p.id[i]];
         double* c = &check_[w][i * kCheck];
         c[0] = a.x(), c[1] = a.y(), c[2] = a.z(), c[4] = refresh[p.id[i]];
-        auto& found = candidates_[w][p.id[i]];
+        auto& found = saved[p.id[i]];
         if (a.x() < 1e299) {
-          c[3] = parts_[w].mesh->keep_within(a, std::numeric_limits<double>::infinity(), found.triangles,
-                                             &found.distance);
+          c[3] = parts_[w].mesh->keep_within(a, std::numeric_limits<double>::infinity(), found, &distance);
         } else {
           c[3] = 0.0;
-          found.distance.assign(found.triangles.size(), 0.0);  // never found: all may touch
+          distance.assign(found.size(), 0.0);  // never found: all may touch
         }
+        keep(candidates_[w][p.id[i]], found, distance);
       }
     }
   }
@@ -204,6 +216,7 @@ void Walls::begin_step(const Particles& p, int threads) {
   for (auto& t : per_thread_) {
     if (t.found.capacity() < 16) t.found.reserve(16);
     if (t.near.capacity() < 32) t.near.reserve(32);
+    if (t.query.capacity() < 256) t.query.reserve(256), t.distance.reserve(256);
     t.scratch.assign(std::max(history_, 1), 0.0);
   }
 }
@@ -258,12 +271,13 @@ void Walls::mesh_contacts(std::size_t w, const Particles& p, std::size_t i, std:
     // than r + kKeep * skin (with a relative 1e-6 spare for round-off). The dropped ones cannot
     // touch before the particle has moved their distance less r (the nearest sets the refresh
     // distance), the others not before it has moved skin.
-    auto& c = candidates_[w][p.id[i]];
-    c.triangles.clear();
-    part.mesh->candidates(body, reach, c.triangles);
+    auto& query = scratch.query;
+    query.clear();
+    part.mesh->candidates(body, reach, query);
     double dropped = 0;
     check[0] = body.x(), check[1] = body.y(), check[2] = body.z();
-    check[3] = part.mesh->keep_within(body, (r + kKeep * skin_) * (1 + 1e-6), c.triangles, &c.distance, &dropped);
+    check[3] = part.mesh->keep_within(body, (r + kKeep * skin_) * (1 + 1e-6), query, &scratch.distance, &dropped);
+    keep(candidates_[w][p.id[i]], query, scratch.distance);
     check[4] = std::min(skin_, dropped - r * (1 + 1e-6));
     moved2 = 0;
   }
@@ -278,8 +292,8 @@ void Walls::mesh_contacts(std::size_t w, const Particles& p, std::size_t i, std:
   const double within = r * (1 + 1e-6) + std::sqrt(moved2);
   auto& near = scratch.near;
   near.clear();
-  for (std::size_t k = 0; k < c.triangles.size(); ++k)
-    if (c.distance[k] < within) near.push_back(c.triangles[k]);
+  for (const Candidate& k : c)
+    if (k.distance < within) near.push_back(k.triangle);
   if (near.empty()) return;
   auto& found = scratch.found;
   found.clear();

@@ -86,11 +86,14 @@ class Walls {
   // Mesh candidate triangles per particle id and part: those within r + skin / 8 of where they were
   // found (body frame), found again once the particle has moved farther than any other triangle
   // could come (at most skin); and each one's distance from there: a triangle farther than the
-  // radius plus the way moved since cannot touch.
-  struct Candidates {
-    std::vector<std::uint32_t> triangles;
-    std::vector<double> distance;
+  // radius plus the way moved since cannot touch. The distance is a float rounded down, so the
+  // test keeps every triangle the exact one keeps (8 B a candidate instead of 12).
+  struct Candidate {
+    std::uint32_t triangle;
+    float distance;
   };
+  using Candidates = std::vector<Candidate>;
+  static void keep(Candidates& c, const std::vector<std::uint32_t>& triangles, const std::vector<double>& distance);
   std::vector<std::vector<Candidates>> candidates_;  // [part][particle id]
   // Per mesh part and particle index (attached: they follow the re-sorts, so the test every step
   // makes reads them in order, not at random through the ids): where the candidates were found
@@ -115,6 +118,8 @@ class Walls {
   struct alignas(64) PerThread {
     std::vector<MeshContact> found;
     std::vector<std::uint32_t> near;  // this step's candidates that may touch
+    std::vector<std::uint32_t> query;  // a refresh's triangles from the grid, then those kept
+    std::vector<double> distance;      // and their distances
     std::vector<double> scratch;  // history of a contact that found no free slot
   };
   std::vector<PerThread> per_thread_;
