@@ -1,3 +1,5 @@
+#include "../support/meshes.hpp"
+
 #include <meltsim/solver/dem/mesh_wall.hpp>
 #include <meltsim/solver/dem/walls.hpp>
 #include <meltsim/solver/state_archive.hpp>
@@ -636,7 +638,16 @@ TEST(Walls, ContactsFromTheKeptCandidatesAreThoseOfTheWholeMesh) {
   std::vector<dem::WallContact> got;
   std::vector<MeshContact> expect;
   std::normal_distribution<double> kick(0, 1);
-  long contacts = 0;
+  long contacts = 0, refreshes = 0;
+  // The walls' near lists are made again as the DEM makes them: after a neighbour rebuild (here
+  // when a particle has moved half a skin since the last), or when the turning torus asks for it.
+  std::vector<Vec3> at_refresh(p.size());
+  const auto refresh = [&] {
+    walls.refresh(p);
+    for (std::size_t i = 0; i < p.size(); ++i) at_refresh[i] = Vec3(p.x[i], p.y[i], p.z[i]);
+    ++refreshes;
+  };
+  refresh();
   for (int step = 0; step < 4000; ++step) {
     walls.move(dt, {});
     for (std::size_t i = 0; i < p.size(); ++i) {
@@ -650,6 +661,10 @@ TEST(Walls, ContactsFromTheKeptCandidatesAreThoseOfTheWholeMesh) {
       p.x[i] += d.x(), p.y[i] += d.y(), p.z[i] += d.z();
       p.radius[i] = r0 * (1 - 0.5 * step / 4000.0);
     }
+    bool rebuild = walls.needs_refresh();
+    for (std::size_t i = 0; i < p.size(); ++i)
+      rebuild = rebuild || (Vec3(p.x[i], p.y[i], p.z[i]) - at_refresh[i]).norm() > 0.5 * skin;
+    if (rebuild) refresh();
     walls.begin_step(p, 1);
     walls.contacts(p, 0, p.size(), 0, got);
     const auto& motion = walls.part(0).motion;
@@ -670,8 +685,68 @@ TEST(Walls, ContactsFromTheKeptCandidatesAreThoseOfTheWholeMesh) {
     }
     ASSERT_EQ(g, got.size());
   }
-  std::printf("[ walls    ] %ld contacts over 4000 steps of %d particles\n", contacts, kParticles);
+  std::printf("[ walls    ] %ld contacts over 4000 steps of %d particles, %ld refreshes\n", contacts, kParticles,
+              refreshes);
+  EXPECT_GT(refreshes, 10);  // the lists were made again many times: the test proves their margins
   EXPECT_GT(contacts, 4000L * kParticles / 4);  // most of the particles touch most of the time
+}
+
+// Particles at rest and parts that move into them: a paddle turning about an axis beside it and
+// a block sliding along x. The walls list only the particles near each part and make the lists
+// again when a part has moved farther than its margin (needs_refresh), with no neighbour rebuild
+// here; every step's contacts must be those of the whole mesh at that pose.
+TEST(Walls, MovingPartsMeetTheParticlesTheyComeUpToWithoutANeighbourRebuild) {
+  namespace dem = meltsim::solver::dem;
+  const double r = 0.002, skin = 0.5 * r, dt = 2e-4;
+  dem::Particles p;
+  p.density = 900;
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(0, 1);
+  for (int k = 0; k < 150; ++k)  // a slab of particles the paddle's tip and the block sweep through
+    p.add(0.06 * u(rng), 0.06 * u(rng), 0.004 + 0.008 * u(rng), r * (0.6 + 0.4 * u(rng)), 0, 0, 0);
+  const TriangleMesh paddle = meltsim::test::cube(Vec3(0.01, 0.028, 0.0), Vec3(0.05, 0.032, 0.016));
+  const TriangleMesh block = meltsim::test::cube(Vec3(-0.02, 0.0, 0.0), Vec3(-0.01, 0.06, 0.016));
+  dem::Walls walls;
+  walls.add_mesh("paddle", paddle, dem::RigidMotion::rotate(Vec3::UnitZ(), Vec3(0.03, 0.03, 0), 150), 450.0, 0.004);
+  walls.add_mesh("block", block, dem::RigidMotion::translate(Vec3(0.5, 0, 0)), 450.0, 0.004);
+  walls.attach(p, 3, skin);
+  walls.refresh(p);
+  const MeshWall whole_paddle(paddle, 0.004), whole_block(block, 0.004);
+  std::vector<std::uint32_t> all_paddle(paddle.size()), all_block(block.size());
+  for (std::uint32_t t = 0; t < all_paddle.size(); ++t) all_paddle[t] = t;
+  for (std::uint32_t t = 0; t < all_block.size(); ++t) all_block[t] = t;
+  std::vector<dem::WallContact> got;
+  std::vector<MeshContact> expect;
+  long contacts = 0, refreshes = 0;
+  for (int step = 0; step < 1500; ++step) {  // the paddle turns 3/4 of a turn, the block crosses the slab
+    walls.move(dt, {});
+    if (walls.needs_refresh()) walls.refresh(p), ++refreshes;
+    walls.begin_step(p, 1);
+    walls.contacts(p, 0, p.size(), 0, got);
+    std::size_t g = 0;
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      std::vector<std::pair<std::uint32_t, double>> a, b;
+      for (std::size_t w : {0, 1}) {
+        expect.clear();
+        const Vec3 x = walls.part(w).motion.to_body(Vec3(p.x[i], p.y[i], p.z[i]));
+        (w ? whole_block : whole_paddle).contacts(x, p.radius[i], w ? all_block : all_paddle, expect);
+        for (const auto& e : expect) a.emplace_back(std::uint32_t(w) << 16 | e.triangle, e.overlap);
+      }
+      for (; g < got.size() && got[g].particle == i; ++g)
+        b.emplace_back(got[g].wall << 16 | got[g].feature, got[g].overlap);
+      std::sort(a.begin(), a.end()), std::sort(b.begin(), b.end());
+      ASSERT_EQ(a.size(), b.size()) << "step " << step << " particle " << i;
+      for (std::size_t k = 0; k < a.size(); ++k) {
+        ASSERT_EQ(a[k].first, b[k].first) << "step " << step << " particle " << i;
+        ASSERT_NEAR(a[k].second, b[k].second, 1e-12 * r) << "step " << step << " particle " << i;
+      }
+      contacts += long(a.size());
+    }
+    ASSERT_EQ(g, got.size());
+  }
+  std::printf("[ walls    ] %ld contacts of moving parts over 1500 steps, %ld refreshes\n", contacts, refreshes);
+  EXPECT_GT(contacts, 2000L);
+  EXPECT_GT(refreshes, 10L);
 }
 
 // A checkpoint knows its walls' triangles by id. Restored onto the same mesh, the contacts keep their

@@ -53,6 +53,7 @@ double DemSystem::contact_elastic_energy() {
                   p_.mass[i] * p_.mass[j] / (p_.mass[i] + p_.mass[j]), overlap);
   }
   std::vector<WallContact> contacts;
+  if (walls_.needs_refresh()) walls_.refresh(p_);
   walls_.begin_step(p_, 1);
   walls_.contacts(p_, 0, p_.size(), 0, contacts);
   for (const auto& c : contacts) e += energy(settings_.particle_wall, p_.radius[c.particle], p_.mass[c.particle], c.overlap);
@@ -291,6 +292,14 @@ void DemSystem::advance(bool integrate, std::size_t steps) {
           for (int k = 0; k + 1 < threads; ++k)
             if (threads_[k].ghost.size() != 7 * p_.size()) threads_[k].ghost.assign(7 * p_.size(), 0.0);
         }
+      } else if (walls_.needs_refresh()) {
+        // A moving part left its margin (a ring at 3 rpm: every few thousand steps): the walls'
+        // lists anew, once every thread has read the same answer.
+        if (threads > 1) {
+#pragma omp barrier
+        }
+#pragma omp single
+        walls_.refresh(p_);
       }
       // Forces: this thread's pairs and wall contacts, then the ghost parts other threads left for it.
       const std::size_t n = p_.size(), lo = ranges_[t], hi = ranges_[t + 1];

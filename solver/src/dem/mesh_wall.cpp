@@ -183,6 +183,24 @@ void MeshWall::candidates(const Vec3& p, double reach, std::vector<std::uint32_t
   }
 }
 
+bool MeshWall::any_within(const Vec3& p, double reach) const {
+  std::array<int, 3> lo, hi;
+  for (int k = 0; k < 3; ++k) {
+    const double a = (p[k] - reach - origin_[k]) * inv_bin_, b = (p[k] + reach - origin_[k]) * inv_bin_;
+    if (!(b >= 0 && a < dims_[k])) return false;  // outside the grid (NaN too: such a particle fails elsewhere)
+    lo[k] = a > 0 ? static_cast<int>(a) : 0;
+    hi[k] = b < dims_[k] - 1 ? static_cast<int>(b) : dims_[k] - 1;
+  }
+  const double reach2 = reach * reach;
+  for (int z = lo[2]; z <= hi[2]; ++z)
+    for (int y = lo[1]; y <= hi[1]; ++y) {
+      const std::size_t row = (static_cast<std::size_t>(z) * dims_[1] + y) * dims_[0];
+      for (std::uint32_t i = cell_start_[row + lo[0]], end = cell_start_[row + hi[0] + 1]; i < end; ++i)
+        if (box_distance2(box_[cell_item_[i]], p) <= reach2) return true;
+    }
+  return false;
+}
+
 double MeshWall::keep_within(const Vec3& p, double reach, std::vector<std::uint32_t>& triangles,
                              std::vector<double>* distances, double* nearest_dropped) const {
   double d2 = std::numeric_limits<double>::infinity(), dropped2 = d2;

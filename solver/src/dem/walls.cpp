@@ -38,6 +38,7 @@ void Walls::attach(Particles& p, int history_per_contact, double skin) {
   p.attach(&keys_, kSlots);
   p.attach(&seen_, kSlots);
   p.attach(&history_values_, kSlots * std::max(history_, 1));
+  stale_ = true;  // the near lists are made at the first step
   std::uint32_t max_id = 0;
   for (auto id : p.id) max_id = std::max(max_id, id);
   // Candidates per mesh part and particle (planes need none: 48 B a particle and plane saved).
@@ -64,6 +65,10 @@ void Walls::keep(Candidates& c, const std::vector<std::uint32_t>& triangles, con
     if (double(d) > distance[k]) d = std::nextafter(d, 0.0f);  // rounded down: never drops a triangle that may touch
     c.push_back({triangles[k], d});
   }
+  // In triangle order, whatever the grid's order from where they were found: the narrow phase then
+  // meets the touching ones in the same order, and a particle's contacts do not depend on when its
+  // candidates were last found.
+  std::sort(c.begin(), c.end(), [](const Candidate& a, const Candidate& b) { return a.triangle < b.triangle; });
 }
 
 void Walls::unfound(std::vector<double>& check, std::size_t n) {
@@ -154,27 +159,63 @@ void Walls::checkpoint(StateArchive& ar, const Particles& p) {
     for (double& key : keys_)
       if (key >= 0 && std::floor(key / 4294967296.0) == double(w)) key = -1;
   ar.value("step", step_);
-  ar.array("near_plane", near_plane_);
-  ar.array_of<std::uint32_t>("near_planes", near_planes_, 2);
-  ar.value("has_planes", has_planes_), ar.value("has_meshes", has_meshes_);
+  // The near lists are not kept: the next step lists the particles anew from where they are
+  // (within skin / 2 of the last rebuild, so they stay within skin of there until the next one).
+  // Those lists only leave out pairs that cannot touch, so the contacts are the same.
+  if (ar.loading()) stale_ = true;
 }
 
 void Walls::refresh(const Particles& p) {
-  has_planes_ = has_meshes_ = false;
-  for (const auto& w : parts_) (w.is_plane() ? has_planes_ : has_meshes_) = true;
-  near_plane_.assign(p.size(), 0);
-  near_planes_.clear();
-  if (!has_planes_) return;
-  // Planes do not move: a particle farther than r + skin stays out of reach until the next rebuild
-  // (it moves at most skin / 2 before one).
-  for (std::size_t i = 0; i < p.size(); ++i)
+  near_.clear();
+  pose_at_refresh_.resize(parts_.size());
+  margin_.assign(parts_.size(), 0.0);
+  for (std::size_t w = 0; w < parts_.size(); ++w) {
+    pose_at_refresh_[w] = parts_[w].motion;
+    // A moving part may move half a skin before the lists are made again (a ring at 3 rpm: some
+    // 5 000 steps); a particle moves at most skin from here before then.
+    if (!parts_[w].is_plane() && parts_[w].motion.moving()) margin_[w] = 0.5 * skin_;
+  }
+  reach_max_ = 0;
+  for (const double r : p.radius) reach_max_ = std::max(reach_max_, r);
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const Vec3 world(p.x[i], p.y[i], p.z[i]);
     for (std::size_t w = 0; w < parts_.size(); ++w) {
       const WallPart& part = parts_[w];
-      if (!part.is_plane()) continue;
-      const double c = part.axis == 0 ? p.x[i] : part.axis == 1 ? p.y[i] : p.z[i];
-      if (part.sign * (c - part.position) < p.radius[i] + skin_)
-        near_plane_[i] = 1, near_planes_.push_back({std::uint32_t(i), std::uint32_t(w)});
+      bool near = false;
+      if (part.is_plane()) {
+        const double c = part.axis == 0 ? p.x[i] : part.axis == 1 ? p.y[i] : p.z[i];
+        near = part.sign * (c - part.position) < p.radius[i] + skin_;
+      } else {
+        near = part.mesh->any_within(part.motion.to_body(world), p.radius[i] + skin_ + margin_[w]);
+      }
+      if (near) near_.push_back({std::uint32_t(i), std::uint32_t(w)});
     }
+  }
+  refreshed_for_ = p.size();
+  stale_ = false;
+}
+
+double Walls::motion_since_refresh(std::size_t w) const {
+  // How far a body-frame point has moved since the refresh: affine in the point, so largest at a
+  // corner of the part's box grown by the reach of any listed particle, and by a skin more for
+  // the way the particle moves.
+  const WallPart& part = parts_[w];
+  const auto& box = part.mesh->bounds();
+  const Vec3 grow = Vec3::Constant(reach_max_ + margin_[w] + 2 * skin_);
+  const Vec3 lo = box.lo - grow, hi = box.hi + grow;
+  double worst = 0;
+  for (int k = 0; k < 8; ++k) {
+    const Vec3 c(k & 1 ? hi.x() : lo.x(), k & 2 ? hi.y() : lo.y(), k & 4 ? hi.z() : lo.z());
+    worst = std::max(worst, (part.motion.to_body(pose_at_refresh_[w].to_world(c)) - c).norm());
+  }
+  return worst;
+}
+
+bool Walls::needs_refresh() const {
+  if (stale_ || pose_at_refresh_.size() != parts_.size()) return true;
+  for (std::size_t w = 0; w < parts_.size(); ++w)
+    if (margin_[w] > 0 && motion_since_refresh(w) > margin_[w]) return true;
+  return false;
 }
 
 void Walls::move(double dt, const std::vector<WallLoad>& loads) {
@@ -209,7 +250,7 @@ double* Walls::slot_for(std::size_t i, double key) {
 
 void Walls::begin_step(const Particles& p, int threads) {
   step_ += 1;
-  if (near_plane_.size() != p.size()) refresh(p);
+  if (stale_ || refreshed_for_ != p.size()) refresh(p);
   per_thread_.resize(threads);
   // Room for the contacts of one particle with one mesh (a few: faces, edges, corners around it)
   // on every thread, before a thread meets its first particle in a corner.
@@ -233,16 +274,11 @@ void Walls::plane_contact(const Particles& p, std::size_t i, std::size_t w, std:
 
 void Walls::contacts(const Particles& p, std::size_t lo, std::size_t hi, int thread, std::vector<WallContact>& out) {
   out.clear();
-  if (!has_meshes_) {  // planes only: just the particles near one, from the list made at the refresh
-    auto near = std::lower_bound(near_planes_.begin(), near_planes_.end(), lo,
-                                 [](const NearPlane& n, std::size_t i) { return n.particle < i; });
-    for (; near != near_planes_.end() && near->particle < hi; ++near) plane_contact(p, near->particle, near->wall, out);
-  } else {
-    for (std::size_t i = lo; i < hi; ++i)
-      for (std::size_t w = 0; w < parts_.size(); ++w) {
-        if (!parts_[w].is_plane()) mesh_contacts(w, p, i, out, per_thread_[thread]);
-        else if (near_plane_[i]) plane_contact(p, i, w, out);
-      }
+  auto near = std::lower_bound(near_.begin(), near_.end(), lo,
+                               [](const NearWall& n, std::size_t i) { return n.particle < i; });
+  for (; near != near_.end() && near->particle < hi; ++near) {
+    if (parts_[near->wall].is_plane()) plane_contact(p, near->particle, near->wall, out);
+    else mesh_contacts(near->wall, p, near->particle, out, per_thread_[thread]);
   }
   for (WallContact& c : out) {
     // keyed by wall and feature (the triangle of a mesh); exact in a double below 2^53

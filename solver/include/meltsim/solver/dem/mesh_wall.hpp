@@ -44,6 +44,10 @@ class MeshWall {
   // once. Appends to `out` (does not clear it); use reach >= the sphere radius.
   void candidates(const geometry::Vec3& p, double reach, std::vector<std::uint32_t>& out) const;
 
+  // Whether any triangle's bounding box lies within `reach` of p: false means every triangle is
+  // farther than that.
+  bool any_within(const geometry::Vec3& p, double reach) const;
+
   // Removes from `triangles` those at `reach` or farther from p (exact distance, not the box), keeping
   // the order; returns the distance from p to the nearest one left (infinity for none). With
   // `distances`, it is set to the distance from p of each triangle kept (same order); with

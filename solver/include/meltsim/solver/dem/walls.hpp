@@ -48,9 +48,14 @@ class Walls {
   // Off while a fill settles: the parts stand still, and so do their surfaces at the contacts (a
   // ring that does not turn must not drag the granules either).
   void set_moving(bool moving) { moving_ = moving; }
-  // After every neighbour rebuild (particles renumbered, moved up to skin/2 since): marks the
-  // particles that can touch a plane before the next rebuild, so contacts() skips the others.
+  // After every neighbour rebuild (particles renumbered, moved up to skin/2 since): lists the
+  // particles that can touch each part before the next rebuild, so contacts() skips the others.
+  // A particle is listed when it lies within r + skin of a plane, or of a mesh part's triangles
+  // (their boxes) plus, for a part that moves, a margin for its motion.
   void refresh(const Particles& p);
+  // Whether a moving mesh part has moved farther than its margin since the last refresh: then the
+  // lists must be made again before this step's contacts (every caller gets the same answer).
+  bool needs_refresh() const;
   // Once per step, before the contacts() calls: a new step for the history slots, `threads` callers.
   void begin_step(const Particles& p, int threads);
   // This step's contacts of particles [lo, hi), in particle order, with pointers into the
@@ -106,12 +111,21 @@ class Walls {
   // not touch, refound often (a query on the grid) but far fewer candidates every step.
   static constexpr double kKeep = 0.125;
   std::vector<std::vector<double>> check_;
-  std::vector<std::uint8_t> near_plane_;  // per particle: within r + skin of a plane at the last refresh
-  struct NearPlane {
+  // The particle-part pairs that can touch until the next refresh, in particle then part order
+  // (the order contacts() reports in): only these are tested. A particle moves at most skin from
+  // where it was at a refresh (skin / 2 since the last neighbour rebuild, which was at most skin / 2
+  // from a refresh made between two); a mesh part at most its margin, or needs_refresh() says so.
+  struct NearWall {
     std::uint32_t particle, wall;
   };
-  std::vector<NearPlane> near_planes_;  // the same as pairs, in particle order: only these are tested
-  bool has_planes_ = false, has_meshes_ = false;
+  std::vector<NearWall> near_;
+  std::size_t refreshed_for_ = 0;  // the particle count of the last refresh
+  bool stale_ = true;              // no refresh since attach() or a restore
+  // Per part: where it was at the last refresh, and how far it may move from there (0: fixed).
+  std::vector<RigidMotion> pose_at_refresh_;
+  std::vector<double> margin_;
+  double reach_max_ = 0;  // the largest radius at the last refresh
+  double motion_since_refresh(std::size_t w) const;
   bool moving_ = true;
   // Per thread, each on cache lines of its own: the vectors' headers are written at every narrow
   // phase, and side by side they made the two threads' caches trade the line (false sharing).
