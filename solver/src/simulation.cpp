@@ -43,7 +43,7 @@ json RunSummary::to_json() const {
           {"particles_initial", particles_initial}, {"particles_final", particles_final},
           {"particles_lost", particles_lost}, {"lost_mass_kg", lost_mass_kg},
           {"lost_rate_g_per_min", lost_rate_g_per_min}, {"particle_steps_per_s", particle_steps_per_s},
-          {"peak_memory_mb", peak_memory_mb},
+          {"peak_memory_mb", peak_memory_mb}, {"wall_contacts_without_history", wall_contacts_without_history},
           {"solid_mass_initial_kg", solid_mass_initial_kg}, {"solid_mass_final_kg", solid_mass_final_kg},
           {"molten_mass_percent", molten_mass_percent}, {"melting_rate_g_per_min", melting_rate_g_per_min},
           {"melted_mass_percent", melted_mass_percent}, {"melted_rate_g_per_min", melted_rate_g_per_min},
@@ -882,6 +882,7 @@ RunSummary Simulation::run(RunObserver& observer) {
   sum.particles_final = p.size();
   sum.particles_lost = dem_->lost();
   sum.lost_mass_kg = dem_->lost_mass();
+  sum.wall_contacts_without_history = dem_->walls().contacts_without_history();
   sum.mechanical_energy = {{"initial_kinetic_J", dem_->initial_kinetic_energy()},
                            {"initial_elastic_J", dem_->initial_elastic_energy()}, {"gravity_work_J", dem_->gravity_work()},
                            {"wall_work_J", dem_->wall_work()}, {"drag_work_J", dem_->drag_work()},
@@ -974,6 +975,11 @@ RunSummary Simulation::run(RunObserver& observer) {
     observer.warning(fmt("%.3g g of melt formed in pockets cut off from the fluid domain (granules under a wall) and left "
                          "it (counted in melt_out_kg; summary.json: fluid.melt_out_of_reach_kg)",
                          fluid_->melt().out_of_reach() * 1e3));
+  if (sum.wall_contacts_without_history)
+    observer.warning(fmt("%zu wall contact-steps found all %d friction history slots of their particle taken (that many wall "
+                         "contacts at once) and had no tangential spring in that step (summary.json: "
+                         "wall_contacts_without_history)",
+                         sum.wall_contacts_without_history, dem::Walls::kSlots));
   if (dem_->lost()) {
     const auto& f = dem_->fastest_lost();
     char buf[400];

@@ -749,6 +749,28 @@ TEST(Walls, MovingPartsMeetTheParticlesTheyComeUpToWithoutANeighbourRebuild) {
   EXPECT_GT(refreshes, 10L);
 }
 
+// A particle with more wall contacts at once than it has history slots: the extra ones are counted
+// (summary.json: wall_contacts_without_history), not lost silently. Ten floors stacked 0.1 mm apart
+// all overlap one particle: ten contacts, eight slots.
+TEST(Walls, ContactsBeyondTheHistorySlotsAreCounted) {
+  namespace dem = meltsim::solver::dem;
+  for (int floors : {dem::Walls::kSlots, dem::Walls::kSlots + 2}) {
+    dem::Particles p;
+    p.density = 900;
+    p.add(0.01, 0.01, 0.0015, 0.00175, 0, 0, 0);
+    dem::Walls walls;
+    for (int k = 0; k < floors; ++k) walls.add_plane("floor" + std::to_string(k), 2, 1e-4 * k, +1, 400.0);
+    walls.attach(p, 3, 0.5 * 0.00175);
+    std::vector<dem::WallContact> got;
+    for (int step = 0; step < 5; ++step) {
+      walls.begin_step(p, 1);
+      walls.contacts(p, 0, p.size(), 0, got);
+      ASSERT_EQ(got.size(), std::size_t(floors));
+    }
+    EXPECT_EQ(walls.contacts_without_history(), std::size_t(5 * (floors - dem::Walls::kSlots))) << floors << " floors";
+  }
+}
+
 // A checkpoint knows its walls' triangles by id. Restored onto the same mesh, the contacts keep their
 // friction history; onto another triangulation of the same part (another meltsim's mesher), the
 // ids mean other triangles: the contacts are found anew on the new mesh and their history starts

@@ -159,6 +159,14 @@ void Walls::checkpoint(StateArchive& ar, const Particles& p) {
     for (double& key : keys_)
       if (key >= 0 && std::floor(key / 4294967296.0) == double(w)) key = -1;
   ar.value("step", step_);
+  {
+    double unslotted = double(contacts_without_history());
+    if (!ar.loading() || ar.has("contacts_without_history")) ar.value("contacts_without_history", unslotted);
+    if (ar.loading()) {
+      for (auto& t : per_thread_) t.unslotted = 0;
+      unslotted_before_ = std::size_t(unslotted);
+    }
+  }
   // The near lists are not kept: the next step lists the particles anew from where they are
   // (within skin / 2 of the last rebuild, so they stay within skin of there until the next one).
   // Those lists only leave out pairs that cannot touch, so the contacts are the same.
@@ -248,9 +256,17 @@ double* Walls::slot_for(std::size_t i, double key) {
   return hist + free * stride;
 }
 
+std::size_t Walls::contacts_without_history() const {
+  std::size_t n = unslotted_before_;
+  for (const auto& t : per_thread_) n += t.unslotted;
+  return n;
+}
+
 void Walls::begin_step(const Particles& p, int threads) {
   step_ += 1;
   if (stale_ || refreshed_for_ != p.size()) refresh(p);
+  if (per_thread_.size() > std::size_t(threads))  // a smaller team: keep the count of those leaving
+    for (std::size_t k = std::size_t(threads); k < per_thread_.size(); ++k) unslotted_before_ += per_thread_[k].unslotted;
   per_thread_.resize(threads);
   // Room for the contacts of one particle with one mesh (a few: faces, edges, corners around it)
   // on every thread, before a thread meets its first particle in a corner.
@@ -287,6 +303,7 @@ void Walls::contacts(const Particles& p, std::size_t lo, std::size_t hi, int thr
       auto& scratch = per_thread_[thread].scratch;
       std::fill(scratch.begin(), scratch.end(), 0.0);
       c.history = scratch.data();
+      ++per_thread_[thread].unslotted;
     }
   }
 }

@@ -77,7 +77,10 @@ struct RunSummary {
   double particle_steps_per_s = 0;
   double lost_mass_kg = 0;     // of the particles that left the domain
   double lost_rate_g_per_min = 0;  // the slope of the lost mass over the melting rate's window (whole run without one)
-  double peak_memory_mb = 0;  // the process' peak resident memory (the geometry build included)
+  double peak_memory_mb = 0;
+  // Wall contact-steps without friction history: all of a particle's history slots were taken
+  // (dem::Walls::kSlots wall contacts at once), so the contact had no tangential spring then.
+  std::size_t wall_contacts_without_history = 0;  // the process' peak resident memory (the geometry build included)
   double solid_mass_initial_kg = 0, solid_mass_final_kg = 0, molten_mass_percent = 0;
   double melting_rate_g_per_min = 0, energy_balance_relative_error = 0;
   // What melted (not lost): % of the initial solid, and its rate over the melting rate's window;

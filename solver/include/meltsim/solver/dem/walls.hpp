@@ -68,6 +68,9 @@ class Walls {
   // started afresh: its triangle ids meant other triangles. remeshed() names those parts.
   void checkpoint(StateArchive& ar, const Particles& p);
   const std::vector<std::string>& remeshed() const { return remeshed_; }
+  // Contact-steps that found all kSlots history slots of their particle taken: those contacts
+  // had no tangential spring in that step (summary.json says how many).
+  std::size_t contacts_without_history() const;
 
  private:
   struct PerThread;
@@ -135,8 +138,10 @@ class Walls {
     std::vector<std::uint32_t> query;  // a refresh's triangles from the grid, then those kept
     std::vector<double> distance;      // and their distances
     std::vector<double> scratch;  // history of a contact that found no free slot
+    std::size_t unslotted = 0;    // how often that happened on this thread
   };
   std::vector<PerThread> per_thread_;
+  std::size_t unslotted_before_ = 0;  // of threads no longer in the team, and of a restored run
 };
 
 }  // namespace meltsim::solver::dem
