@@ -49,7 +49,12 @@ Axis axis_of(const ResultsTable& t, std::size_t column) {
 }  // namespace
 
 postprocess::Chart rate_chart(const ResultsTable& t, const std::vector<std::string>& labels, std::size_t p) {
-  const std::size_t column = 1 + p, status = t.column("status"), rate = t.column("melting_rate_g_per_min");
+  const std::size_t column = 1 + p, status = t.column("status");
+  // The melting rate (melted + solid carried out, shared/SCENE.md) and, when results.csv has it,
+  // what melted alone: a series of each per combination of the other parameters.
+  std::vector<std::pair<std::size_t, std::string>> rates{{t.column("melting_rate_g_per_min"), ""}};
+  if (std::find(t.header.begin(), t.header.end(), "melted_rate_g_per_min") != t.header.end())
+    rates.emplace_back(t.column("melted_rate_g_per_min"), "melted only");
   const Axis axis = axis_of(t, column);
   postprocess::Chart chart;
   chart.title = "Melting rate against " + labels.at(p);
@@ -58,18 +63,20 @@ postprocess::Chart rate_chart(const ResultsTable& t, const std::vector<std::stri
   chart.x_labels = axis.categories;
   // One series per combination of the other parameters, in the order the cases come.
   std::map<std::string, std::size_t> series_of;
-  for (std::size_t r = 0; r < t.rows.size(); ++r) {
-    const auto& row = t.rows[r];
-    if (row[status] != "ok" || row[rate].empty()) continue;
-    std::string name;
-    for (std::size_t q = 0; q < t.parameters(); ++q)
-      if (q != p) name += (name.empty() ? "" : ", ") + labels.at(q) + " " + row[1 + q];
-    auto [it, fresh] = series_of.emplace(name, chart.series.size());
-    if (fresh) chart.series.push_back({name.empty() ? "melting rate" : name, {}, {}});
-    auto& s = chart.series[it->second];
-    s.x.push_back(axis.x[r]);
-    s.y.push_back(std::strtod(row[rate].c_str(), nullptr));
-  }
+  for (const auto& [rate, kind] : rates)
+    for (std::size_t r = 0; r < t.rows.size(); ++r) {
+      const auto& row = t.rows[r];
+      if (row[status] != "ok" || rate >= row.size() || row[rate].empty()) continue;
+      std::string name;
+      for (std::size_t q = 0; q < t.parameters(); ++q)
+        if (q != p) name += (name.empty() ? "" : ", ") + labels.at(q) + " " + row[1 + q];
+      if (!kind.empty()) name += (name.empty() ? "" : ", ") + kind;
+      auto [it, fresh] = series_of.emplace(name, chart.series.size());
+      if (fresh) chart.series.push_back({name.empty() ? "melting rate" : name, {}, {}});
+      auto& s = chart.series[it->second];
+      s.x.push_back(axis.x[r]);
+      s.y.push_back(std::strtod(row[rate].c_str(), nullptr));
+    }
   for (auto& s : chart.series) {  // left to right, so that the line joins neighbours
     std::vector<std::size_t> order(s.x.size());
     for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;

@@ -304,6 +304,16 @@ TEST(Render, StudyRatePlotHasTitledAxesAndTheCases) {
     for (std::size_t i = 0; i < s.x.size(); ++i) EXPECT_TRUE(s.x[i] >= 1 && s.x[i] <= 3) << s.name;
   }
   EXPECT_EQ(points, 5u);  // the failed case has no rate
+  // With what melted alone (results.csv of this meltsim): a second series per combination.
+  auto with_melted = t;
+  with_melted.header.insert(with_melted.header.end(), {"melted_rate_g_per_min", "lost_rate_g_per_min"});
+  for (auto& row : with_melted.rows)
+    row.insert(row.end(), {row[4].empty() ? "" : std::to_string(std::stod(row[4]) / 2), ""});
+  const auto both = studies::rate_chart(with_melted, {"rpm", "grooves"}, 0);
+  ASSERT_EQ(both.series.size(), 4u);
+  EXPECT_EQ(both.series[2].name, "grooves 8, melted only");
+  ASSERT_EQ(both.series[2].y.size(), 2u);
+  EXPECT_DOUBLE_EQ(both.series[2].y[1], 1.25);  // 2 rpm, 8 grooves: half of 2.5
   const fs::path file = fs::temp_directory_path() / "meltsim_render_test" / "rate_vs_rpm.png";
   fs::create_directories(file.parent_path());
   NoDisplay no_display;
