@@ -141,6 +141,21 @@ void expect_vec(const Vec3& a, const Vec3& b, double tol = 1e-12) {
   EXPECT_LT((a - b).norm(), tol) << "got " << a.transpose() << ", want " << b.transpose();
 }
 
+// The same contacts, whatever their order: (feature key, overlap) pairs, keys equal and overlaps
+// within tol.
+using KeyedOverlaps = std::vector<std::pair<std::uint32_t, double>>;
+::testing::AssertionResult same_contacts(KeyedOverlaps a, KeyedOverlaps b, double tol) {
+  std::sort(a.begin(), a.end()), std::sort(b.begin(), b.end());
+  if (a.size() != b.size())
+    return ::testing::AssertionFailure() << a.size() << " contacts expected, " << b.size() << " found";
+  for (std::size_t k = 0; k < a.size(); ++k) {
+    if (a[k].first != b[k].first)
+      return ::testing::AssertionFailure() << "feature " << a[k].first << " expected, " << b[k].first << " found";
+    if (!(std::abs(a[k].second - b[k].second) <= tol))
+      return ::testing::AssertionFailure() << "overlap " << a[k].second << " expected, " << b[k].second << " found";
+  }
+  return ::testing::AssertionSuccess();
+}
 }  // namespace
 
 TEST(MeshWall, RejectsEmptyMeshAndBadBin) {
@@ -672,15 +687,10 @@ TEST(Walls, ContactsFromTheKeptCandidatesAreThoseOfTheWholeMesh) {
     for (std::size_t i = 0; i < p.size(); ++i) {
       expect.clear();
       whole.contacts(motion.to_body(Vec3(p.x[i], p.y[i], p.z[i])), p.radius[i], all, expect);
-      std::vector<std::pair<std::uint32_t, double>> a, b;
+      KeyedOverlaps a, b;
       for (const auto& e : expect) a.emplace_back(e.triangle, e.overlap);
       for (; g < got.size() && got[g].particle == i; ++g) b.emplace_back(got[g].feature, got[g].overlap);
-      std::sort(a.begin(), a.end()), std::sort(b.begin(), b.end());
-      ASSERT_EQ(a.size(), b.size()) << "step " << step << " particle " << i;
-      for (std::size_t k = 0; k < a.size(); ++k) {
-        ASSERT_EQ(a[k].first, b[k].first) << "step " << step << " particle " << i;
-        ASSERT_NEAR(a[k].second, b[k].second, 1e-12 * r0) << "step " << step << " particle " << i;
-      }
+      ASSERT_TRUE(same_contacts(a, b, 1e-12 * r0)) << "step " << step << " particle " << i;
       contacts += long(a.size());
     }
     ASSERT_EQ(g, got.size());
@@ -725,7 +735,7 @@ TEST(Walls, MovingPartsMeetTheParticlesTheyComeUpToWithoutANeighbourRebuild) {
     walls.contacts(p, 0, p.size(), 0, got);
     std::size_t g = 0;
     for (std::size_t i = 0; i < p.size(); ++i) {
-      std::vector<std::pair<std::uint32_t, double>> a, b;
+      KeyedOverlaps a, b;
       for (std::size_t w : {0, 1}) {
         expect.clear();
         const Vec3 x = walls.part(w).motion.to_body(Vec3(p.x[i], p.y[i], p.z[i]));
@@ -734,12 +744,7 @@ TEST(Walls, MovingPartsMeetTheParticlesTheyComeUpToWithoutANeighbourRebuild) {
       }
       for (; g < got.size() && got[g].particle == i; ++g)
         b.emplace_back(got[g].wall << 16 | got[g].feature, got[g].overlap);
-      std::sort(a.begin(), a.end()), std::sort(b.begin(), b.end());
-      ASSERT_EQ(a.size(), b.size()) << "step " << step << " particle " << i;
-      for (std::size_t k = 0; k < a.size(); ++k) {
-        ASSERT_EQ(a[k].first, b[k].first) << "step " << step << " particle " << i;
-        ASSERT_NEAR(a[k].second, b[k].second, 1e-12 * r) << "step " << step << " particle " << i;
-      }
+      ASSERT_TRUE(same_contacts(a, b, 1e-12 * r)) << "step " << step << " particle " << i;
       contacts += long(a.size());
     }
     ASSERT_EQ(g, got.size());
