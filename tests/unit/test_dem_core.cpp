@@ -151,9 +151,10 @@ TEST(DemCore, UnknownContactModelNamesTheChoices) {
 TEST(DemCore, VectorisedPairLoopMatchesTheScalarOne) {
   // A cloud of overlapping spheres with random velocities, spins and temperatures; two steps (the
   // second after a move that ends some contacts and makes others), two threads' ranges (the first
-  // leaves its far pairs in ghost arrays). Large enough steps that some contacts slide.
+  // leaves its far pairs in ghost arrays). Large enough steps that some contacts slide. Dense enough
+  // that each range holds more contacts than one of the SIMD loop's chunks (1024).
   if (std::string(vectorised_pair_loop()).empty()) GTEST_SKIP() << "this build has no SIMD pair loop";
-  Particles p = random_cloud(700, 11);
+  Particles p = random_cloud(2500, 11);
   const std::size_t n = p.size();
   std::mt19937 rng(5);
   std::uniform_real_distribution<double> v(-1.0, 1.0), w(-300.0, 300.0), T(300.0, 450.0);
@@ -171,7 +172,18 @@ TEST(DemCore, VectorisedPairLoopMatchesTheScalarOne) {
   const auto simd = make_force_kernel("hertz", "history", "none", true, true);
   const auto scalar = make_force_kernel("hertz", "history", "none", true, false);
   const std::size_t split = n / 2;
+  const auto touching = [&](std::size_t lo, std::size_t hi) {
+    std::size_t c = 0;
+    for (std::size_t i = lo; i < hi; ++i)
+      for (auto k = list.start[i]; k < list.start[i + 1]; ++k) {
+        const std::size_t j = list.j[k];
+        c += std::hypot(p.x[i] - p.x[j], p.y[i] - p.y[j], p.z[i] - p.z[j]) < p.radius[i] + p.radius[j];
+      }
+    return c;
+  };
   for (int step = 0; step < 2; ++step) {
+    EXPECT_GT(touching(0, split), 1024u);
+    EXPECT_GT(touching(split, n), 1024u);
     for (const bool limit : {false, true}) {
       const MaterialPair m = MaterialPair::between(1e8, 0.4, 1e8, 0.4, 0.6, 0.3, 0, 1, limit);
       const std::vector<double> history = list.history;

@@ -701,6 +701,101 @@ TEST(Walls, ContactsFromTheKeptCandidatesAreThoseOfTheWholeMesh) {
   EXPECT_GT(contacts, 4000L * kParticles / 4);  // most of the particles touch most of the time
 }
 
+// A finely tessellated concave corner (a floor and a wall meeting at a right angle) sliding along
+// its edge under particles that sit in it: each has far more triangles within reach than the walls
+// keep as candidates (Walls::kCandidates), the nearest, which can all lie on the nearer face. Those
+// left out set the refresh distance, and a particle with more within reach of touching than that is
+// tested against all it finds at every step: every step's contacts, one per face touched, must be
+// those of the whole mesh.
+TEST(Walls, ParticlesWithMoreTrianglesInReachThanCandidatesMeetTheWholeMesh) {
+  namespace dem = meltsim::solver::dem;
+  // the floor z = 0 (x in [0, 1]) and the wall x = 0 (z in [0, 1]), y in [0, 1]: one grid over
+  // s in [-1, 1] (s < 0 up the wall), 1/64 apart, 16384 triangles facing the corner's inside
+  constexpr int n = 64;
+  TriangleMesh m;
+  for (int j = 0; j <= n; ++j)
+    for (int i = 0; i <= 2 * n; ++i) {
+      const double s = -1.0 + double(i) / n, y = double(j) / n;
+      m.vertices.push_back(s < 0 ? Vec3(0, y, -s) : Vec3(s, y, 0));
+    }
+  const auto v = [&](int i, int j) { return std::uint32_t(j * (2 * n + 1) + i); };
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < 2 * n; ++i) {
+      m.triangles.push_back({v(i, j), v(i + 1, j), v(i + 1, j + 1)});
+      m.triangles.push_back({v(i, j), v(i + 1, j + 1), v(i, j + 1)});
+    }
+  ASSERT_GT(m.normal(0).x(), 0.99);  // the wall faces +x, the floor +z
+  ASSERT_GT(m.normal(m.size() - 1).z(), 0.99);
+  const double r = 0.04, skin = 0.5 * r, dt = 1e-4;
+  dem::Particles p;
+  p.density = 900;
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(0, 1);
+  constexpr int kParticles = 24;
+  std::vector<Vec3> rest(kParticles);  // each particle's resting place: 0.7 r to 1.1 r from either face
+  for (int k = 0; k < kParticles; ++k) {
+    rest[k] = Vec3(r * (0.7 + 0.4 * u(rng)), 0.2 + 0.6 * u(rng), r * (0.7 + 0.4 * u(rng)));
+    p.add(rest[k].x(), rest[k].y(), rest[k].z(), r, 0, 0, 0);
+  }
+  dem::Walls walls;
+  walls.add_mesh("corner", m, dem::RigidMotion::translate(Vec3(0, 0.05, 0)), 450.0, 2 * r);
+  walls.attach(p, 3, skin);
+  const MeshWall whole(m, 2 * r);
+  std::vector<std::uint32_t> near;
+  std::vector<dem::WallContact> got;
+  std::vector<MeshContact> expect;
+  std::normal_distribution<double> kick(0, 1);
+  long contacts = 0, crowded = 0, crowded_touching = 0;
+  std::vector<Vec3> at_refresh(p.size());
+  const auto refresh = [&] {
+    walls.refresh(p);
+    for (std::size_t i = 0; i < p.size(); ++i) at_refresh[i] = Vec3(p.x[i], p.y[i], p.z[i]);
+  };
+  refresh();
+  for (int step = 0; step < 1000; ++step) {
+    walls.move(dt, {});
+    for (std::size_t i = 0; i < p.size(); ++i) {  // a random walk of about skin / 40 a step about the resting place
+      const Vec3 x(p.x[i], p.y[i], p.z[i]);
+      const Vec3 d = skin / 40 * Vec3(kick(rng), kick(rng), kick(rng)) - 0.05 * (x - rest[i]);
+      p.x[i] += d.x(), p.y[i] += d.y(), p.z[i] += d.z();
+    }
+    bool rebuild = walls.needs_refresh();
+    for (std::size_t i = 0; i < p.size(); ++i)
+      rebuild = rebuild || (Vec3(p.x[i], p.y[i], p.z[i]) - at_refresh[i]).norm() > 0.5 * skin;
+    if (rebuild) refresh();
+    walls.begin_step(p, 1);
+    walls.contacts(p, 0, p.size(), 0, got);
+    const auto& motion = walls.part(0).motion;
+    std::size_t g = 0;
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      const Vec3 body = motion.to_body(Vec3(p.x[i], p.y[i], p.z[i]));
+      // the whole mesh near the particle: the grid's triangles within r + skin (all the others are farther)
+      near.clear();
+      whole.candidates(body, r + skin, near);
+      int in_reach = 0, touching = 0;
+      for (const std::uint32_t t : near) {
+        const double d = distance(m, t, body);
+        in_reach += d < r + skin / 8, touching += d < r;
+      }
+      crowded += in_reach > dem::Walls::kCandidates, crowded_touching += touching > dem::Walls::kCandidates;
+      expect.clear();
+      whole.contacts(body, p.radius[i], near, expect);
+      KeyedOverlaps a, b;
+      for (const auto& e : expect) a.emplace_back(e.triangle, e.overlap);
+      for (; g < got.size() && got[g].particle == i; ++g) b.emplace_back(got[g].feature, got[g].overlap);
+      ASSERT_TRUE(same_contacts(a, b, 1e-12 * r)) << "step " << step << " particle " << i;
+      contacts += long(a.size());
+    }
+    ASSERT_EQ(g, got.size());
+  }
+  std::printf("[ walls    ] %ld contacts; particle-steps with more than %d triangles in reach: %ld, touching: %ld\n",
+              contacts, dem::Walls::kCandidates, crowded, crowded_touching);
+  const long steps = 1000L * kParticles;
+  EXPECT_GT(crowded, steps / 2);            // most keep only the nearest of their triangles
+  EXPECT_GT(crowded_touching, steps / 10);  // and many could touch more than they keep
+  EXPECT_GT(contacts, steps);  // most touch both faces
+}
+
 // Particles at rest and parts that move into them: a paddle turning about an axis beside it and
 // a block sliding along x. The walls list only the particles near each part and make the lists
 // again when a part has moved farther than its margin (needs_refresh), with no neighbour rebuild

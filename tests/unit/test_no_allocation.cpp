@@ -168,19 +168,18 @@ TEST(NoAllocation, TheTimeStepAllocatesNothingOnTwoThreads) { EXPECT_EQ(allocati
 // What a granule with 3 shells and its contact history costs (pairs, wall contacts, mesh
 // candidates, with the room every buffer keeps to grow without allocating): the difference of two
 // bed sizes, so that the walls, the paddle's mesh and the threads' fixed buffers cancel. Issue 8's
-// budget is 1 KB, not met yet: 1527 B measured alone, 1637 B after the other tests of this binary
-// (the lists grow in steps of twice their size; 1838 B alone before the candidates went to 8 B each with
-// room for 12, the grid's query to a buffer per thread, and this bed's arrays were reserved as the
-// fills reserve them). Where the rest goes, per granule (live allocations by size, 800 granules):
-// the particle arrays 336 B, the wall contact history 320 B (8 slots), the pairs about 480 B (list,
-// history, the rebuild's saved history and the vector loop's scratch, at twice the pair count),
-// the paddle's candidates 128 B, one wall contact reserved per thread 104 B. This guards against growth.
-TEST(Memory, AGranuleWithThreeShellsAndItsContactHistoryCostsUnderSeventeenHundredFiftyBytes) {
+// budget is 1 KB: 950 B measured (1838 B before session 18, 1527 B before session 19). Where it
+// goes, per granule (live allocations by size, 800 granules): the particle arrays 352 B (38
+// doubles, the position at the last rebuild, the shells' radii), the wall contact history 192 B
+// (6 slots of a 32-bit key and step and 3 history values), the pairs 227 B (list, history and
+// flags at up to twice the pair count, the rebuild's saved history at twice the contacts), the
+// paddle's candidates and their test 140 B, the shells' temperatures and the lists' indices 48 B.
+TEST(Memory, AGranuleWithThreeShellsAndItsContactHistoryCostsUnderOneKilobyte) {
   const long small = live_bytes(400), large = live_bytes(800);
   const double per_particle = double(large - small) / 400;
   std::printf("heap held by the running bed: 400 granules %.1f kB, 800 granules %.1f kB: %.0f B per granule "
               "(issue 8's budget: 1024 B)\n", small / 1024.0, large / 1024.0, per_particle);
-  EXPECT_LT(per_particle, 1750);
+  EXPECT_LT(per_particle, 1024);
 }
 #else
 TEST(NoAllocation, TheTimeStepRunsRaceFreeOnTwoThreads) {

@@ -306,14 +306,17 @@ void DemSystem::advance(bool integrate, std::size_t steps) {
       const double busy_from = omp_get_wtime();
       ts.power += kernel_->pairs(p_, list_, settings_.particle_particle, heat, dt, lo, hi,
                                  t + 1 < threads ? ts.ghost.data() : nullptr);
-      // Room for one wall contact per particle of the whole bed, not of this range: the ranges move
-      // with the balance, and a thread given the particles at the walls must not allocate for them.
-      if (ts.contacts.capacity() < n) ts.contacts.reserve(n);
+      // The wall contacts of kWallChunk particles at a time: a buffer of fixed size per thread, not
+      // one contact per particle of the bed (104 B a granule). The contacts meet the forces in the
+      // same order, and the loads add up in it.
+      if (ts.contacts.capacity() < kWallChunkContacts) ts.contacts.reserve(kWallChunkContacts);
       const double walls_from = omp_get_wtime();
-      walls_.contacts(p_, lo, hi, t, ts.contacts);
       std::fill(ts.loads.begin(), ts.loads.end(), WallLoad{});
-      ts.power += kernel_->walls(p_, ts.contacts.data(), ts.contacts.size(), settings_.particle_wall, heat,
-                                 wall_temperature_.data(), dt, ts.loads.data());
+      for (std::size_t from = lo; from < hi; from += kWallChunk) {
+        walls_.contacts(p_, from, std::min(hi, from + kWallChunk), t, ts.contacts);
+        ts.power += kernel_->walls(p_, ts.contacts.data(), ts.contacts.size(), settings_.particle_wall, heat,
+                                   wall_temperature_.data(), dt, ts.loads.data());
+      }
       if (kernel_->heat() && integrate) {
         const double share = heat.friction ? heat.pw_particle_share : 0.0;
         for (std::size_t w = 0; w < ts.loads.size(); ++w)

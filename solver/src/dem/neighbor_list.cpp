@@ -28,7 +28,17 @@ void NeighborList::checkpoint(StateArchive& ar) {
   ar.array("live", live);
   ar.array("x0", x0_), ar.array("y0", y0_), ar.array("z0", z0_);
   ar.value("rebuilds", rebuilds_);
-  ar.array_of<std::uint64_t>("saved", saved_, 2);
+  // saved: per contact its key (lower id << 32 | higher id) and offset, as 64-bit numbers
+  std::vector<std::uint64_t> saved;
+  if (!ar.loading())
+    for (const Saved& s : saved_) saved.push_back(std::uint64_t(s.lo) << 32 | s.hi), saved.push_back(s.offset);
+  ar.array("saved", saved);
+  if (ar.loading()) {
+    if (saved.size() % 2) throw std::runtime_error("checkpoint: neighbour list saved history does not fit its type");
+    saved_.clear();
+    for (std::size_t k = 0; k < saved.size(); k += 2)
+      saved_.push_back({std::uint32_t(saved[k] >> 32), std::uint32_t(saved[k]), std::uint32_t(saved[k + 1])});
+  }
   ar.array("saved_history", saved_history_);
   ar.value("saved_pending", saved_pending_);
 }
@@ -76,6 +86,7 @@ void NeighborList::rebuild_prepare(Particles& p, int parts) {
   nz_ = std::max(1, int(std::ceil(ext.z() / cell_)));
   if (!saved_pending_) save_history(p);
   saved_pending_ = false;
+  room_ = j.capacity();
   if (sort_every_ > 0 && rebuilds_ % sort_every_ == 0) sort_by_cell(p);
   // the cells: particles by cell (CSR)
   const std::size_t n = p.size();
@@ -96,10 +107,12 @@ void NeighborList::rebuild_prepare(Particles& p, int parts) {
 }
 
 void NeighborList::rebuild_pairs(const Particles& p, std::size_t lo, std::size_t hi, int part) {
-  auto& out = part_j_[std::size_t(part)];
+  // Part 0 goes straight into the list (the old one is no longer read: its history was saved),
+  // the others into buffers of their own, appended at the join.
+  auto& out = part == 0 ? j : part_j_[std::size_t(part)];
   out.clear();
   // Room for the whole list, not this part's share: the parts move with the thread balance.
-  if (out.capacity() < j.capacity()) out.reserve(j.capacity());
+  if (out.capacity() < room_) out.reserve(room_);
   for (std::size_t i = lo; i < hi; ++i) {
     const std::size_t from = out.size();
     const int c = particle_cell_[i];
@@ -129,8 +142,7 @@ void NeighborList::rebuild_join(const Particles& p) {
   for (std::size_t i = 0; i < n; ++i) start[i + 1] = start[i] + count_[i];
   const std::size_t pairs = start[n];
   reserve_for(j, pairs);
-  j.clear();
-  for (int t = 0; t < parts_; ++t) j.insert(j.end(), part_j_[t].begin(), part_j_[t].end());  // ascending ranges
+  for (int t = 1; t < parts_; ++t) j.insert(j.end(), part_j_[t].begin(), part_j_[t].end());  // ascending ranges
   reserve_for(first, pairs);
   first.resize(pairs);
   reserve_for(history, pairs * std::size_t(stride_));
@@ -146,10 +158,10 @@ void NeighborList::rebuild_restore(const Particles& p, std::size_t lo, std::size
   if (saved_.empty()) return;
   for (std::size_t i = lo; i < hi; ++i)
     for (std::uint32_t k = start[i]; k < start[i + 1]; ++k) {
-      const std::uint64_t a = p.id[i], b = p.id[j[k]];
-      const std::uint64_t key = a < b ? (a << 32 | b) : (b << 32 | a);
-      auto it = std::lower_bound(saved_.begin(), saved_.end(), key, [](const Saved& s, std::uint64_t v) { return s.key < v; });
-      if (it == saved_.end() || it->key != key) continue;
+      const std::uint32_t a = p.id[i], b = p.id[j[k]];
+      const Saved key{std::min(a, b), std::max(a, b), 0};
+      auto it = std::lower_bound(saved_.begin(), saved_.end(), key);
+      if (it == saved_.end() || it->lo != key.lo || it->hi != key.hi) continue;
       const double sign = a < b ? 1.0 : -1.0;
       for (int s = 0; s < stride_; ++s) history[std::size_t(k) * stride_ + s] = sign * saved_history_[it->offset + s];
       live[k] = 1;
@@ -187,20 +199,26 @@ void NeighborList::save_history(const Particles& p) {
   saved_.clear();
   saved_history_.clear();
   if (stride_ == 0 || start.size() != p.size() + 1) return;
-  // Room for every pair of the list in contact: the contacts never outnumber the pairs, so these
-  // grow only when the list does (grown one at a time, a new peak of contacts allocated).
-  if (saved_.capacity() < j.capacity()) saved_.reserve(j.capacity());
-  if (saved_history_.capacity() < j.capacity() * std::size_t(stride_)) saved_history_.reserve(j.capacity() * std::size_t(stride_));
+  const auto in_contact = [&](std::uint32_t k) {
+    const double* h = &history[std::size_t(k) * stride_];
+    return !std::all_of(h, h + stride_, [](double v) { return v == 0; });
+  };
+  // Room for twice the contacts (counted first), grown as the lists are: for those in contact only,
+  // not for every pair of the list.
+  std::size_t contacts = 0;
+  for (std::uint32_t k = 0; k < start[p.size()]; ++k) contacts += in_contact(k);
+  reserve_for(saved_, contacts);
+  reserve_for(saved_history_, contacts * std::size_t(stride_));
   for (std::size_t i = 0; i < p.size(); ++i)
     for (std::uint32_t k = start[i]; k < start[i + 1]; ++k) {
-      const double* h = &history[std::size_t(k) * stride_];
-      if (std::all_of(h, h + stride_, [](double v) { return v == 0; })) continue;  // not in contact
-      const std::uint64_t a = p.id[i], b = p.id[j[k]];
+      if (!in_contact(k)) continue;
+      const std::uint32_t a = p.id[i], b = p.id[j[k]];
       const double sign = a < b ? 1.0 : -1.0;  // stored oriented from the lower id to the higher
-      saved_.push_back({a < b ? (a << 32 | b) : (b << 32 | a), saved_history_.size()});
+      saved_.push_back({std::min(a, b), std::max(a, b), std::uint32_t(saved_history_.size())});
+      const double* h = &history[std::size_t(k) * stride_];
       for (int s = 0; s < stride_; ++s) saved_history_.push_back(sign * h[s]);
     }
-  std::sort(saved_.begin(), saved_.end(), [](const Saved& x, const Saved& y) { return x.key < y.key; });
+  std::sort(saved_.begin(), saved_.end());
 }
 
 }  // namespace meltsim::solver::dem

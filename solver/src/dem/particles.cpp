@@ -1,4 +1,5 @@
 #include <meltsim/solver/dem/particles.hpp>
+#include <meltsim/solver/dem/permute.hpp>
 #include <meltsim/solver/state_archive.hpp>
 
 #include <algorithm>
@@ -8,13 +9,6 @@
 namespace meltsim::solver::dem {
 
 namespace {
-template <class T>
-void apply_order(std::vector<T>& v, const std::vector<std::uint32_t>& order, std::vector<T>& tmp) {
-  tmp.resize(v.size());
-  for (std::size_t k = 0; k < order.size(); ++k) tmp[k] = v[order[k]];
-  v.swap(tmp);
-}
-
 template <class T>
 std::size_t compact(std::vector<T>& v, const std::vector<std::uint8_t>& remove, int stride) {
   std::size_t w = 0;
@@ -82,38 +76,21 @@ void Particles::clear_forces() {
   std::fill(tx.begin(), tx.end(), 0.0), std::fill(ty.begin(), ty.end(), 0.0), std::fill(tz.begin(), tz.end(), 0.0);
 }
 
-void Particles::attach(std::vector<double>* array, int stride) { attached_.push_back({array, stride}); }
+void Particles::attach(std::vector<double>* array, int stride) { attached_.push_back({array, nullptr, stride}); }
+void Particles::attach(std::vector<std::uint32_t>* array, int stride) { attached_.push_back({nullptr, array, stride}); }
 
-void Particles::detach(std::vector<double>* array) {
-  std::erase_if(attached_, [&](const Attached& a) { return a.array == array; });
+void Particles::detach(const void* array) {
+  std::erase_if(attached_, [&](const Attached& a) { return a.doubles == array || a.words == array; });
 }
+
 
 void Particles::permute(const std::vector<std::uint32_t>& order) {
   for (auto* f : followers_) f->permute(order);
-  for (auto* v : doubles()) apply_order(*v, order, scratch_);
-  apply_order(id, order, id_scratch_);
-  // The attached arrays in place, cycle by cycle (new k takes old order[k]): a scratch copy would
-  // cost as much as the largest of them, 192 B a particle for the walls' contact history.
-  const std::size_t n = order.size();
+  for (auto* v : doubles()) permute_in_place(*v, 1, order, held_, placed_);
+  permute_in_place(id, 1, order, held_words_, placed_);
   for (auto& a : attached_) {
-    const std::size_t stride = std::size_t(a.stride);
-    double* v = a.array->data();
-    if (held_.size() < stride) held_.resize(stride);
-    placed_.assign(n, 0);
-    for (std::size_t start = 0; start < n; ++start) {
-      if (placed_[start]) continue;
-      std::copy(v + start * stride, v + (start + 1) * stride, held_.begin());
-      for (std::size_t k = start;;) {
-        placed_[k] = 1;
-        const std::size_t from = order[k];
-        if (from == start) {
-          std::copy(held_.begin(), held_.begin() + std::ptrdiff_t(stride), v + k * stride);
-          break;
-        }
-        std::copy(v + from * stride, v + (from + 1) * stride, v + k * stride);
-        k = from;
-      }
-    }
+    if (a.doubles) permute_in_place(*a.doubles, std::size_t(a.stride), order, held_, placed_);
+    else permute_in_place(*a.words, std::size_t(a.stride), order, held_words_, placed_);
   }
 }
 
@@ -122,7 +99,7 @@ std::size_t Particles::remove(const std::vector<std::uint8_t>& flags) {
   for (auto* f : followers_) f->remove(flags);
   for (auto* v : doubles()) compact(*v, flags, 1);
   compact(id, flags, 1);
-  for (const auto& a : attached_) compact(*a.array, flags, a.stride);
+  for (const auto& a : attached_) a.doubles ? compact(*a.doubles, flags, a.stride) : compact(*a.words, flags, a.stride);
   return before - size();
 }
 

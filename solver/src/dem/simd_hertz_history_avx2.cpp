@@ -17,16 +17,11 @@ namespace {
 
 using V = __m256d;  // 4 doubles; a mask is a V with all bits of a lane set or clear
 
-// The contacts of this thread's range this step (i, j, pair index), then 4 copies of the last one.
-// Per thread, only ever grown, to the whole list's capacity (see simd_hertz_history.cpp).
-struct ContactScratch {
-  std::vector<std::uint32_t> i, j, k;
-  void reserve(std::size_t n) {
-    if (i.size() >= n) return;
-    i.resize(n + n / 4), j.resize(n + n / 4), k.resize(n + n / 4);
-  }
-};
-thread_local ContactScratch scratch;
+// The contacts in this thread's range are collected (i, j, pair index) and computed kChunk at a
+// time, in buffers on the stack: memory that does not grow with the pair list (it was 80 B a
+// granule at the list's capacity). Only whole vectors of 4 are computed before the last chunk, so
+// the contacts meet the same lanes and sums as in one pass over all of them.
+constexpr std::size_t kChunk = 1024;
 
 // 4 doubles a[ix[0..3]] (scalar loads: as fast as vgatherdpd on Zen 3, and no mask register).
 inline V gather(const double* a, const std::uint32_t* ix) {
@@ -83,12 +78,127 @@ ContactPower simd_hertz_history_pairs(Particles& p, NeighborList& list, const Ma
   double* hist = list.history.data();
   std::uint8_t* live = list.live.data();
 
-  // 1. The pairs in contact, 4 at a time over the flat list; NaN distances count as touching.
-  ContactScratch& s = scratch;
-  s.reserve(std::max(list.j.capacity(), std::size_t(start[hi] - start[lo])) + 4);
-  std::uint32_t *ci = s.i.data(), *cj = s.j.data(), *ck = s.k.data();
+  alignas(64) std::uint32_t ci[kChunk + 2 * 4], cj[kChunk + 2 * 4], ck[kChunk + 2 * 4];
   std::size_t count = 0;
   const V zero = _mm256_setzero_pd();
+  // 2. The contacts of a chunk 4 at a time; 3. their forces added one by one (two contacts can
+  // share a body).
+  const V shear8 = set1(8 * m.shear), kn43 = set1(4.0 / 3.0 * m.youngs), damp_n = set1(m.damp_n),
+          damp_t = set1(m.damp_t), mu = set1(m.friction), vdt = set1(dt), one = set1(1.0);
+  const V sign_bit = set1(-0.0);
+  const bool limit_force = m.limit_force;
+  const bool conduction = heat.conduction, friction = heat.friction;
+  const V kpp = set1(heat.pp_conductivity), scale_pp = set1(heat.pp_overlap_scale);
+  V dissipated = zero;
+  alignas(32) double out[Outs][4];
+  const auto forces = [&](const std::size_t total) __attribute__((always_inline)) {
+    for (std::size_t c = 0; c < total; c += 4) {
+      const std::uint32_t *I = ci + c, *J = cj + c, *K = ck + c;
+      const int lanes = total - c >= 4 ? 4 : int(total - c);
+      const V valid = _mm256_castsi256_pd(
+          _mm256_cmpgt_epi64(_mm256_set1_epi64x(lanes), _mm256_setr_epi64x(0, 1, 2, 3)));
+      const V ri = gather(r, I), rj = gather(r, J), rs = add(ri, rj);
+      const V dx = sub(gather(x, I), gather(x, J)), dy = sub(gather(y, I), gather(y, J)),
+              dz = sub(gather(z, I), gather(z, J));
+      const V d = _mm256_sqrt_pd(dot(dx, dy, dz, dx, dy, dz)), inv = _mm256_div_pd(one, d);
+      const V nx = mul(dx, inv), ny = mul(dy, inv), nz = mul(dz, inv);
+      const V overlap = sub(rs, d), r_eff = _mm256_div_pd(mul(ri, rj), rs);
+      const V mi = gather(ms, I), mj = gather(ms, J), m_eff = _mm256_div_pd(mul(mi, mj), add(mi, mj));
+      // v_rel at the contact point = (v_i - v_j) - (r_i w_i + r_j w_j) x n
+      const V wix = gather(pwx, I), wiy = gather(pwy, I), wiz = gather(pwz, I);
+      const V wjx = gather(pwx, J), wjy = gather(pwy, J), wjz = gather(pwz, J);
+      const V sx = add(mul(ri, wix), mul(rj, wjx)), sy = add(mul(ri, wiy), mul(rj, wjy)),
+              sz = add(mul(ri, wiz), mul(rj, wjz));
+      const V vrx = sub(sub(gather(pvx, I), gather(pvx, J)), sub(mul(sy, nz), mul(sz, ny)));
+      const V vry = sub(sub(gather(pvy, I), gather(pvy, J)), sub(mul(sz, nx), mul(sx, nz)));
+      const V vrz = sub(sub(gather(pvz, I), gather(pvz, J)), sub(mul(sx, ny), mul(sy, nx)));
+      const V vn = dot(vrx, vry, vrz, nx, ny, nz);
+      const V vtx = sub(vrx, mul(vn, nx)), vty = sub(vry, mul(vn, ny)), vtz = sub(vrz, mul(vn, nz));
+
+      // HertzNormal
+      const V a = _mm256_sqrt_pd(mul(r_eff, overlap));
+      const V kt = mul(shear8, a);
+      const V am = _mm256_sqrt_pd(mul(a, m_eff));
+      const V gn = mul(damp_n, am), gt = mul(damp_t, am);
+      V fn = sub(mul(mul(kn43, a), overlap), mul(gn, vn));
+      if (limit_force) fn = select(_mm256_cmp_pd(fn, zero, _CMP_LT_OQ), fn, zero);
+      V diss = mul(mul(gn, vn), vn);
+
+      // HistoryTangential: the spring turned into the tangent plane with its length, Coulomb-capped.
+      V s0 = add(gather_history(hist, K, 0), mul(vtx, vdt));
+      V s1 = add(gather_history(hist, K, 1), mul(vty, vdt));
+      V s2 = add(gather_history(hist, K, 2), mul(vtz, vdt));
+      const V before = _mm256_sqrt_pd(dot(s0, s1, s2, s0, s1, s2));
+      const V sn = dot(s0, s1, s2, nx, ny, nz);
+      s0 = sub(s0, mul(sn, nx)), s1 = sub(s1, mul(sn, ny)), s2 = sub(s2, mul(sn, nz));
+      const V after = _mm256_sqrt_pd(dot(s0, s1, s2, s0, s1, s2));
+      const V turned = _mm256_cmp_pd(after, zero, _CMP_GT_OQ);
+      const V scale = _mm256_div_pd(before, after);
+      s0 = select(turned, s0, mul(s0, scale)), s1 = select(turned, s1, mul(s1, scale));
+      s2 = select(turned, s2, mul(s2, scale));
+      const V spring = _mm256_and_pd(turned, mul(kt, before));
+      const V limit = mul(mu, _mm256_andnot_pd(sign_bit, fn));
+      const V sliding = _mm256_cmp_pd(spring, limit, _CMP_GT_OQ);
+      const V vt2 = dot(vtx, vty, vtz, vtx, vty, vtz);
+      const V nkt = sub(zero, kt);
+      V ftx, fty, ftz;
+      if (bits(sliding)) {  // sliding: the spring cut back to the Coulomb force, no damping
+        const V cut = _mm256_div_pd(limit, spring);
+        s0 = select(sliding, s0, mul(s0, cut)), s1 = select(sliding, s1, mul(s1, cut));
+        s2 = select(sliding, s2, mul(s2, cut));
+        const V dmp = select(sliding, gt, zero);
+        ftx = sub(mul(nkt, s0), mul(dmp, vtx));
+        fty = sub(mul(nkt, s1), mul(dmp, vty));
+        ftz = sub(mul(nkt, s2), mul(dmp, vtz));
+        diss = add(diss, select(sliding, mul(gt, vt2), mul(limit, _mm256_sqrt_pd(vt2))));
+      } else {
+        ftx = sub(mul(nkt, s0), mul(gt, vtx));
+        fty = sub(mul(nkt, s1), mul(gt, vty));
+        ftz = sub(mul(nkt, s2), mul(gt, vtz));
+        diss = add(diss, mul(gt, vt2));
+      }
+      dissipated = add(dissipated, _mm256_and_pd(valid, diss));
+
+      // torque = lever x F_t, the lever -r_i n on i and +r_j n on j (F_t reversed): both -r (n x F_t)
+      const V cx = sub(mul(ny, ftz), mul(nz, fty)), cy = sub(mul(nz, ftx), mul(nx, ftz)),
+              cz = sub(mul(nx, fty), mul(ny, ftx));
+      const V nri = sub(zero, ri), nrj = sub(zero, rj);
+      _mm256_store_pd(out[Fx], add(mul(fn, nx), ftx));
+      _mm256_store_pd(out[Fy], add(mul(fn, ny), fty));
+      _mm256_store_pd(out[Fz], add(mul(fn, nz), ftz));
+      _mm256_store_pd(out[Txi], mul(nri, cx)), _mm256_store_pd(out[Tyi], mul(nri, cy));
+      _mm256_store_pd(out[Tzi], mul(nri, cz));
+      _mm256_store_pd(out[Txj], mul(nrj, cx)), _mm256_store_pd(out[Tyj], mul(nrj, cy));
+      _mm256_store_pd(out[Tzj], mul(nrj, cz));
+      _mm256_store_pd(out[H0], s0), _mm256_store_pd(out[H1], s1), _mm256_store_pd(out[H2], s2);
+      if constexpr (Heat) {
+        // J this step: conduction from j to i (sqrt_lens_area), and half the dissipated power each
+        V cond = zero, fric = zero;
+        if (conduction) {
+          const V dd = mul(scale_pp, overlap), two = set1(2.0);
+          const V area = mul(mul(mul(mul(set1(0.7853981633974483), dd), sub(mul(two, ri), dd)), sub(mul(two, rj), dd)),
+                             sub(mul(two, rs), dd));
+          const V root = _mm256_div_pd(_mm256_sqrt_pd(area), sub(rs, dd));
+          cond = mul(mul(mul(kpp, root), sub(gather(temp, J), gather(temp, I))), vdt);
+        }
+        if (friction) fric = mul(mul(set1(0.5), diss), vdt);
+        _mm256_store_pd(out[Qi], add(cond, fric)), _mm256_store_pd(out[Qj], sub(fric, cond));
+      }
+      for (int l = 0; l < lanes; ++l) {
+        const std::size_t i = I[l], jj = J[l];
+        fx[i] += out[Fx][l], fy[i] += out[Fy][l], fz[i] += out[Fz][l];
+        tx[i] += out[Txi][l], ty[i] += out[Tyi][l], tz[i] += out[Tzi][l];
+        const bool mine = jj < hi;
+        (mine ? fx : gfx)[jj] -= out[Fx][l], (mine ? fy : gfy)[jj] -= out[Fy][l], (mine ? fz : gfz)[jj] -= out[Fz][l];
+        (mine ? tx : gtx)[jj] += out[Txj][l], (mine ? ty : gty)[jj] += out[Tyj][l], (mine ? tz : gtz)[jj] += out[Tzj][l];
+        double* h = hist + 3 * std::size_t(K[l]);
+        h[0] = out[H0][l], h[1] = out[H1][l], h[2] = out[H2][l];
+        if constexpr (Heat) q[i] += out[Qi][l], (mine ? q : gq)[jj] += out[Qj][l];
+      }
+    }
+  };
+
+  // 1. The pairs in contact, 4 at a time over the flat list; NaN distances count as touching.
   const std::uint32_t *is = list.first.data(), k_end = start[hi];
   const __m128i lane = _mm_setr_epi32(0, 1, 2, 3);
   for (std::uint32_t k = start[lo]; k < k_end; k += 4) {
@@ -128,122 +238,16 @@ ContactPower simd_hertz_history_pairs(Particles& p, NeighborList& list, const Ma
     _mm_storeu_si128(reinterpret_cast<__m128i*>(ck + count),
                      compress(touching, _mm_add_epi32(_mm_set1_epi32(int(k)), lane)));
     count += unsigned(__builtin_popcount(touching));
+    if (count >= kChunk) {  // whole vectors now, the rest moved to the front
+      const std::size_t whole = count / 4 * 4;
+      forces(whole);
+      for (std::size_t t = whole; t < count; ++t) ci[t - whole] = ci[t], cj[t - whole] = cj[t], ck[t - whole] = ck[t];
+      count -= whole;
+    }
   }
-  if (count == 0) return {};
-  for (std::size_t t = count; t < count + 4; ++t) ci[t] = ci[count - 1], cj[t] = cj[count - 1], ck[t] = ck[count - 1];
-
-  // 2. The contacts 4 at a time; 3. their forces added one by one (two contacts can share a body).
-  const V shear8 = set1(8 * m.shear), kn43 = set1(4.0 / 3.0 * m.youngs), damp_n = set1(m.damp_n),
-          damp_t = set1(m.damp_t), mu = set1(m.friction), vdt = set1(dt), one = set1(1.0);
-  const V sign_bit = set1(-0.0);
-  const bool limit_force = m.limit_force;
-  const bool conduction = heat.conduction, friction = heat.friction;
-  const V kpp = set1(heat.pp_conductivity), scale_pp = set1(heat.pp_overlap_scale);
-  V dissipated = zero;
-  alignas(32) double out[Outs][4];
-  for (std::size_t c = 0; c < count; c += 4) {
-    const std::uint32_t *I = ci + c, *J = cj + c, *K = ck + c;
-    const int lanes = count - c >= 4 ? 4 : int(count - c);
-    const V valid = _mm256_castsi256_pd(
-        _mm256_cmpgt_epi64(_mm256_set1_epi64x(lanes), _mm256_setr_epi64x(0, 1, 2, 3)));
-    const V ri = gather(r, I), rj = gather(r, J), rs = add(ri, rj);
-    const V dx = sub(gather(x, I), gather(x, J)), dy = sub(gather(y, I), gather(y, J)),
-            dz = sub(gather(z, I), gather(z, J));
-    const V d = _mm256_sqrt_pd(dot(dx, dy, dz, dx, dy, dz)), inv = _mm256_div_pd(one, d);
-    const V nx = mul(dx, inv), ny = mul(dy, inv), nz = mul(dz, inv);
-    const V overlap = sub(rs, d), r_eff = _mm256_div_pd(mul(ri, rj), rs);
-    const V mi = gather(ms, I), mj = gather(ms, J), m_eff = _mm256_div_pd(mul(mi, mj), add(mi, mj));
-    // v_rel at the contact point = (v_i - v_j) - (r_i w_i + r_j w_j) x n
-    const V wix = gather(pwx, I), wiy = gather(pwy, I), wiz = gather(pwz, I);
-    const V wjx = gather(pwx, J), wjy = gather(pwy, J), wjz = gather(pwz, J);
-    const V sx = add(mul(ri, wix), mul(rj, wjx)), sy = add(mul(ri, wiy), mul(rj, wjy)),
-            sz = add(mul(ri, wiz), mul(rj, wjz));
-    const V vrx = sub(sub(gather(pvx, I), gather(pvx, J)), sub(mul(sy, nz), mul(sz, ny)));
-    const V vry = sub(sub(gather(pvy, I), gather(pvy, J)), sub(mul(sz, nx), mul(sx, nz)));
-    const V vrz = sub(sub(gather(pvz, I), gather(pvz, J)), sub(mul(sx, ny), mul(sy, nx)));
-    const V vn = dot(vrx, vry, vrz, nx, ny, nz);
-    const V vtx = sub(vrx, mul(vn, nx)), vty = sub(vry, mul(vn, ny)), vtz = sub(vrz, mul(vn, nz));
-
-    // HertzNormal
-    const V a = _mm256_sqrt_pd(mul(r_eff, overlap));
-    const V kt = mul(shear8, a);
-    const V am = _mm256_sqrt_pd(mul(a, m_eff));
-    const V gn = mul(damp_n, am), gt = mul(damp_t, am);
-    V fn = sub(mul(mul(kn43, a), overlap), mul(gn, vn));
-    if (limit_force) fn = select(_mm256_cmp_pd(fn, zero, _CMP_LT_OQ), fn, zero);
-    V diss = mul(mul(gn, vn), vn);
-
-    // HistoryTangential: the spring turned into the tangent plane with its length, Coulomb-capped.
-    V s0 = add(gather_history(hist, K, 0), mul(vtx, vdt));
-    V s1 = add(gather_history(hist, K, 1), mul(vty, vdt));
-    V s2 = add(gather_history(hist, K, 2), mul(vtz, vdt));
-    const V before = _mm256_sqrt_pd(dot(s0, s1, s2, s0, s1, s2));
-    const V sn = dot(s0, s1, s2, nx, ny, nz);
-    s0 = sub(s0, mul(sn, nx)), s1 = sub(s1, mul(sn, ny)), s2 = sub(s2, mul(sn, nz));
-    const V after = _mm256_sqrt_pd(dot(s0, s1, s2, s0, s1, s2));
-    const V turned = _mm256_cmp_pd(after, zero, _CMP_GT_OQ);
-    const V scale = _mm256_div_pd(before, after);
-    s0 = select(turned, s0, mul(s0, scale)), s1 = select(turned, s1, mul(s1, scale));
-    s2 = select(turned, s2, mul(s2, scale));
-    const V spring = _mm256_and_pd(turned, mul(kt, before));
-    const V limit = mul(mu, _mm256_andnot_pd(sign_bit, fn));
-    const V sliding = _mm256_cmp_pd(spring, limit, _CMP_GT_OQ);
-    const V vt2 = dot(vtx, vty, vtz, vtx, vty, vtz);
-    const V nkt = sub(zero, kt);
-    V ftx, fty, ftz;
-    if (bits(sliding)) {  // sliding: the spring cut back to the Coulomb force, no damping
-      const V cut = _mm256_div_pd(limit, spring);
-      s0 = select(sliding, s0, mul(s0, cut)), s1 = select(sliding, s1, mul(s1, cut));
-      s2 = select(sliding, s2, mul(s2, cut));
-      const V dmp = select(sliding, gt, zero);
-      ftx = sub(mul(nkt, s0), mul(dmp, vtx));
-      fty = sub(mul(nkt, s1), mul(dmp, vty));
-      ftz = sub(mul(nkt, s2), mul(dmp, vtz));
-      diss = add(diss, select(sliding, mul(gt, vt2), mul(limit, _mm256_sqrt_pd(vt2))));
-    } else {
-      ftx = sub(mul(nkt, s0), mul(gt, vtx));
-      fty = sub(mul(nkt, s1), mul(gt, vty));
-      ftz = sub(mul(nkt, s2), mul(gt, vtz));
-      diss = add(diss, mul(gt, vt2));
-    }
-    dissipated = add(dissipated, _mm256_and_pd(valid, diss));
-
-    // torque = lever x F_t, the lever -r_i n on i and +r_j n on j (F_t reversed): both -r (n x F_t)
-    const V cx = sub(mul(ny, ftz), mul(nz, fty)), cy = sub(mul(nz, ftx), mul(nx, ftz)),
-            cz = sub(mul(nx, fty), mul(ny, ftx));
-    const V nri = sub(zero, ri), nrj = sub(zero, rj);
-    _mm256_store_pd(out[Fx], add(mul(fn, nx), ftx));
-    _mm256_store_pd(out[Fy], add(mul(fn, ny), fty));
-    _mm256_store_pd(out[Fz], add(mul(fn, nz), ftz));
-    _mm256_store_pd(out[Txi], mul(nri, cx)), _mm256_store_pd(out[Tyi], mul(nri, cy));
-    _mm256_store_pd(out[Tzi], mul(nri, cz));
-    _mm256_store_pd(out[Txj], mul(nrj, cx)), _mm256_store_pd(out[Tyj], mul(nrj, cy));
-    _mm256_store_pd(out[Tzj], mul(nrj, cz));
-    _mm256_store_pd(out[H0], s0), _mm256_store_pd(out[H1], s1), _mm256_store_pd(out[H2], s2);
-    if constexpr (Heat) {
-      // J this step: conduction from j to i (sqrt_lens_area), and half the dissipated power each
-      V cond = zero, fric = zero;
-      if (conduction) {
-        const V dd = mul(scale_pp, overlap), two = set1(2.0);
-        const V area = mul(mul(mul(mul(set1(0.7853981633974483), dd), sub(mul(two, ri), dd)), sub(mul(two, rj), dd)),
-                           sub(mul(two, rs), dd));
-        const V root = _mm256_div_pd(_mm256_sqrt_pd(area), sub(rs, dd));
-        cond = mul(mul(mul(kpp, root), sub(gather(temp, J), gather(temp, I))), vdt);
-      }
-      if (friction) fric = mul(mul(set1(0.5), diss), vdt);
-      _mm256_store_pd(out[Qi], add(cond, fric)), _mm256_store_pd(out[Qj], sub(fric, cond));
-    }
-    for (int l = 0; l < lanes; ++l) {
-      const std::size_t i = I[l], jj = J[l];
-      fx[i] += out[Fx][l], fy[i] += out[Fy][l], fz[i] += out[Fz][l];
-      tx[i] += out[Txi][l], ty[i] += out[Tyi][l], tz[i] += out[Tzi][l];
-      const bool mine = jj < hi;
-      (mine ? fx : gfx)[jj] -= out[Fx][l], (mine ? fy : gfy)[jj] -= out[Fy][l], (mine ? fz : gfz)[jj] -= out[Fz][l];
-      (mine ? tx : gtx)[jj] += out[Txj][l], (mine ? ty : gty)[jj] += out[Tyj][l], (mine ? tz : gtz)[jj] += out[Tzj][l];
-      double* h = hist + 3 * std::size_t(K[l]);
-      h[0] = out[H0][l], h[1] = out[H1][l], h[2] = out[H2][l];
-      if constexpr (Heat) q[i] += out[Qi][l], (mine ? q : gq)[jj] += out[Qj][l];
-    }
+  if (count > 0) {
+    for (std::size_t t = count; t < count + 4; ++t) ci[t] = ci[count - 1], cj[t] = cj[count - 1], ck[t] = ck[count - 1];
+    forces(count);
   }
   ContactPower power;
   const __m128d pair = _mm_add_pd(_mm256_castpd256_pd128(dissipated), _mm256_extractf128_pd(dissipated, 1));

@@ -3,11 +3,22 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numeric>
+#include <bit>
 #include <limits>
+#include <stdexcept>
 
 namespace meltsim::solver::dem {
 
+namespace {
+void check_room(std::size_t parts, const std::string& name) {
+  if (parts >= Walls::kMaxParts)
+    throw std::invalid_argument("wall '" + name + "': a scene has at most " + std::to_string(Walls::kMaxParts) + " wall parts");
+}
+}  // namespace
+
 std::size_t Walls::add_plane(const std::string& name, int axis, double position, int sign, double temperature) {
+  check_room(parts_.size(), name);
   WallPart w;
   w.name = name;
   w.axis = axis;
@@ -20,6 +31,10 @@ std::size_t Walls::add_plane(const std::string& name, int axis, double position,
 
 std::size_t Walls::add_mesh(const std::string& name, const geometry::TriangleMesh& body_mesh, RigidMotion motion,
                             double temperature, double bin_size) {
+  check_room(parts_.size(), name);
+  if (body_mesh.triangles.size() >= (std::size_t(1) << kFeatureBits))
+    throw std::invalid_argument("wall '" + name + "': " + std::to_string(body_mesh.triangles.size()) +
+                                " triangles, more than a wall part can have (2^26 - 1)");
   WallPart w;
   w.name = name;
   w.motion = motion;
@@ -32,43 +47,54 @@ std::size_t Walls::add_mesh(const std::string& name, const geometry::TriangleMes
 void Walls::attach(Particles& p, int history_per_contact, double skin) {
   history_ = history_per_contact;
   skin_ = skin;
-  keys_.assign(p.size() * kSlots, -1.0);
-  seen_.assign(p.size() * kSlots, -10.0);
+  keys_.assign(p.size() * kSlots, kFree);
+  seen_.assign(p.size() * kSlots, 0);
   history_values_.assign(p.size() * kSlots * std::max(history_, 1), 0.0);
   p.attach(&keys_, kSlots);
   p.attach(&seen_, kSlots);
   p.attach(&history_values_, kSlots * std::max(history_, 1));
   stale_ = true;  // the near lists are made at the first step
-  std::uint32_t max_id = 0;
-  for (auto id : p.id) max_id = std::max(max_id, id);
-  // Candidates per mesh part and particle (planes need none: 48 B a particle and plane saved).
-  // Room for the candidates a particle usually keeps, so that the step does not grow them (a
-  // particle that keeps more still gets them, at the cost of one allocation). The grid's wider
-  // query goes to a buffer per thread.
-  constexpr std::size_t kTypical = 12;
-  candidates_.assign(parts_.size(), {});
+  // Candidates per mesh part and particle (planes need none), and the test's arrays.
+  for (auto& c : candidates_) p.detach(&c);
   for (auto& c : check_) p.detach(&c);
-  check_.assign(parts_.size(), {});  // not resized again: the particles hold pointers to its arrays
+  candidates_.assign(parts_.size(), {});  // not resized again: the particles hold pointers to their arrays
+  check_.assign(parts_.size(), {});
   for (std::size_t w = 0; w < parts_.size(); ++w)
     if (!parts_[w].is_plane()) {
-      candidates_[w].resize(max_id + 1);
-      for (auto& c : candidates_[w]) c.reserve(kTypical);
+      candidates_[w].assign(p.size() * kWords, 0);
+      p.attach(&candidates_[w], int(kWords));
       unfound(check_[w], p.size());
       p.attach(&check_[w], kCheck);
     }
 }
 
-void Walls::keep(Candidates& c, const std::vector<std::uint32_t>& triangles, const std::vector<double>& distance) {
-  c.clear();
-  for (std::size_t k = 0; k < triangles.size(); ++k) {
-    float d = float(distance[k]);
-    if (double(d) > distance[k]) d = std::nextafter(d, 0.0f);  // rounded down: never drops a triangle that may touch
-    c.push_back({triangles[k], d});
+double Walls::keep(std::uint32_t* slots, const std::vector<std::uint32_t>& triangles,
+                   const std::vector<double>& distance, std::vector<std::uint32_t>& order) {
+  const std::size_t n = triangles.size();
+  order.resize(n);
+  std::iota(order.begin(), order.end(), 0u);
+  double left_out = std::numeric_limits<double>::infinity();
+  if (n > std::size_t(kRoom)) {
+    const auto nearer = [&](std::uint32_t a, std::uint32_t b) {
+      return distance[a] != distance[b] ? distance[a] < distance[b] : triangles[a] < triangles[b];
+    };
+    std::nth_element(order.begin(), order.begin() + kRoom, order.end(), nearer);
+    for (std::size_t k = kRoom; k < n; ++k) left_out = std::min(left_out, distance[order[k]]);
+    order.resize(kRoom);
   }
   // In triangle order, whatever the grid's order from where they were found: the narrow phase then
   // meets the touching ones in the same order, and a particle's contacts do not depend on when its
   // candidates were last found.
-  std::sort(c.begin(), c.end(), [](const Candidate& a, const Candidate& b) { return a.triangle < b.triangle; });
+  std::sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) { return triangles[a] < triangles[b]; });
+  slots[0] = std::uint32_t(order.size());
+  for (std::size_t k = 0; k < order.size(); ++k) {
+    const double exact = distance[order[k]];
+    float d = float(exact);
+    if (double(d) > exact) d = std::nextafter(d, 0.0f);  // rounded down: never drops a triangle that may touch
+    slots[1 + 2 * k] = triangles[order[k]];
+    slots[2 + 2 * k] = std::bit_cast<std::uint32_t>(d);
+  }
+  return left_out;
 }
 
 void Walls::unfound(std::vector<double>& check, std::size_t n) {
@@ -95,16 +121,23 @@ void Walls::checkpoint(StateArchive& ar, const Particles& p) {
     std::vector<double> refresh;
     std::vector<std::uint32_t> counts, triangles;
     if (!ar.loading()) {
-      at.assign(candidates_[w].size(), Vec3::Constant(1e300));  // by id (the particles that are left)
-      refresh.assign(candidates_[w].size(), 0.0);
+      std::uint32_t ids = 0;
+      for (const std::uint32_t id : p.id) ids = std::max(ids, id + 1);
+      at.assign(ids, Vec3::Constant(1e300));  // by id (the particles that are left)
+      refresh.assign(ids, 0.0);
+      counts.assign(ids, 0);
+      std::vector<std::size_t> index_of(ids, p.size());
       for (std::size_t i = 0; i < p.size(); ++i) {
         const double* k = &check_[w][i * kCheck];
         at[p.id[i]] = Vec3(k[0], k[1], k[2]);
         refresh[p.id[i]] = k[4];
+        index_of[p.id[i]] = i;
       }
-      for (const auto& c : candidates_[w]) {
-        counts.push_back(std::uint32_t(c.size()));
-        for (const Candidate& k : c) triangles.push_back(k.triangle);
+      for (std::uint32_t id = 0; id < ids; ++id) {
+        if (index_of[id] == p.size()) continue;
+        const std::uint32_t* slots = &candidates_[w][index_of[id] * kWords];
+        counts[id] = slots[0];
+        for (std::uint32_t k = 0; k < slots[0]; ++k) triangles.push_back(slots[1 + 2 * k]);
       }
     }
     ar.array_of<double>("candidates_at", at, 3);
@@ -114,51 +147,62 @@ void Walls::checkpoint(StateArchive& ar, const Particles& p) {
     // them after skin / 2.
     if (!ar.loading() || ar.has("candidates_refresh")) ar.array("candidates_refresh", refresh);
     else refresh.assign(at.size(), 0.5 * skin_);
-    if (ar.loading() && !same_mesh) {
-      // Other triangles: the candidates (by id) are found anew at each particle's first test, and
-      // the history of this part's contacts (keyed by triangle id) is cleared below.
+    if (!ar.loading()) continue;
+    unfound(check_[w], p.size());
+    std::fill(candidates_[w].begin(), candidates_[w].end(), 0u);
+    if (!same_mesh) {
+      // Other triangles: the candidates are found anew at each particle's first test, and the
+      // history of this part's contacts (keyed by triangle id) is cleared below.
       remeshed_.push_back(parts_[w].name), remeshed.push_back(w);
-      for (auto& c : candidates_[w]) c.clear();
-      candidates_[w].resize(std::max(candidates_[w].size(), at.size()));
-      unfound(check_[w], p.size());
-    } else if (ar.loading()) {
-      if (refresh.size() != at.size()) throw std::runtime_error("checkpoint: wall candidates do not match");
-      if (at.size() != counts.size()) throw std::runtime_error("checkpoint: wall candidates do not match");
-      candidates_[w].resize(at.size());
-      std::vector<std::vector<std::uint32_t>> saved(at.size());  // by id, until their distances are known
-      std::size_t k = 0;
-      for (std::size_t i = 0; i < at.size(); ++i) {
-        if (k + counts[i] > triangles.size()) throw std::runtime_error("checkpoint: wall candidates do not match");
-        saved[i].assign(triangles.begin() + std::ptrdiff_t(k), triangles.begin() + std::ptrdiff_t(k + counts[i]));
-        for (const std::uint32_t t : saved[i])
-          if (t >= parts_[w].mesh->triangles()) throw std::runtime_error("checkpoint: wall candidates do not match");
-        k += counts[i];
-        candidates_[w][i].clear();
+      continue;
+    }
+    if (refresh.size() != at.size() || at.size() != counts.size())
+      throw std::runtime_error("checkpoint: wall candidates do not match");
+    std::vector<std::size_t> first(at.size() + 1, 0);  // by id: where its triangles start
+    for (std::size_t id = 0; id < at.size(); ++id) first[id + 1] = first[id] + counts[id];
+    if (first.back() > triangles.size()) throw std::runtime_error("checkpoint: wall candidates do not match");
+    for (const std::uint32_t t : triangles)
+      if (t >= parts_[w].mesh->triangles()) throw std::runtime_error("checkpoint: wall candidates do not match");
+    std::vector<std::uint32_t> found, order;
+    std::vector<double> distance;
+    // The test's arrays in the particles' order, the clearance and distances computed anew (as at
+    // the refresh); a checkpoint that kept more than kRoom leaves the farthest out, as a refresh would.
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      const std::uint32_t id = p.id[i];
+      if (id >= at.size()) throw std::runtime_error("checkpoint: wall candidates do not match");
+      const Vec3& a = at[id];
+      double* c = &check_[w][i * kCheck];
+      c[0] = a.x(), c[1] = a.y(), c[2] = a.z(), c[4] = refresh[id];
+      found.assign(triangles.begin() + std::ptrdiff_t(first[id]), triangles.begin() + std::ptrdiff_t(first[id + 1]));
+      if (a.x() < 1e299) {
+        c[3] = parts_[w].mesh->keep_within(a, std::numeric_limits<double>::infinity(), found, &distance);
+      } else {
+        c[3] = 0.0;
+        distance.assign(found.size(), 0.0);  // never found: all may touch
       }
-      std::vector<double> distance;
-      // The test's arrays in the particles' order, the clearance computed anew (as at the refresh)
-      unfound(check_[w], p.size());
-      for (std::size_t i = 0; i < p.size(); ++i) {
-        if (p.id[i] >= at.size()) throw std::runtime_error("checkpoint: wall candidates do not match");
-        const Vec3& a = at[p.id[i]];
-        double* c = &check_[w][i * kCheck];
-        c[0] = a.x(), c[1] = a.y(), c[2] = a.z(), c[4] = refresh[p.id[i]];
-        auto& found = saved[p.id[i]];
-        if (a.x() < 1e299) {
-          c[3] = parts_[w].mesh->keep_within(a, std::numeric_limits<double>::infinity(), found, &distance);
-        } else {
-          c[3] = 0.0;
-          distance.assign(found.size(), 0.0);  // never found: all may touch
-        }
-        keep(candidates_[w][p.id[i]], found, distance);
+      const double left_out = keep(&candidates_[w][i * kWords], found, distance, order);
+      if (left_out < std::numeric_limits<double>::infinity()) {
+        const double reach_out = left_out - p.radius[i] * (1 + 1e-6);
+        c[4] = reach_out > 0 ? std::min(c[4], reach_out) : kEveryStep;
       }
     }
   }
-  ar.array("keys", keys_), ar.array("seen", seen_), ar.array("history", history_values_);
+  {
+    double step = double(step_);  // as a number, as before the slots had 32-bit keys
+    ar.value("step", step);
+    step_ = std::uint64_t(step);
+  }
+  if (!ar.loading() || ar.has("slot_keys")) {
+    ar.array("slot_keys", keys_), ar.array("slot_seen", seen_), ar.array("history", history_values_);
+    if (keys_.size() != p.size() * kSlots || seen_.size() != keys_.size() ||
+        history_values_.size() != keys_.size() * std::size_t(std::max(history_, 1)))
+      throw std::runtime_error("checkpoint: wall contact history does not fit " + std::to_string(kSlots) + " slots a particle");
+  } else {
+    load_slots_of_older_checkpoint(ar, p);
+  }
   for (const std::size_t w : remeshed)
-    for (double& key : keys_)
-      if (key >= 0 && std::floor(key / 4294967296.0) == double(w)) key = -1;
-  ar.value("step", step_);
+    for (std::uint32_t& key : keys_)
+      if (key != kFree && key >> kFeatureBits == w) key = kFree;
   {
     double unslotted = double(contacts_without_history());
     if (!ar.loading() || ar.has("contacts_without_history")) ar.value("contacts_without_history", unslotted);
@@ -235,23 +279,50 @@ void Walls::move(double dt, const std::vector<WallLoad>& loads) {
 
 // The history slot of the contact `key` of particle i: the one it had if that contact was seen in
 // the previous step, else a free or ended slot, zeroed.
-double* Walls::slot_for(std::size_t i, double key) {
-  double* keys = &keys_[i * kSlots];
-  double* seen = &seen_[i * kSlots];
+void Walls::load_slots_of_older_checkpoint(StateArchive& ar, const Particles& p) {
+  // Before 2026-12-22: 8 slots a particle, keys (wall * 2^32 + feature, -1 free) and steps as doubles.
+  // The contacts alive at the checkpoint keep their history (the first kSlots of them).
+  constexpr int kOld = 8;
+  std::vector<double> keys, seen, history;
+  ar.array("keys", keys), ar.array("seen", seen), ar.array("history", history);
+  const std::size_t stride = std::size_t(std::max(history_, 1));
+  if (keys.size() != p.size() * kOld || seen.size() != keys.size() || history.size() != keys.size() * stride)
+    throw std::runtime_error("checkpoint: wall contact history does not fit 8 slots a particle");
+  keys_.assign(p.size() * kSlots, kFree);
+  seen_.assign(p.size() * kSlots, 0);
+  history_values_.assign(p.size() * kSlots * stride, 0.0);
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    int to = 0;
+    for (int s = 0; s < kOld && to < kSlots; ++s) {
+      const std::size_t k = i * kOld + std::size_t(s);
+      if (keys[k] < 0 || seen[k] < double(step_) - 1) continue;
+      const double wall = std::floor(keys[k] / 4294967296.0);
+      const std::size_t n = i * kSlots + std::size_t(to++);
+      keys_[n] = std::uint32_t(wall) << kFeatureBits | std::uint32_t(keys[k] - wall * 4294967296.0);
+      seen_[n] = std::uint32_t(std::uint64_t(seen[k]));
+      std::copy_n(&history[k * stride], stride, &history_values_[n * stride]);
+    }
+  }
+}
+
+double* Walls::slot_for(std::size_t i, std::uint32_t key) {
+  std::uint32_t* keys = &keys_[i * kSlots];
+  std::uint32_t* seen = &seen_[i * kSlots];
   const int stride = std::max(history_, 1);
   double* hist = &history_values_[(i * kSlots) * stride];
+  const std::uint32_t step = std::uint32_t(step_);
   int free = -1;
   for (int s = 0; s < kSlots; ++s) {
-    const bool alive = keys[s] >= 0 && seen[s] >= step_ - 1;
+    const bool alive = keys[s] != kFree && std::uint32_t(step - seen[s]) <= 1;
     if (alive && keys[s] == key) {
-      seen[s] = step_;
+      seen[s] = step;
       return hist + s * stride;
     }
     if (!alive && free < 0) free = s;
   }
   if (free < 0) return nullptr;  // more simultaneous wall contacts than slots: no history for this one
   keys[free] = key;
-  seen[free] = step_;
+  seen[free] = step;
   std::fill(hist + free * stride, hist + (free + 1) * stride, 0.0);
   return hist + free * stride;
 }
@@ -273,7 +344,7 @@ void Walls::begin_step(const Particles& p, int threads) {
   for (auto& t : per_thread_) {
     if (t.found.capacity() < 16) t.found.reserve(16);
     if (t.near.capacity() < 32) t.near.reserve(32);
-    if (t.query.capacity() < 256) t.query.reserve(256), t.distance.reserve(256);
+    if (t.query.capacity() < 256) t.query.reserve(256), t.distance.reserve(256), t.order.reserve(256);
     t.scratch.assign(std::max(history_, 1), 0.0);
   }
 }
@@ -297,8 +368,8 @@ void Walls::contacts(const Particles& p, std::size_t lo, std::size_t hi, int thr
     else mesh_contacts(near->wall, p, near->particle, out, per_thread_[thread]);
   }
   for (WallContact& c : out) {
-    // keyed by wall and feature (the triangle of a mesh); exact in a double below 2^53
-    c.history = slot_for(c.particle, double(c.wall) * 4294967296.0 + double(c.feature));
+    // keyed by wall and feature (the triangle of a mesh)
+    c.history = slot_for(c.particle, c.wall << kFeatureBits | c.feature);
     if (!c.history) {  // more simultaneous wall contacts than slots: this one keeps no history
       auto& scratch = per_thread_[thread].scratch;
       std::fill(scratch.begin(), scratch.end(), 0.0);
@@ -319,7 +390,7 @@ void Walls::mesh_contacts(std::size_t w, const Particles& p, std::size_t i, std:
   if ((body.array() < box.lo.array() - reach).any() || (body.array() > box.hi.array() + reach).any()) return;
   double* check = &check_[w][i * kCheck];
   double moved2 = (body - Vec3(check[0], check[1], check[2])).squaredNorm();
-  if (moved2 > check[4] * check[4]) {
+  if (check[4] < 0 || moved2 > check[4] * check[4]) {
     // The grid's candidates (boxes within r + skin: all others are farther), then only those nearer
     // than r + kKeep * skin (with a relative 1e-6 spare for round-off). The dropped ones cannot
     // touch before the particle has moved their distance less r (the nearest sets the refresh
@@ -330,8 +401,9 @@ void Walls::mesh_contacts(std::size_t w, const Particles& p, std::size_t i, std:
     double dropped = 0;
     check[0] = body.x(), check[1] = body.y(), check[2] = body.z();
     check[3] = part.mesh->keep_within(body, (r + kKeep * skin_) * (1 + 1e-6), query, &scratch.distance, &dropped);
-    keep(candidates_[w][p.id[i]], query, scratch.distance);
-    check[4] = std::min(skin_, dropped - r * (1 + 1e-6));
+    const double left_out = keep(&candidates_[w][i * kWords], query, scratch.distance, scratch.order);
+    const double reach_out = std::min(dropped, left_out) - r * (1 + 1e-6);
+    check[4] = reach_out > 0 ? std::min(skin_, reach_out) : kEveryStep;
     moved2 = 0;
   }
   // Every candidate is at least clearance - |body - at| away (a relative 1e-6 spare for round-off);
@@ -341,12 +413,18 @@ void Walls::mesh_contacts(std::size_t w, const Particles& p, std::size_t i, std:
   // The same bound per triangle: only those within r + moved of where they were found may touch,
   // often a third of the candidates. The narrow phase only ever uses the touching ones, so the
   // contacts are the same (in the same order).
-  const auto& c = candidates_[w][p.id[i]];
   const double within = r * (1 + 1e-6) + std::sqrt(moved2);
   auto& near = scratch.near;
   near.clear();
-  for (const Candidate& k : c)
-    if (k.distance < within) near.push_back(k.triangle);
+  if (check[4] == kEveryStep) {  // more than kRoom may touch: all those just found, in triangle order
+    for (std::size_t k = 0; k < scratch.query.size(); ++k)
+      if (scratch.distance[k] < within) near.push_back(scratch.query[k]);
+    std::sort(near.begin(), near.end());
+  } else {
+    const std::uint32_t* slots = &candidates_[w][i * kWords];
+    for (std::uint32_t k = 0; k < slots[0]; ++k)
+      if (std::bit_cast<float>(slots[2 + 2 * k]) < within) near.push_back(slots[1 + 2 * k]);
+  }
   if (near.empty()) return;
   auto& found = scratch.found;
   found.clear();

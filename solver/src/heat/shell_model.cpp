@@ -1,4 +1,5 @@
 #include <meltsim/solver/heat/shell_model.hpp>
+#include <meltsim/solver/dem/permute.hpp>
 #include <meltsim/solver/state_archive.hpp>
 
 #include <array>
@@ -14,14 +15,6 @@ constexpr double kFourPi = 4 * std::numbers::pi;
 // A partly melted outer shell thinner than this (relative to its mass) is melted whole: its
 // half-shell conductance would grow without bound.
 constexpr double kSliver = 1e-9;
-
-template <class T>
-void apply_order(std::vector<T>& v, const std::vector<std::uint32_t>& order, int stride, std::vector<T>& tmp) {
-  tmp.resize(order.size() * stride);
-  for (std::size_t k = 0; k < order.size(); ++k)
-    for (int s = 0; s < stride; ++s) tmp[k * stride + s] = v[std::size_t(order[k]) * stride + s];
-  v.swap(tmp);
-}
 
 template <class T>
 void compact(std::vector<T>& v, const std::vector<std::uint8_t>& flags, int stride) {
@@ -304,9 +297,9 @@ ShellStep ShellModel::advance(std::size_t i, double dt, double q_in, double h_co
 
 void ShellModel::permute(const std::vector<std::uint32_t>& order) {
   if (order.size() != size()) throw std::invalid_argument("ShellModel::permute: order must have one entry per particle");
-  for (auto* v : {&r0_, &radius_, &surface_}) apply_order(*v, order, 1, scratch_);
-  apply_order(temp_, order, n_, scratch_);
-  apply_order(left_, order, 1, scratch_int_);
+  for (auto* v : {&r0_, &radius_, &surface_}) dem::permute_in_place(*v, 1, order, held_, placed_);
+  dem::permute_in_place(temp_, std::size_t(n_), order, held_, placed_);
+  dem::permute_in_place(left_, 1, order, held_int_, placed_);
 }
 
 std::size_t ShellModel::remove(const std::vector<std::uint8_t>& flags) {

@@ -74,11 +74,14 @@ class NeighborList {
   std::vector<double> x0_, y0_, z0_;     // positions at the last build
   std::vector<int> cell_start_, cell_particles_, particle_cell_, fill_;
   std::vector<std::uint32_t> order_;
+  // A pair in contact at the last save: its ids (lower, higher) and where its history starts in
+  // saved_history_. Sized by the contacts, not the pairs (about 2 in 5 of the list touch).
   struct Saved {
-    std::uint64_t key;  // lower id << 32 | higher id
-    std::size_t offset;
+    std::uint32_t lo, hi, offset;
+    bool operator<(const Saved& o) const { return lo != o.lo ? lo < o.lo : hi < o.hi; }
   };
-  std::vector<std::vector<std::uint32_t>> part_j_;  // rebuild_pairs(): each part's neighbours, in particle order
+  std::vector<std::vector<std::uint32_t>> part_j_;  // rebuild_pairs(): each part's neighbours but the first's
+  std::size_t room_ = 0;                            // and the room they keep: the list's capacity at the prepare
   std::vector<std::uint32_t> count_;                // and per particle how many
   int parts_ = 1;                                   // parts of the rebuild under way
   std::vector<Saved> saved_;

@@ -60,7 +60,8 @@ struct Particles {
 
   // Per-particle arrays of other modules (`stride` values per particle) follow every reorder/removal.
   void attach(std::vector<double>* array, int stride = 1);
-  void detach(std::vector<double>* array);
+  void attach(std::vector<std::uint32_t>* array, int stride = 1);
+  void detach(const void* array);
   void follow(ParticleFollower* f) { followers_.push_back(f); }
   void unfollow(ParticleFollower* f) { std::erase(followers_, f); }
   // New order: the particle now at `order[k]` moves to k. `order` must be a permutation.
@@ -74,15 +75,15 @@ struct Particles {
   static constexpr int kDoubles = 38;
   std::array<std::vector<double>*, kDoubles> doubles();  // every built-in per-particle double array
   struct Attached {
-    std::vector<double>* array;
+    std::vector<double>* doubles = nullptr;  // one of the two
+    std::vector<std::uint32_t>* words = nullptr;
     int stride;
   };
   std::vector<Attached> attached_;
-  std::vector<double> held_;            // permute(): one particle's values of an attached array
+  std::vector<double> held_;            // permute(): one particle's values of an array
+  std::vector<std::uint32_t> held_words_;
   std::vector<std::uint8_t> placed_;    // permute(): which particles of the cycle walk are done
   std::vector<ParticleFollower*> followers_;
-  std::vector<double> scratch_;          // for the built-in arrays (all of one size)
-  std::vector<std::uint32_t> id_scratch_;
   std::uint32_t next_id_ = 0;
 };
 

@@ -32,7 +32,16 @@ struct WallPart {
 
 class Walls {
  public:
-  static constexpr int kSlots = 8;  // wall contacts a particle can hold history for
+  // Wall contacts a particle can hold history for: a 4 g apparatus run never held more than 5 at
+  // once (contacts_without_history() counts those that find none free).
+  static constexpr int kSlots = 6;
+  // A contact's key is wall << kFeatureBits | feature, in 32 bits: at most 63 parts, each of fewer
+  // than 2^26 triangles (add_mesh refuses more).
+  static constexpr int kFeatureBits = 26;
+  static constexpr std::size_t kMaxParts = 63;
+  // Mesh triangles a particle keeps as candidates per part (those nearest; one with more within
+  // reach of touching has its candidates found and tested at every step instead).
+  static constexpr int kCandidates = 12;
 
   std::size_t add_plane(const std::string& name, int axis, double position, int sign, double temperature);
   std::size_t add_mesh(const std::string& name, const geometry::TriangleMesh& body_mesh, RigidMotion motion,
@@ -74,7 +83,7 @@ class Walls {
 
  private:
   struct PerThread;
-  double* slot_for(std::size_t particle, double key);
+  double* slot_for(std::size_t particle, std::uint32_t key);
   static void unfound(std::vector<double>& check, std::size_t n);
   // Adds the contact of particle i with plane part w, if they touch.
   void plane_contact(const Particles& p, std::size_t i, std::size_t w, std::vector<WallContact>& out) const;
@@ -85,24 +94,33 @@ class Walls {
   std::vector<std::string> remeshed_;  // mesh parts whose checkpointed triangles were not these
   int history_ = 0;
   double skin_ = 0;
-  // Per particle, kSlots history slots: the contact's key (wall << 32 | feature, -1 = free), the
-  // step it was last seen in, and its history values. A slot not seen in the previous step has
-  // ended: it is reused (and zeroed) lazily, so ending contacts costs nothing.
-  std::vector<double> keys_, seen_;
+  // Per particle, kSlots history slots: the contact's key (kFree: none), the step it was last seen
+  // in (the step count's low 32 bits: compared by difference, so the wrap after 2^32 steps is
+  // harmless), and its history values. A slot not seen in the previous step has ended: it is reused
+  // (and zeroed) lazily, so ending contacts costs nothing. 32 B a slot with 3 history values.
+  static constexpr std::uint32_t kFree = 0xffffffffu;
+  std::vector<std::uint32_t> keys_, seen_;
   std::vector<double> history_values_;
-  double step_ = 0;
-  // Mesh candidate triangles per particle id and part: those within r + skin / 8 of where they were
-  // found (body frame), found again once the particle has moved farther than any other triangle
-  // could come (at most skin); and each one's distance from there: a triangle farther than the
-  // radius plus the way moved since cannot touch. The distance is a float rounded down, so the
-  // test keeps every triangle the exact one keeps (8 B a candidate instead of 12).
-  struct Candidate {
-    std::uint32_t triangle;
-    float distance;
-  };
-  using Candidates = std::vector<Candidate>;
-  static void keep(Candidates& c, const std::vector<std::uint32_t>& triangles, const std::vector<double>& distance);
-  std::vector<std::vector<Candidates>> candidates_;  // [part][particle id]
+  std::uint64_t step_ = 0;
+  void load_slots_of_older_checkpoint(StateArchive& ar, const Particles& p);
+  // Mesh candidate triangles per mesh part and particle, attached (they follow the re-sorts, so the
+  // test every step reads them in order): those within r + skin / 8 of where they were found (body
+  // frame), found again once the particle has moved farther than any other triangle could come (at
+  // most skin). At most kRoom, the nearest: the nearest one left out sets the refresh distance as a
+  // dropped one does, so the contacts are the same. Per particle kWords words: the count, then each
+  // triangle and its distance from there (a float rounded down, so the test keeps every triangle the
+  // exact one keeps): a triangle farther than the radius plus the way moved since cannot touch.
+  static constexpr int kRoom = kCandidates;
+  static constexpr std::size_t kWords = 1 + 2 * kRoom;
+  std::vector<std::vector<std::uint32_t>> candidates_;  // [part][particle index * kWords]
+  // Writes the (at most kRoom nearest) triangles with their distances into `slots`, in triangle
+  // order; returns the distance of the nearest one left out (infinity: none).
+  static double keep(std::uint32_t* slots, const std::vector<std::uint32_t>& triangles,
+                     const std::vector<double>& distance, std::vector<std::uint32_t>& order);
+  // A particle with more than kRoom triangles within reach of touching has check[4] = kEveryStep:
+  // its candidates are found at every step and all of them tested (exact, rare: a sphere on a
+  // vertex where many triangles meet).
+  static constexpr double kEveryStep = -1;
   // Per mesh part and particle index (attached: they follow the re-sorts, so the test every step
   // makes reads them in order, not at random through the ids): where the candidates were found
   // (body frame), their clearance, the distance from there to the nearest of them, and how far the
@@ -137,6 +155,7 @@ class Walls {
     std::vector<std::uint32_t> near;  // this step's candidates that may touch
     std::vector<std::uint32_t> query;  // a refresh's triangles from the grid, then those kept
     std::vector<double> distance;      // and their distances
+    std::vector<std::uint32_t> order;  // keep(): the kept ones, nearest first
     std::vector<double> scratch;  // history of a contact that found no free slot
     std::size_t unslotted = 0;    // how often that happened on this thread
   };

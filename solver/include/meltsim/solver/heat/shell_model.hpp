@@ -144,8 +144,10 @@ class ShellModel {
   std::vector<double> r0_, radius_, surface_;
   std::vector<std::int32_t> left_;
   std::vector<double> temp_;  // n_ per particle, centre first; only the first left_[i] are live
-  std::vector<double> scratch_;
-  std::vector<std::int32_t> scratch_int_;
+  // permute(): one particle's values, and which are in place (no copy of an array: 24 B a particle saved)
+  std::vector<double> held_;
+  std::vector<std::int32_t> held_int_;
+  std::vector<std::uint8_t> placed_;
 };
 
 }  // namespace meltsim::solver::heat
