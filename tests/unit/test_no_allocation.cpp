@@ -93,9 +93,11 @@ using namespace meltsim::solver;
 using meltsim::geometry::Vec3;
 
 namespace {
-// The bed: `count` granules in a loose lattice above the paddle (8 x 8 per layer), in a box `height` tall.
+// The bed: `count` granules in a loose lattice above the paddle (8 x 8 per layer), in a box `height`
+// tall; `meshes` 3: two more mesh parts, still plates at two heights of the box's side (as the
+// apparatus has three: ring, stamp, prechamber).
 template <class Then>
-void with_bed(int count, double height, Then&& then) {
+void with_bed(int count, double height, Then&& then, int meshes = 1) {
   const double r = 1.75e-3, L = 0.03;
   dem::Particles p;
   p.density = 900;
@@ -108,6 +110,9 @@ void with_bed(int count, double height, Then&& then) {
   for (int f = 0; f < 6; ++f) walls.add_plane(names[f], f / 2, (f % 2) * (f / 2 == 2 ? height : L), f % 2 ? -1 : 1, 473.15);
   walls.add_mesh("paddle", meltsim::test::cube(Vec3(0.005, 0.013, 0.001), Vec3(0.025, 0.017, 0.007)),
                  dem::RigidMotion::rotate(Vec3::UnitZ(), Vec3(0.015, 0.015, 0), 30), 450.0, 0.004);
+  for (int k = 1; k < meshes; ++k)
+    walls.add_mesh("plate" + std::to_string(k), meltsim::test::cube(Vec3(0.0, 0.0, 0.02 * k), Vec3(0.002, L, 0.02 * k + 0.01)),
+                   dem::RigidMotion::fixed(), 450.0, 0.004);
   dem::DemSettings s;
   s.particle_particle = s.particle_wall = dem::MaterialPair::between(1e8, 0.4, 1e8, 0.4, 0.6, 0.3, 0, 1, false);
   s.dt = 0.2 * dem::rayleigh_time(r, 900, 1e8, 0.4);
@@ -149,14 +154,17 @@ long allocations_while_running(int threads) {
 }
 
 // Heap bytes the running system holds for `count` granules (after settling: every buffer grown).
-long live_bytes(int count) {
+long live_bytes(int count, int meshes = 1) {
   omp_set_num_threads(1);
   const long before = g_live.load();
   long held = 0;
-  with_bed(count, 0.16, [&](dem::DemSystem&, auto&& advance) {
-    advance(400);
-    held = g_live.load() - before;
-  });
+  with_bed(
+      count, 0.16,
+      [&](dem::DemSystem&, auto&& advance) {
+        advance(400);
+        held = g_live.load() - before;
+      },
+      meshes);
   return held;
 }
 }  // namespace
@@ -180,6 +188,17 @@ TEST(Memory, AGranuleWithThreeShellsAndItsContactHistoryCostsUnderOneKilobyte) {
   std::printf("heap held by the running bed: 400 granules %.1f kB, 800 granules %.1f kB: %.0f B per granule "
               "(issue 8's budget: 1024 B)\n", small / 1024.0, large / 1024.0, per_particle);
   EXPECT_LT(per_particle, 1024);
+}
+
+// The same with three mesh parts, as in the apparatus: each part keeps its candidates and their
+// test for every granule (140 B): 1275 B measured. Issue 8's 1 KB is not met here; this guards
+// against growth.
+TEST(Memory, WithThreeMeshPartsAGranuleCostsUnderFourteenHundredBytes) {
+  const long small = live_bytes(400, 3), large = live_bytes(800, 3);
+  const double per_particle = double(large - small) / 400;
+  std::printf("with three mesh parts: 400 granules %.1f kB, 800 granules %.1f kB: %.0f B per granule\n",
+              small / 1024.0, large / 1024.0, per_particle);
+  EXPECT_LT(per_particle, 1400);
 }
 #else
 TEST(NoAllocation, TheTimeStepRunsRaceFreeOnTwoThreads) {
