@@ -74,13 +74,13 @@ double Walls::keep(std::uint32_t* slots, const std::vector<std::uint32_t>& trian
   order.resize(n);
   std::iota(order.begin(), order.end(), 0u);
   double left_out = std::numeric_limits<double>::infinity();
-  if (n > std::size_t(kRoom)) {
+  if (n > std::size_t(kCandidates)) {
     const auto nearer = [&](std::uint32_t a, std::uint32_t b) {
       return distance[a] != distance[b] ? distance[a] < distance[b] : triangles[a] < triangles[b];
     };
-    std::nth_element(order.begin(), order.begin() + kRoom, order.end(), nearer);
-    for (std::size_t k = kRoom; k < n; ++k) left_out = std::min(left_out, distance[order[k]]);
-    order.resize(kRoom);
+    std::nth_element(order.begin(), order.begin() + kCandidates, order.end(), nearer);
+    for (std::size_t k = kCandidates; k < n; ++k) left_out = std::min(left_out, distance[order[k]]);
+    order.resize(kCandidates);
   }
   // In triangle order, whatever the grid's order from where they were found: the narrow phase then
   // meets the touching ones in the same order, and a particle's contacts do not depend on when its
@@ -166,7 +166,7 @@ void Walls::checkpoint(StateArchive& ar, const Particles& p) {
     std::vector<std::uint32_t> found, order;
     std::vector<double> distance;
     // The test's arrays in the particles' order, the clearance and distances computed anew (as at
-    // the refresh); a checkpoint that kept more than kRoom leaves the farthest out, as a refresh would.
+    // the refresh); a checkpoint that kept more than kCandidates leaves the farthest out, as a refresh would.
     for (std::size_t i = 0; i < p.size(); ++i) {
       const std::uint32_t id = p.id[i];
       if (id >= at.size()) throw std::runtime_error("checkpoint: wall candidates do not match");
@@ -416,7 +416,7 @@ void Walls::mesh_contacts(std::size_t w, const Particles& p, std::size_t i, std:
   const double within = r * (1 + 1e-6) + std::sqrt(moved2);
   auto& near = scratch.near;
   near.clear();
-  if (check[4] == kEveryStep) {  // more than kRoom may touch: all those just found, in triangle order
+  if (check[4] == kEveryStep) {  // more than kCandidates may touch: all those just found, in triangle order
     for (std::size_t k = 0; k < scratch.query.size(); ++k)
       if (scratch.distance[k] < within) near.push_back(scratch.query[k]);
     std::sort(near.begin(), near.end());

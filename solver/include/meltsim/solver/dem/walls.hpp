@@ -106,20 +106,19 @@ class Walls {
   // Mesh candidate triangles per mesh part and particle, attached (they follow the re-sorts, so the
   // test every step reads them in order): those within r + skin / 8 of where they were found (body
   // frame), found again once the particle has moved farther than any other triangle could come (at
-  // most skin). At most kRoom, the nearest: the nearest one left out sets the refresh distance as a
-  // dropped one does, so the contacts are the same. Per particle kWords words: the count, then each
-  // triangle and its distance from there (a float rounded down, so the test keeps every triangle the
-  // exact one keeps): a triangle farther than the radius plus the way moved since cannot touch.
-  static constexpr int kRoom = kCandidates;
-  static constexpr std::size_t kWords = 1 + 2 * kRoom;
+  // most skin). At most kCandidates, the nearest: the nearest one left out sets the refresh distance
+  // as a dropped one does, so the contacts are the same. Per particle kWords words: the count, then
+  // each triangle and its distance from there (a float rounded down, so the test keeps every triangle
+  // the exact one keeps): a triangle farther than the radius plus the way moved since cannot touch.
+  static constexpr std::size_t kWords = 1 + 2 * kCandidates;
   std::vector<std::vector<std::uint32_t>> candidates_;  // [part][particle index * kWords]
-  // Writes the (at most kRoom nearest) triangles with their distances into `slots`, in triangle
+  // Writes the (at most kCandidates nearest) triangles with their distances into `slots`, in triangle
   // order; returns the distance of the nearest one left out (infinity: none).
   static double keep(std::uint32_t* slots, const std::vector<std::uint32_t>& triangles,
                      const std::vector<double>& distance, std::vector<std::uint32_t>& order);
-  // A particle with more than kRoom triangles within reach of touching has check[4] = kEveryStep:
-  // its candidates are found at every step and all of them tested (exact, rare: a sphere on a
-  // vertex where many triangles meet).
+  // A particle with more than kCandidates triangles within reach of touching has check[4] =
+  // kEveryStep: its candidates are found at every step and all of them tested (exact, rare: a sphere
+  // on a vertex where many triangles meet).
   static constexpr double kEveryStep = -1;
   // Per mesh part and particle index (attached: they follow the re-sorts, so the test every step
   // makes reads them in order, not at random through the ids): where the candidates were found
