@@ -156,6 +156,51 @@ using KeyedOverlaps = std::vector<std::pair<std::uint32_t, double>>;
   }
   return ::testing::AssertionSuccess();
 }
+
+// Walks particles past a mesh part (part 0 of `walls`) for `steps` steps: walk(step) moves them,
+// the walls' near lists are made again as the DEM makes them (after a neighbour rebuild, here when
+// a particle has moved half a skin since the last, or when the moving part asks for it), and every
+// step's contacts must be those MeshWall::contacts finds on reference(i, body)'s triangles.
+// Counts the contacts and the refreshes.
+template <class Walk, class Reference>
+::testing::AssertionResult walk_against_the_mesh(meltsim::solver::dem::Walls& walls, meltsim::solver::dem::Particles& p,
+                                                 const MeshWall& whole, double skin, double dt, double tol, int steps,
+                                                 Walk&& walk, Reference&& reference, long& contacts, long& refreshes) {
+  std::vector<meltsim::solver::dem::WallContact> got;
+  std::vector<MeshContact> expect;
+  std::vector<Vec3> at_refresh(p.size());
+  const auto refresh = [&] {
+    walls.refresh(p);
+    for (std::size_t i = 0; i < p.size(); ++i) at_refresh[i] = Vec3(p.x[i], p.y[i], p.z[i]);
+    ++refreshes;
+  };
+  refresh();
+  for (int step = 0; step < steps; ++step) {
+    walls.move(dt, {});
+    walk(step);
+    bool rebuild = walls.needs_refresh();
+    for (std::size_t i = 0; i < p.size(); ++i)
+      rebuild = rebuild || (Vec3(p.x[i], p.y[i], p.z[i]) - at_refresh[i]).norm() > 0.5 * skin;
+    if (rebuild) refresh();
+    walls.begin_step(p, 1);
+    walls.contacts(p, 0, p.size(), 0, got);
+    const auto& motion = walls.part(0).motion;
+    std::size_t g = 0;
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      const Vec3 body = motion.to_body(Vec3(p.x[i], p.y[i], p.z[i]));
+      expect.clear();
+      whole.contacts(body, p.radius[i], reference(i, body), expect);
+      KeyedOverlaps a, b;
+      for (const auto& e : expect) a.emplace_back(e.triangle, e.overlap);
+      for (; g < got.size() && got[g].particle == i; ++g) b.emplace_back(got[g].feature, got[g].overlap);
+      if (const auto same = same_contacts(a, b, tol); !same)
+        return ::testing::AssertionFailure() << "step " << step << " particle " << i << ": " << same.message();
+      contacts += long(a.size());
+    }
+    if (g != got.size()) return ::testing::AssertionFailure() << "step " << step << ": contacts out of particle order";
+  }
+  return ::testing::AssertionSuccess();
+}
 }  // namespace
 
 TEST(MeshWall, RejectsEmptyMeshAndBadBin) {
@@ -650,21 +695,9 @@ TEST(Walls, ContactsFromTheKeptCandidatesAreThoseOfTheWholeMesh) {
   const MeshWall whole(m, 2 * r0);
   std::vector<std::uint32_t> all(m.size());
   for (std::uint32_t t = 0; t < all.size(); ++t) all[t] = t;
-  std::vector<dem::WallContact> got;
-  std::vector<MeshContact> expect;
   std::normal_distribution<double> kick(0, 1);
   long contacts = 0, refreshes = 0;
-  // The walls' near lists are made again as the DEM makes them: after a neighbour rebuild (here
-  // when a particle has moved half a skin since the last), or when the turning torus asks for it.
-  std::vector<Vec3> at_refresh(p.size());
-  const auto refresh = [&] {
-    walls.refresh(p);
-    for (std::size_t i = 0; i < p.size(); ++i) at_refresh[i] = Vec3(p.x[i], p.y[i], p.z[i]);
-    ++refreshes;
-  };
-  refresh();
-  for (int step = 0; step < 4000; ++step) {
-    walls.move(dt, {});
+  const auto walk = [&](int step) {
     for (std::size_t i = 0; i < p.size(); ++i) {
       // a random walk of about skin / 40 a step, kept near the surface; radii shrink to half
       const Vec3 x(p.x[i], p.y[i], p.z[i]);
@@ -676,25 +709,10 @@ TEST(Walls, ContactsFromTheKeptCandidatesAreThoseOfTheWholeMesh) {
       p.x[i] += d.x(), p.y[i] += d.y(), p.z[i] += d.z();
       p.radius[i] = r0 * (1 - 0.5 * step / 4000.0);
     }
-    bool rebuild = walls.needs_refresh();
-    for (std::size_t i = 0; i < p.size(); ++i)
-      rebuild = rebuild || (Vec3(p.x[i], p.y[i], p.z[i]) - at_refresh[i]).norm() > 0.5 * skin;
-    if (rebuild) refresh();
-    walls.begin_step(p, 1);
-    walls.contacts(p, 0, p.size(), 0, got);
-    const auto& motion = walls.part(0).motion;
-    std::size_t g = 0;
-    for (std::size_t i = 0; i < p.size(); ++i) {
-      expect.clear();
-      whole.contacts(motion.to_body(Vec3(p.x[i], p.y[i], p.z[i])), p.radius[i], all, expect);
-      KeyedOverlaps a, b;
-      for (const auto& e : expect) a.emplace_back(e.triangle, e.overlap);
-      for (; g < got.size() && got[g].particle == i; ++g) b.emplace_back(got[g].feature, got[g].overlap);
-      ASSERT_TRUE(same_contacts(a, b, 1e-12 * r0)) << "step " << step << " particle " << i;
-      contacts += long(a.size());
-    }
-    ASSERT_EQ(g, got.size());
-  }
+  };
+  ASSERT_TRUE(walk_against_the_mesh(walls, p, whole, skin, dt, 1e-12 * r0, 4000, walk,
+                                    [&](std::size_t, const Vec3&) -> const std::vector<std::uint32_t>& { return all; },
+                                    contacts, refreshes));
   std::printf("[ walls    ] %ld contacts over 4000 steps of %d particles, %ld refreshes\n", contacts, kParticles,
               refreshes);
   EXPECT_GT(refreshes, 10);  // the lists were made again many times: the test proves their margins
@@ -742,52 +760,28 @@ TEST(Walls, ParticlesWithMoreTrianglesInReachThanCandidatesMeetTheWholeMesh) {
   walls.attach(p, 3, skin);
   const MeshWall whole(m, 2 * r);
   std::vector<std::uint32_t> near;
-  std::vector<dem::WallContact> got;
-  std::vector<MeshContact> expect;
   std::normal_distribution<double> kick(0, 1);
-  long contacts = 0, crowded = 0, crowded_touching = 0;
-  std::vector<Vec3> at_refresh(p.size());
-  const auto refresh = [&] {
-    walls.refresh(p);
-    for (std::size_t i = 0; i < p.size(); ++i) at_refresh[i] = Vec3(p.x[i], p.y[i], p.z[i]);
-  };
-  refresh();
-  for (int step = 0; step < 1000; ++step) {
-    walls.move(dt, {});
+  long contacts = 0, refreshes = 0, crowded = 0, crowded_touching = 0;
+  const auto walk = [&](int) {
     for (std::size_t i = 0; i < p.size(); ++i) {  // a random walk of about skin / 40 a step about the resting place
       const Vec3 x(p.x[i], p.y[i], p.z[i]);
       const Vec3 d = skin / 40 * Vec3(kick(rng), kick(rng), kick(rng)) - 0.05 * (x - rest[i]);
       p.x[i] += d.x(), p.y[i] += d.y(), p.z[i] += d.z();
     }
-    bool rebuild = walls.needs_refresh();
-    for (std::size_t i = 0; i < p.size(); ++i)
-      rebuild = rebuild || (Vec3(p.x[i], p.y[i], p.z[i]) - at_refresh[i]).norm() > 0.5 * skin;
-    if (rebuild) refresh();
-    walls.begin_step(p, 1);
-    walls.contacts(p, 0, p.size(), 0, got);
-    const auto& motion = walls.part(0).motion;
-    std::size_t g = 0;
-    for (std::size_t i = 0; i < p.size(); ++i) {
-      const Vec3 body = motion.to_body(Vec3(p.x[i], p.y[i], p.z[i]));
-      // the whole mesh near the particle: the grid's triangles within r + skin (all the others are farther)
-      near.clear();
-      whole.candidates(body, r + skin, near);
-      int in_reach = 0, touching = 0;
-      for (const std::uint32_t t : near) {
-        const double d = distance(m, t, body);
-        in_reach += d < r + skin / 8, touching += d < r;
-      }
-      crowded += in_reach > dem::Walls::kCandidates, crowded_touching += touching > dem::Walls::kCandidates;
-      expect.clear();
-      whole.contacts(body, p.radius[i], near, expect);
-      KeyedOverlaps a, b;
-      for (const auto& e : expect) a.emplace_back(e.triangle, e.overlap);
-      for (; g < got.size() && got[g].particle == i; ++g) b.emplace_back(got[g].feature, got[g].overlap);
-      ASSERT_TRUE(same_contacts(a, b, 1e-12 * r)) << "step " << step << " particle " << i;
-      contacts += long(a.size());
+  };
+  // the whole mesh near the particle: the grid's triangles within r + skin (all the others are farther)
+  const auto reference = [&](std::size_t, const Vec3& body) -> const std::vector<std::uint32_t>& {
+    near.clear();
+    whole.candidates(body, r + skin, near);
+    int in_reach = 0, touching = 0;
+    for (const std::uint32_t t : near) {
+      const double d = distance(m, t, body);
+      in_reach += d < r + skin / 8, touching += d < r;
     }
-    ASSERT_EQ(g, got.size());
-  }
+    crowded += in_reach > dem::Walls::kCandidates, crowded_touching += touching > dem::Walls::kCandidates;
+    return near;
+  };
+  ASSERT_TRUE(walk_against_the_mesh(walls, p, whole, skin, dt, 1e-12 * r, 1000, walk, reference, contacts, refreshes));
   std::printf("[ walls    ] %ld contacts; particle-steps with more than %d triangles in reach: %ld, touching: %ld\n",
               contacts, dem::Walls::kCandidates, crowded, crowded_touching);
   const long steps = 1000L * kParticles;
