@@ -202,7 +202,7 @@ void RunWriter::finish(const solver::RunSummary& summary, const solver::Snapshot
   for (std::size_t i = 0; i < p.size(); ++i) {
     csv += std::to_string(p.id[i]);
     const bool known = i < s.shells.size();
-    for (double v : {p.x[i], p.y[i], p.z[i], p.vx[i], p.vy[i], p.vz[i], 2 * p.radius[i], p.mass[i],
+    for (double v : {p.x[i], p.y[i], p.z[i], p.vx[i], p.vy[i], p.vz[i], 2 * p.radius[i], p.solid_mass(i),
                      known ? s.temperature_mean_K[i] : p.temperature[i], p.temperature[i],
                      known ? s.temperature_center_K[i] : p.temperature[i]})
       csv += "," + number(v);

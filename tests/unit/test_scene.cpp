@@ -93,7 +93,8 @@ TEST(Scene, APresetFillsWhatTheSceneLeavesOutAndExplicitKeysWin) {
   EXPECT_EQ(s["numerics"]["preset"], "fast");
   EXPECT_EQ(s["numerics"]["thermal_interval"], 7);        // the scene's
   EXPECT_EQ(s["physics"]["melting"]["shells"], 5);        // --set's
-  EXPECT_EQ(s["numerics"]["coupling_interval"], 1000);    // the preset's
+  EXPECT_EQ(s["numerics"]["coupling_interval"], 100);     // the preset's (paper's)
+  EXPECT_DOUBLE_EQ(s["numerics"]["density_scaling"].get<double>(), 100);  // the preset's
   EXPECT_DOUBLE_EQ(s["geometry"]["mesh"]["size"].get<double>(), 4e-3);
   EXPECT_DOUBLE_EQ(s["physics"]["contact"]["youngs_modulus"].get<double>(), 1e8);
   EXPECT_EQ(s["physics"]["heat"], false);
@@ -107,6 +108,8 @@ TEST(Scene, APresetFillsWhatTheSceneLeavesOutAndExplicitKeysWin) {
   EXPECT_EQ(shipped["numerics"]["thermal_interval"], 50);
   EXPECT_DOUBLE_EQ(shipped["physics"]["contact"]["youngs_modulus"].get<double>(), 1e8);
   EXPECT_DOUBLE_EQ(shipped["geometry"]["mesh"]["size"].get<double>(), 2e-3);
+  EXPECT_DOUBLE_EQ(shipped["numerics"]["density_scaling"].get<double>(), 1);
+  EXPECT_EQ(shipped["numerics"]["mass_scaling"], false);
   // accurate: the material's own modulus
   const auto accurate = solver::load_scene(examples / "scenes" / "apparatus.json", {"numerics.preset=accurate"}).resolved;
   EXPECT_FALSE(accurate["physics"]["contact"].contains("youngs_modulus"));

@@ -12,6 +12,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <numbers>
 #include <sstream>
 
 using meltsim::test::run;
@@ -29,6 +30,21 @@ const char* kBox = R"({
 })";
 
 using meltsim::test::slurp;
+
+// One granule on a floor at 150 degC in gas at 250 degC, 10 s: it melts away completely. `numerics`
+// is added to the numerics section, `output` is the output section's inside.
+std::string melting_granule(const std::string& numerics, const std::string& output) {
+  return R"({
+    "geometry": {"kind": "box", "size": ["10 mm", "10 mm", "10 mm"], "walls": {"temperature": "150 degC"}},
+    "particles": {"list": [{"position": ["5 mm", "5 mm", "1.7 mm"]}], "diameter": "3.5 mm", "temperature": "130 degC"},
+    "physics": {"contact": {"youngs_modulus": "1e7 Pa"},
+                "heat": {"convection": {"model": "fixed", "h": 400, "fluid_temperature": "250 degC"}},
+                "melting": {"shells": 10, "r_min": 0.3}, "fluid": {"enabled": false}},
+    "numerics": {"end_time": "10 s", "thermal_interval": 10)" +
+         numerics + R"(},
+    "output": {)" + output + R"(}
+  })";
+}
 
 void expect_bad_input(const std::string& args, const std::string& key) {
   const auto r = run(args);
@@ -162,15 +178,7 @@ TEST(RunCommand, BadHeatAndMeltingInput) {
 // A whole melting run through the program: one granule in hot gas (fixed h) on a floor melts
 // away completely; every joule is accounted for (energy_balance_relative_error, summary.json).
 TEST(RunCommand, MeltingRunClosesTheEnergyBooks) {
-  const auto scene = scene_file("melt.json", R"({
-    "geometry": {"kind": "box", "size": ["10 mm", "10 mm", "10 mm"], "walls": {"temperature": "150 degC"}},
-    "particles": {"list": [{"position": ["5 mm", "5 mm", "1.7 mm"]}], "diameter": "3.5 mm", "temperature": "130 degC"},
-    "physics": {"contact": {"youngs_modulus": "1e7 Pa"},
-                "heat": {"convection": {"model": "fixed", "h": 400, "fluid_temperature": "250 degC"}},
-                "melting": {"shells": 10, "r_min": 0.3}, "fluid": {"enabled": false}},
-    "numerics": {"end_time": "10 s", "thermal_interval": 10},
-    "output": {"interval": "0.5 s", "vtk": false}
-  })");
+  const auto scene = scene_file("melt.json", melting_granule("", R"("interval": "0.5 s", "vtk": false)"));
   const fs::path out = fs::temp_directory_path() / "meltsim_melt_run";
   const auto r = run("run " + scene.string() + " --out " + out.string() + " --quiet --threads 1");
   ASSERT_EQ(r.exit_code, 0) << r.output;
@@ -183,6 +191,76 @@ TEST(RunCommand, MeltingRunClosesTheEnergyBooks) {
   EXPECT_LT(summary["energy_balance_relative_error"].get<double>(), 1e-9);
   const std::string csv = slurp(out / "timeseries.csv");
   EXPECT_EQ(csv.find("nan"), std::string::npos);
+}
+
+// numerics.mass_scaling: the step is 20 % of the fed granule's Rayleigh time, not of one melted to
+// r_min (pi r sqrt(rho / G) / (0.1631 nu + 0.8766), computed here from the resolved material), and
+// the books still close with the real mass: the granule of the run above melts away completely,
+// every joule accounted for, at the same pace (the weight that grows as it shrinks presses it a
+// little harder onto the floor: its melt-out time within 3 % of the unscaled run's). The same with
+// numerics.density_scaling, which scales every granule's inertia.
+TEST(RunCommand, MassScalingLengthensTheStepAndKeepsTheBooks) {
+  const auto scene_with = [](bool scaling, double density) {
+    return melting_granule(std::string(", \"mass_scaling\": ") + (scaling ? "true" : "false") +
+                               ", \"density_scaling\": " + std::to_string(density),
+                           R"("interval": "0.02 s", "vtk": false, "hdf5": false, "images": false)");
+  };
+  struct Outcome {
+    double dt, rayleigh, melt_out = -1;
+    nlohmann::json summary;
+  };
+  const auto run_with = [&](bool scaling, double density) {
+    const std::string name = std::string(scaling ? "scaled" : "unscaled") + (density != 1 ? "_dense" : "");
+    const auto scene = scene_file(name + ".json", scene_with(scaling, density));
+    const fs::path out = fs::temp_directory_path() / ("meltsim_mass_" + name);
+    const auto r = run("run " + scene.string() + " --out " + out.string() + " --quiet --threads 1");
+    EXPECT_EQ(r.exit_code, 0) << r.output;
+    Outcome o;
+    o.summary = nlohmann::json::parse(slurp(out / "summary.json"));
+    const auto resolved = nlohmann::json::parse(slurp(out / "scene.resolved.json"));
+    const double rho = resolved["material"]["density"], nu = resolved["material"]["poisson_ratio"];
+    const double G = resolved["physics"]["contact"]["youngs_modulus"].get<double>() / (2 * (1 + nu));
+    o.rayleigh = std::numbers::pi * 1.75e-3 * std::sqrt(rho / G) / (0.1631 * nu + 0.8766);
+    o.dt = o.summary["dt_s"];
+    std::istringstream csv(slurp(out / "timeseries.csv"));
+    std::string line;
+    std::getline(csv, line);
+    while (std::getline(csv, line) && o.melt_out < 0) {
+      double t = 0;
+      int particles = 0;
+      std::sscanf(line.c_str(), "%lf,%d", &t, &particles);
+      if (particles == 0) o.melt_out = t;
+    }
+    return o;
+  };
+  const Outcome scaled = run_with(true, 1), unscaled = run_with(false, 1), dense = run_with(true, 4);
+  std::printf("mass scaling: dt %.4g s (%.4g of the fed granule's Rayleigh time), without %.4g s; melted out at %.2f s, "
+              "without at %.2f s; energy balance error %.2e\n",
+              scaled.dt, scaled.dt / scaled.rayleigh, unscaled.dt, scaled.melt_out, unscaled.melt_out,
+              scaled.summary["energy_balance_relative_error"].get<double>());
+  EXPECT_NEAR(scaled.dt / (0.2 * scaled.rayleigh), 1.0, 1e-9);
+  EXPECT_NEAR(unscaled.dt / (0.2 * 0.3 * unscaled.rayleigh), 1.0, 1e-9);
+  // numerics.density_scaling 4: a material 4x as dense has twice the Rayleigh time.
+  std::printf("density scaling 4: dt %.4g s, melted out at %.2f s\n", dense.dt, dense.melt_out);
+  EXPECT_NEAR(dense.dt / (0.2 * 2 * dense.rayleigh), 1.0, 1e-9);
+  EXPECT_NEAR(dense.melt_out / unscaled.melt_out, 1.0, 0.03);
+  EXPECT_NEAR(dense.summary["molten_mass_percent"].get<double>(), 100.0, 1e-9);
+  EXPECT_EQ(scaled.summary["particles_final"], 0);
+  EXPECT_NEAR(scaled.summary["molten_mass_percent"].get<double>(), 100.0, 1e-9);
+  EXPECT_LT(scaled.summary["energy_balance_relative_error"].get<double>(), 1e-9);
+  // The mechanical book with the scaled masses: no energy created (the residual is what the contact
+  // stored elastically and lost as the granule shrank out of its overlap: positive, as unscaled).
+  for (const Outcome* o : {&scaled, &unscaled, &dense}) {
+    const auto& mech = o->summary["mechanical_energy"];
+    const double turnover = std::abs(mech["gravity_work_J"].get<double>()) + mech["dissipated_J"].get<double>() +
+                            mech["removed_kinetic_J"].get<double>();
+    std::printf("mechanical book%s: residual %.3e J of a turnover of %.3e J\n", o == &unscaled ? "" : " (scaled)",
+                mech["residual_J"].get<double>(), turnover);
+    EXPECT_GT(mech["residual_J"].get<double>(), -1e-6 * turnover);
+  }
+  ASSERT_GT(scaled.melt_out, 0);
+  ASSERT_GT(unscaled.melt_out, 0);
+  EXPECT_NEAR(scaled.melt_out / unscaled.melt_out, 1.0, 0.03);
 }
 
 // physics.heat.area_correction: with a softened Young's modulus the conduction through a contact
@@ -254,7 +332,9 @@ TEST(RunCommand, ThermalIntervalErrorIsMeasured) {
                 k, k * dt, molten, molten / reference - 1, summary["energy_balance_relative_error"].get<double>());
     EXPECT_LT(summary["energy_balance_relative_error"].get<double>(), 1e-9);
     EXPECT_GT(molten, 10.0);
-    if (k <= 100) EXPECT_NEAR(molten, reference, 0.01 * reference) << "interval " << k;
+    if (k <= 100) {
+      EXPECT_NEAR(molten, reference, 0.01 * reference) << "interval " << k;
+    }
   }
 }
 

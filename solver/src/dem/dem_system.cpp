@@ -87,7 +87,7 @@ void DemSystem::remove_lost() {
                        p_.z[i] >= d.lo.z() && p_.z[i] <= d.hi.z());  // NaN counts as out
     flags_[i] = out;
     if (!out) continue;
-    lost_mass_ += p_.mass[i], ++n;
+    lost_mass_ += p_.solid_mass(i), ++n;
     removed_kinetic_ += kinetic_energy_of(p_, i);
     const double v = std::sqrt(p_.vx[i] * p_.vx[i] + p_.vy[i] * p_.vy[i] + p_.vz[i] * p_.vz[i]);
     if (!(v <= fastest_lost_.speed)) fastest_lost_ = {p_.id[i], v, time_, Vec3(p_.x[i], p_.y[i], p_.z[i])};

@@ -64,9 +64,14 @@ std::size_t Particles::add(double px, double py, double pz, double r, double ux,
   return size() - 1;
 }
 
+double Particles::solid_mass_of(double r) const { return density * 4.0 / 3.0 * std::numbers::pi * r * r * r; }
+
 void Particles::set_radius(std::size_t i, double r) {
   radius[i] = r;
-  mass[i] = density * 4.0 / 3.0 * std::numbers::pi * r * r * r;
+  // Below r_i the density scaled by (r_i / r)^2: the mass, and with it the Rayleigh time, in
+  // proportion to r.
+  const double scale = r < inertial_radius ? inertial_radius * inertial_radius / (r * r) : 1.0;
+  mass[i] = inertia_factor * scale * solid_mass_of(r);
   inv_mass[i] = 1.0 / mass[i];
   inv_inertia[i] = 1.0 / inertia(i);
 }

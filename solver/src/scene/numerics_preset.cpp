@@ -44,11 +44,15 @@ const std::vector<NumericsPreset>& numerics_presets() {
       // material's own modulus costs sqrt(E / 1e8) more steps (3.2x for PP).
       {"accurate", "as paper, but the material's own Young's modulus (no softening)",
        derived(paper, {}, {"physics.contact.youngs_modulus", "physics.heat.area_correction"})},
-      // A softer modulus or a longer step (the knobs that save most) made the pressed apparatus
-      // unstable (the energy guard stopped it); what is left: a coarser wall mesh (the ring's
-      // triangles dominate the contact search) and fewer thermal and fluid updates.
-      {"fast", "as paper, but the walls meshed at 4 mm, heat every 500 and the fluid every 1000 DEM steps",
-       derived(paper, {{"numerics.coupling_interval", 1000}, {"numerics.thermal_interval", 500}, {"geometry.mesh.size", "4 mm"}})},
+      // A softer modulus or a longer step made the pressed apparatus unstable or inflated its
+      // frictional heat; a heavier granule keeps every contact's step against its period, so the
+      // step grows with sqrt(density_scaling) at the same accuracy as long as inertia does not
+      // matter (the pressed bed's inertial number: about 6e-4, 6e-3 scaled). Heat about every 0.3 ms
+      // (paper: 0.09 ms), the fluid as paper in steps; the ring's triangles at 4 mm.
+      {"fast",
+       "as paper, but the granules' inertia scaled by 100 (numerics.density_scaling: a step 10x as long, for a bed "
+       "pressed quasi-statically), heat every 17 DEM steps, the walls meshed at 4 mm",
+       derived(paper, {{"numerics.density_scaling", 100}, {"numerics.thermal_interval", 17}, {"geometry.mesh.size", "4 mm"}})},
   };
   return presets;
 }

@@ -31,7 +31,7 @@ struct Particles {
   // half-step velocity, as in LIGGGHTS' nve/sphere, it is first order: 1 % off at e = 0.1).
   std::vector<double> pvx, pvy, pvz, pwx, pwy, pwz;
   std::vector<double> radius;      // m
-  std::vector<double> mass;        // kg
+  std::vector<double> mass;        // kg, the inertial mass (the solid's, unless scaled: inertial_radius)
   std::vector<double> inv_mass, inv_inertia;  // 1/m, 1/I: the integration multiplies, never divides
   // Heat: the surface temperature contacts see (K, set by the thermal model at each thermal update)
   // and the heat the contacts put in since then (J, the thermal model consumes it).
@@ -48,6 +48,16 @@ struct Particles {
   std::vector<double> drag_loss;  // J of kinetic energy the drag took since the fluid last collected it (its heat)
   std::vector<std::uint32_t> id;   // stable through re-sorting and removal
   double density = 0;              // kg/m^3, one material per scene
+  // Mass scaling (numerics.mass_scaling; 0: off): a particle smaller than this radius (m) moves as
+  // if its density were scaled by (inertial_radius / r)^2, so that it keeps that radius' Rayleigh
+  // time (which scales with r) as it melts and the time step need not shrink with it. Its mass,
+  // weight and moment of inertia are the scaled ones (the mechanics stay those of a real, denser
+  // sphere, so the mechanical books balance); the mass books use solid_mass().
+  double inertial_radius = 0;
+  // Density scaling (numerics.density_scaling; 1: off): every particle moves as if its material
+  // were this much denser. For quasi-static beds, whose inertia does not matter: the time step
+  // grows with the square root of it.
+  double inertia_factor = 1;
 
   std::size_t size() const { return x.size(); }
   void reserve(std::size_t n);
@@ -57,6 +67,9 @@ struct Particles {
   double inertia(std::size_t i) const { return 0.4 * mass[i] * radius[i] * radius[i]; }  // solid sphere
   // After a radius change (melting): mass and its inverses from the radius.
   void set_radius(std::size_t i, double r);
+  // kg, the solid's own mass (what melts, is carried out or is left), whatever the inertia.
+  double solid_mass(std::size_t i) const { return solid_mass_of(radius[i]); }
+  double solid_mass_of(double r) const;
 
   // Per-particle arrays of other modules (`stride` values per particle) follow every reorder/removal.
   void attach(std::vector<double>* array, int stride = 1);
