@@ -244,6 +244,51 @@ TEST(FluidEnergy, SteadyConductionBetweenTwoWallsIsLinear) {
   }
 }
 
+// A sine between two walls at the same temperature decays as its mode does, exp(-lambda t): with the
+// walls half a cell away the cells' equations are exactly those of a ghost cell mirrored through
+// the wall, whose slowest mode is sin(pi x / L) with lambda = 4 alpha / h^2 sin^2(pi / 2N) (1 % of
+// it from the continuous alpha pi^2 / L^2 at N = 10). The coupling intervals are 2x-20x the
+// explicit limit, so the sub-steps' own error shows: it must stay below 1 %. Gas, then melt.
+TEST(FluidEnergy, ASineBetweenTwoWallsDecaysAsItsMode) {
+  for (const bool melt : {false, true}) {
+    const int N = 10;
+    const auto g = grid(N, 3, 3, 1e-3);
+    fluid::FluidProperties props{1.0, 1000.0, 0.03, 750, 2000, 0.2, 418.15};
+    const double alpha = melt ? 0.2 / (750 * 2000) : 0.03 / (1.0 * 1000), L = N * g.h, Tw = 400, A = 50;
+    fluid::FluidEnergy e(g, props, Tw, 293.15);
+    e.set_contents(std::vector<double>(g.cells(), g.cell_volume()),
+                   std::vector<double>(g.cells(), melt ? g.cell_volume() : 0.0));
+    const auto mode = [&](int i) { return std::sin(std::numbers::pi * (i + 0.5) / N); };
+    for (int k = 0; k < 3; ++k)
+      for (int j = 0; j < 3; ++j)
+        for (int i = 0; i < N; ++i) e.add_heat(g.index(i, j, k), e.heat_capacity(g.index(i, j, k)) * A * mode(i));
+    const std::vector<int> wall_of(g.cells(), -1);
+    const std::vector<double> wall_T = {Tw};
+    const std::array<int, 6> faces{0, 0, -1, -1, -1, -1};
+    const double lambda = 4 * alpha / (g.h * g.h) * std::pow(std::sin(std::numbers::pi / (2 * N)), 2);
+    const double limit = g.h * g.h / (7 * alpha);  // C / sum G of a cell by a wall: 2 k h + 5 k h
+    for (const double interval : {2 * limit, 20 * limit}) {
+      fluid::FluidEnergy run = e;
+      const int calls = int(std::ceil(1.0 / lambda / interval));  // about one e-folding
+      for (int s = 0; s < calls; ++s) run.conduct(interval, wall_of, wall_T, faces);
+      const double t = calls * interval, expected = std::exp(-lambda * t);
+      const double continuous = std::exp(-alpha * std::pow(std::numbers::pi / L, 2) * t);
+      double worst = 0;  // every cell against its share of the mode
+      for (int k = 0; k < 3; ++k)
+        for (int j = 0; j < 3; ++j)
+          for (int i = 0; i < N; ++i)
+            worst = std::max(worst, std::abs((run.temperature(g.index(i, j, k)) - Tw) / (A * mode(i)) - expected));
+      std::printf("%s sine, coupling every %.3g s (%.0fx the explicit limit) to t = %.3g s: amplitude %.5f "
+                  "(mode %.5f, continuous %.5f), worst cell off by %.2e\n", melt ? "melt" : "gas", interval,
+                  interval / limit, t, (run.temperature(g.index(N / 2, 1, 1)) - Tw) / (A * mode(N / 2)), expected,
+                  continuous, worst);
+      EXPECT_LT(worst, 0.01 * expected);
+      EXPECT_NEAR(expected / continuous, 1.0, 0.015);
+      EXPECT_LT(run.balance_error(), 1e-10);
+    }
+  }
+}
+
 // One conduction step on a grid of mixed cells (gas and melt in any share, partly open, closed
 // cells of two walls at other temperatures, an adiabatic one, hot and adiabatic grid faces) against
 // the heat of each face summed on its own, as the model states it: between open cells the harmonic
