@@ -66,6 +66,43 @@ namespace {
 
 Vec3 vec(const json& a) { return {a[0].get<double>(), a[1].get<double>(), a[2].get<double>()}; }
 
+// What particle i touches now, for a blow-up's diagnostic: "radius 0.53 mm, touching ring,
+// prechamber and 2 granules" (a granule squeezed between two walls, or a melted-down one under load).
+std::string surroundings(const dem::DemSystem& dem, std::size_t i) {
+  const auto& p = dem.particles();
+  const Vec3 x(p.x[i], p.y[i], p.z[i]);
+  const double r = p.radius[i];
+  std::vector<std::string> touching;
+  std::vector<std::uint32_t> triangles;
+  for (std::size_t w = 0; w < dem.walls().size(); ++w) {
+    const auto& part = dem.walls().part(w);
+    bool touches = false;
+    if (part.is_plane()) {
+      touches = part.sign * (x[part.axis] - part.position) < r;
+    } else {
+      const Vec3 body = part.motion.to_body(x);
+      triangles.clear();
+      part.mesh->candidates(body, r, triangles);
+      touches = part.mesh->keep_within(body, r, triangles) < r;
+    }
+    if (touches) touching.push_back(part.name);
+  }
+  std::size_t granules = 0;
+  for (std::size_t j = 0; j < p.size(); ++j) {
+    const double dx = p.x[j] - x.x(), dy = p.y[j] - x.y(), dz = p.z[j] - x.z(), reach = r + p.radius[j];
+    granules += j != i && dx * dx + dy * dy + dz * dz < reach * reach;
+  }
+  if (granules) touching.push_back(std::to_string(granules) + (granules == 1 ? " granule" : " granules"));
+  char radius[64];
+  std::snprintf(radius, sizeof radius, "radius %.3g mm, ", r * 1e3);
+  std::string out = radius;
+  if (touching.empty()) return out + "touching nothing";
+  out += "touching ";
+  for (std::size_t k = 0; k < touching.size(); ++k)
+    out += (k == 0 ? "" : k + 1 == touching.size() ? " and " : ", ") + touching[k];
+  return out;
+}
+
 // Everything the walls and particles need from the geometry of one scene kind.
 struct SceneWalls {
   dem::Walls walls;
@@ -679,13 +716,13 @@ void Simulation::check_health() const {
   for (std::size_t i = 0; i < p.size(); ++i) {
     const double v2 = p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i];
     if (!std::isfinite(v2) || !std::isfinite(p.x[i] + p.y[i] + p.z[i]) || v2 > v_limit * v_limit) {
-      char buf[400];
+      char buf[640];
       std::snprintf(buf, sizeof buf,
-                    "numerical blow-up: particle %u at t = %.6g s (step %zu) moves at %.3g m/s at (%.4g, %.4g, %.4g) m; "
-                    "likely cause: the time step (%.3g s, %.0f %% of the Rayleigh time) is too large for the contact "
-                    "stiffness, or a wall moves through the particles too fast",
-                    p.id[i], dem_->time() - time0_, dem_->steps(), std::sqrt(v2), p.x[i], p.y[i], p.z[i], dt_,
-                    100 * dt_ / rayleigh_);
+                    "numerical blow-up: particle %u at t = %.6g s (step %zu) moves at %.3g m/s at (%.4g, %.4g, %.4g) m "
+                    "(%s); likely cause: the time step (%.3g s, %.0f %% of the Rayleigh time) is too large for the "
+                    "contact stiffness, or a wall moves through the particles too fast",
+                    p.id[i], dem_->time() - time0_, dem_->steps(), std::sqrt(v2), p.x[i], p.y[i], p.z[i],
+                    surroundings(*dem_, i).c_str(), dt_, 100 * dt_ / rayleigh_);
       throw RunFailure(buf);
     }
   }

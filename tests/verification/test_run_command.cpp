@@ -154,6 +154,26 @@ TEST(RunCommand, BlowUpStopsWithADiagnosticAndStatusFailed) {
   EXPECT_EQ(slurp(out / "timeseries.csv").find("nan"), std::string::npos);
 }
 
+// A granule thrown along a slot narrower than itself at 60 m/s (past the 50 m/s a blow-up is
+// called at): the diagnostic names its size and what it touches, as for a granule squeezed out
+// between a groove and a wall's edge.
+TEST(RunCommand, AFastParticleIsReportedWithWhatItTouches) {
+  const auto scene = scene_file("slot.json", R"({
+    "geometry": {"kind": "box", "size": ["400 mm", "3.45 mm", "30 mm"]},
+    "particles": {"list": [{"position": ["20 mm", "1.725 mm", "5 mm"], "velocity": ["60 m/s", 0, 0]}],
+                  "diameter": "3.5 mm", "temperature": "20 degC"},
+    "physics": {"gravity": [0, 0, 0], "contact": {"youngs_modulus": "1e7 Pa"}, "fluid": {"enabled": false}},
+    "numerics": {"settle_time": 0, "end_time": "0.01 s"},
+    "output": {"interval": "0.001 s"}
+  })");
+  const fs::path out = fs::temp_directory_path() / "meltsim_run_fast_particle";
+  fs::remove_all(out);
+  const auto r = run("run " + scene.string() + " --out " + out.string() + " --quiet");
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("numerical blow-up: particle 0 at t = 0.001"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("(radius 1.75 mm, touching ymin and ymax)"), std::string::npos) << r.output;
+}
+
 // Heat and melting input (issue 4): one line naming the key, exit 2.
 TEST(RunCommand, BadHeatAndMeltingInput) {
   std::string text = kBox;

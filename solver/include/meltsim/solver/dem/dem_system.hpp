@@ -56,6 +56,7 @@ class DemSystem {
   Particles& particles() { return p_; }
   const Particles& particles() const { return p_; }
   Walls& walls() { return walls_; }
+  const Walls& walls() const { return walls_; }
   const std::vector<WallLoad>& wall_loads() const { return loads_; }
   const NeighborList& neighbors() const { return list_; }
   const ForceKernel& kernel() const { return *kernel_; }
