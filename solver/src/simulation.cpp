@@ -350,7 +350,8 @@ Simulation::Simulation(const Scene& scene, int threads) : scene_(scene), threads
   // With mass scaling a melting granule keeps the Rayleigh time of the smallest granule fed
   // (Particles::inertial_radius), so that one sets the step.
   const bool mass_scaling = shrinking && num["mass_scaling"].get<bool>();
-  const double r_smallest = 0.5 * d_min * (shrinking && !mass_scaling ? r["physics"]["melting"]["r_min"].get<double>() : 1.0);
+  const bool melts_down = shrinking && !mass_scaling;  // the step is set by a granule at r_min
+  const double r_smallest = 0.5 * d_min * (melts_down ? r["physics"]["melting"]["r_min"].get<double>() : 1.0);
   const double density_scaling = num["density_scaling"];
   rayleigh_ = dem::rayleigh_time(r_smallest, density_scaling * mat["density"].get<double>(), E, nu);
   if (num["dt"] == "auto") {
@@ -367,9 +368,9 @@ Simulation::Simulation(const Scene& scene, int threads) : scene_(scene), threads
     if (f > 0.5 && !num["force_dt"].get<bool>())
       throw SceneError("numerics.dt", fmt("%.3g s is %.0f %% of the Rayleigh time", dt_, 100 * f) +
                                           fmt(" (%.3g s", rayleigh_) +
-                                          (shrinking && !mass_scaling ? fmt(" of a particle melted down to r_min, %.3g mm", r_smallest * 1e3) : "") +
+                                          (melts_down ? fmt(" of a particle melted down to r_min, %.3g mm", r_smallest * 1e3) : "") +
                                           "); above 50 % contacts are unstable. Use a smaller dt, \"auto\"" +
-                                          (shrinking && !mass_scaling ? ", a larger physics.melting.r_min" : "") + " or numerics.force_dt");
+                                          (melts_down ? ", a larger physics.melting.r_min" : "") + " or numerics.force_dt");
     if (f > 0.2) warnings_.push_back(fmt("numerics.dt = %.3g s is %.0f %% of the Rayleigh time (above the usual 20 %%)", dt_, 100 * f));
   }
 
@@ -410,7 +411,7 @@ Simulation::Simulation(const Scene& scene, int threads) : scene_(scene), threads
   }
   temperature_ = r["particles"]["temperature"];
   initial_count_ = particles.size();
-  for (std::size_t i = 0; i < particles.size(); ++i) initial_mass_ += particles.solid_mass(i);
+  initial_mass_ = particles.solid_mass_total();
 
   dem::DemSettings settings;
   settings.normal = contact["normal"], settings.tangential = contact["tangential"], settings.rolling = contact["rolling"];
@@ -579,7 +580,7 @@ TimeseriesRow Simulation::make_row() const {
   const auto& p = dem_->particles();
   row.time_s = std::max(0.0, dem_->time() - time0_);
   row.particles = p.size();
-  for (std::size_t i = 0; i < p.size(); ++i) row.solid_mass_kg += p.solid_mass(i);
+  row.solid_mass_kg = p.solid_mass_total();
   // shared/SCENE.md: (1 - m / m_total) 100, m the solid left in the domain, m_total the initial
   // solid; the solid lost out of the domain counts, as in the paper's Eq. 28. From the books when
   // heat runs (melted + lost, without the round-off of a difference of sums).
@@ -935,7 +936,7 @@ RunSummary Simulation::run(RunObserver& observer) {
                            {"kinetic_J", dem_->kinetic_energy()}, {"removed_kinetic_J", dem_->removed_kinetic_energy()},
                            {"dissipated_J", dem_->dissipated()}, {"residual_J", dem_->mechanical_residual()}};
   sum.particle_steps_per_s = double(particle_steps_before_ + particle_steps) / std::max(sum.wall_time_s, 1e-9);
-  for (std::size_t i = 0; i < p.size(); ++i) sum.solid_mass_final_kg += p.solid_mass(i);
+  sum.solid_mass_final_kg = p.solid_mass_total();
   const double lost = dem_->lost_mass();
   const double gone = thermal_ ? molten_mass() + lost : initial_mass_ - sum.solid_mass_final_kg;
   sum.molten_mass_percent = initial_mass_ > 0 ? 100 * gone / initial_mass_ : 0.0;  // as make_row's

@@ -66,6 +66,12 @@ std::size_t Particles::add(double px, double py, double pz, double r, double ux,
 
 double Particles::solid_mass_of(double r) const { return density * 4.0 / 3.0 * std::numbers::pi * r * r * r; }
 
+double Particles::solid_mass_total() const {
+  double m = 0;
+  for (std::size_t i = 0; i < size(); ++i) m += solid_mass(i);
+  return m;
+}
+
 void Particles::set_radius(std::size_t i, double r) {
   radius[i] = r;
   // Below r_i the density scaled by (r_i / r)^2: the mass, and with it the Rayleigh time, in

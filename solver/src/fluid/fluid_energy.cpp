@@ -145,6 +145,10 @@ void FluidEnergy::conduct(double dt, const std::vector<int>& wall_of, const std:
   // its 1 / capacity (0: closed), found once.
   for (auto& G : face_G_) G.assign(cells, 0.0);
   wall_G_.assign(cells, 0.0), wall_GT_.assign(cells, 0.0), wall_heat_.assign(cells, 0.0), inv_C_.assign(cells, 0.0);
+  // The explicit limit: a cell's new temperature is a weighted mean of the old ones (no overshoot)
+  // while step <= C / (sum of its conductances); half of that of the most tightly coupled cell.
+  double limit = 1e300;
+  const std::ptrdiff_t stride[3] = {1, g.nx, std::ptrdiff_t(g.nx) * g.ny};
   for (int k = 0; k < g.nz; ++k)
     for (int j = 0; j < g.ny; ++j)
       for (int i = 0; i < g.nx; ++i) {
@@ -175,18 +179,9 @@ void FluidEnergy::conduct(double dt, const std::vector<int>& wall_of, const std:
             if (std::isnan(tw)) continue;  // adiabatic
             wall_G_[c] += 2 * kc * h, wall_GT_[c] += 2 * kc * h * tw;  // the wall half a cell away
           }
-      }
-  // The explicit limit: a cell's new temperature is a weighted mean of the old ones (no overshoot)
-  // while step <= C / (sum of its conductances); half of that of the most tightly coupled cell.
-  const std::ptrdiff_t stride[3] = {1, g.nx, std::ptrdiff_t(g.nx) * g.ny};
-  double limit = 1e300;
-  for (int k = 0; k < g.nz; ++k)
-    for (int j = 0; j < g.ny; ++j)
-      for (int i = 0; i < g.nx; ++i) {
-        const std::size_t c = g.index(i, j, k);
-        if (inv_C_[c] == 0) continue;
-        const int at[3] = {i, j, k};
+        // the faces to the lower neighbours were found with those (earlier) cells
         double G = wall_G_[c];
+        const int at[3] = {i, j, k};
         for (int d = 0; d < 3; ++d) G += face_G_[d][c] + (at[d] > 0 ? face_G_[d][c - stride[d]] : 0.0);
         if (G > 0) limit = std::min(limit, 1 / (G * inv_C_[c]));
       }

@@ -70,6 +70,7 @@ struct Particles {
   // kg, the solid's own mass (what melts, is carried out or is left), whatever the inertia.
   double solid_mass(std::size_t i) const { return solid_mass_of(radius[i]); }
   double solid_mass_of(double r) const;
+  double solid_mass_total() const;  // kg, of all particles
 
   // Per-particle arrays of other modules (`stride` values per particle) follow every reorder/removal.
   void attach(std::vector<double>* array, int stride = 1);
