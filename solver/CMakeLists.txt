@@ -34,6 +34,7 @@ add_library(meltsim_solver
   src/fluid/fluid_energy.cpp
   src/fluid/drag.cpp
   src/fluid/fluid_system.cpp
+  src/fluid/swept_cells.cpp
   src/fluid/flow_topology.cpp
   src/fluid/stencil_solver.cpp
   src/fluid/stencil_multigrid.cpp

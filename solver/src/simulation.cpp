@@ -307,6 +307,7 @@ std::unique_ptr<fluid::FluidSystem> make_fluid(const json& r, SceneWalls& s, dou
   for (std::size_t k = 0; k < solids_store.size(); ++k) {
     fluid::FluidSolid fsld;
     fsld.query = &solids_store[k];
+    fsld.mesh = &s.part_geometry[k].mesh;
     fsld.motion = &walls.part(s.solid_walls[k]).motion;
     fsld.body_box = s.solid_boxes[k];
     fsld.temperature = walls.part(s.solid_walls[k]).temperature;

@@ -8,6 +8,7 @@
 #include <meltsim/geometry/surface_query.hpp>
 #include <meltsim/solver/fluid/fluid_system.hpp>
 #include <meltsim/solver/fluid/melt_field.hpp>
+#include <meltsim/solver/fluid/swept_cells.hpp>
 #include <meltsim/solver/fluid/void_fraction.hpp>
 
 #include <hdf5.h>
@@ -204,6 +205,74 @@ TEST(FluidSystem, OpenFractionFollowsMovingParts) {
     // a rigid part keeps its volume: the sampled volume changes only by the sampling error (1 mm sub-points)
     EXPECT_NEAR(moving.open_volume(), before, 0.1 * mesh.signed_volume());
   }
+}
+
+// A toothed wheel (a star prism about z, 12 teeth between radii 8 and 10 mm): as it turns, only
+// the cells by its teeth can open or close. Checked against the classification itself: a cell
+// whose open fraction differs between any two of 24 poses (1.5 rad, three pitches) must be among swept_cells'; a wheel
+// that turns with them follows its pose cell for cell; and the swept cells are a small part of
+// the cylinder the wheel's bounds sweep (what was recomputed before).
+TEST(FluidSystem, ATurningWheelChangesOnlyTheCellsByItsTeeth) {
+  meltsim::geometry::TriangleMesh wheel;
+  const int teeth = 12;
+  const double z0 = 0.0041, z1 = 0.0119, r_in = 0.008, r_out = 0.010;
+  for (const double z : {z0, z1}) {
+    wheel.vertices.emplace_back(0, 0, z);  // the caps' fan centre
+    for (int k = 0; k < 2 * teeth; ++k) {
+      const double a = std::numbers::pi * k / teeth, r = k % 2 ? r_in : r_out;
+      wheel.vertices.emplace_back(r * std::cos(a), r * std::sin(a), z);
+    }
+  }
+  const std::uint32_t m = 2 * teeth + 1;  // vertices a cap
+  for (std::uint32_t k = 0; k < 2 * teeth; ++k) {
+    const std::uint32_t a = 1 + k, b = 1 + (k + 1) % (2 * teeth);
+    wheel.triangles.push_back({0, b, a});              // bottom, facing -z
+    wheel.triangles.push_back({m, m + a, m + b});      // top, facing +z
+    wheel.triangles.push_back({a, b, m + b});          // side
+    wheel.triangles.push_back({a, m + b, m + a});
+  }
+  ASSERT_GT(wheel.signed_volume(), 0);
+  const meltsim::geometry::SurfaceQuery query(wheel);
+  fluid::FluidSettings fs;
+  meltsim::geometry::Aabb box;
+  box.expand(Vec3(-0.016, -0.016, 0));
+  box.expand(Vec3(0.016, 0.016, 0.016));
+  fs.grid = fluid::Grid::covering(box, 2e-3);
+  fs.properties = {1.0, 1000.0, 0.03, 750, 2000, 0.2, 418.15};
+  const auto swept = fluid::swept_cells(fs.grid, fs.subsamples, wheel, Vec3::Zero(), Vec3::UnitZ());
+  dem::RigidMotion motion = dem::RigidMotion::rotate(Vec3::UnitZ(), Vec3::Zero(), 60.0);
+  fluid::FluidSolid solid;
+  solid.query = &query, solid.motion = &motion, solid.body_box = wheel.bounds();
+  const std::vector<float> first = fluid::FluidSystem(fs, {solid}).open_fraction();
+  std::vector<std::uint8_t> changed(first.size(), 0);
+  fluid::FluidSolid with_mesh = solid;
+  with_mesh.mesh = &wheel;
+  fluid::FluidSystem turning(fs, {with_mesh});
+  const dem::Particles none;
+  for (int pose = 1; pose < 24; ++pose) {
+    motion.advance(0.01, Vec3::Zero());  // 0.063 rad (the bounds' corners move 0.9 mm: recomputed)
+    turning.couple(none, 0.01);
+    const std::vector<float> now = fluid::FluidSystem(fs, {solid}).open_fraction();
+    int differ = 0;
+    for (std::size_t c = 0; c < now.size(); ++c) changed[c] |= now[c] != first[c], differ += turning.open_fraction()[c] != now[c];
+    ASSERT_EQ(differ, 0) << "pose " << pose;
+  }
+  std::size_t n_changed = 0, n_swept = 0, missed = 0, n_cylinder = 0;
+  const auto& g = fs.grid;
+  for (int k = 0; k < g.nz; ++k)
+    for (int j = 0; j < g.ny; ++j)
+      for (int i = 0; i < g.nx; ++i) {
+        const std::size_t c = g.index(i, j, k);
+        const Vec3 centre = g.center(i, j, k);
+        const double half = 0.5 * std::sqrt(3.0) * g.h;
+        n_cylinder += centre.head<2>().norm() <= r_out + half && centre.z() >= z0 - half && centre.z() <= z1 + half;
+        n_changed += changed[c], n_swept += swept[c], missed += changed[c] && !swept[c];
+      }
+  std::printf("cells: %zu change in 24 poses, %zu swept, %zu in the bounds' cylinder; %zu changed but not swept\n",
+              n_changed, n_swept, n_cylinder, missed);
+  EXPECT_EQ(missed, 0u);
+  EXPECT_GT(n_changed, 0u);
+  EXPECT_LT(n_swept, n_cylinder / 2);
 }
 
 // Gas between a hot and a cold wall (two opposite faces of the grid, along x, y and z in turn)

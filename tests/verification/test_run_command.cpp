@@ -307,9 +307,11 @@ TEST(RunCommand, AreaCorrectionRestoresTheRealContactConductance) {
   })", E_real, r - rest_overlap(E_soft), E_soft);
   const auto scene = scene_file("area.json", text);
   const fs::path out = fs::temp_directory_path() / "meltsim_area_run";
-  for (const bool corrected : {true, false}) {
+  // numerics.density_scaling 100 scales the granule's inertia, not its weight: the same overlap and
+  // the same heating (with the weight scaled too the overlap would be 100^(2/3) = 22x as deep).
+  for (const auto [corrected, density] : {std::pair{true, 1}, std::pair{false, 1}, std::pair{true, 100}}) {
     const auto res = run("run " + scene.string() + " --out " + out.string() + " --quiet --threads 1 --set physics.heat.area_correction=" +
-                         (corrected ? "true" : "false"));
+                         (corrected ? "true" : "false") + " --set numerics.density_scaling=" + std::to_string(density));
     ASSERT_EQ(res.exit_code, 0) << res.output;
     const std::string csv = slurp(out / "timeseries.csv");
     const auto last = csv.substr(csv.rfind('\n', csv.size() - 2) + 1);
@@ -320,8 +322,8 @@ TEST(RunCommand, AreaCorrectionRestoresTheRealContactConductance) {
     const double d = rest_overlap(corrected ? E_real : E_soft);
     const double H = 4 * k * kw / (k + kw) * std::sqrt(M_PI * d * (2 * r - d));
     const double expected = 293.15 + 180 * (1 - std::exp(-H * t / (mass * c)));
-    std::printf("area correction %s: T rise %.6f K after %.3f s, expected %.6f K (%.2e)\n", corrected ? "on " : "off",
-                T - 293.15, t, expected - 293.15, (T - 293.15) / (expected - 293.15) - 1);
+    std::printf("area correction %s, density scaling %3d: T rise %.6f K after %.3f s, expected %.6f K (%.2e)\n",
+                corrected ? "on " : "off", density, T - 293.15, t, expected - 293.15, (T - 293.15) / (expected - 293.15) - 1);
     EXPECT_NEAR(T - 293.15, expected - 293.15, 0.01 * (expected - 293.15));
   }
 }

@@ -238,7 +238,7 @@ void DemSystem::advance(bool integrate, std::size_t steps) {
     bool sense = false;  // this thread's, for `barrier`
     const auto step_barrier = [&] { barrier.wait(sense); };
     const double dt = step_dt;
-    const Vec3 g = settings_.gravity;
+    const Vec3 g = weight_acceleration();
     const int t = omp_get_thread_num();
     ThreadState& ts = threads_[t];
     // The kicks run over an even split of the particles, not over the force ranges: those are
@@ -425,7 +425,7 @@ inline double drift_and_reset(double& x, double& y, double& z, double vx, double
 void DemSystem::first_kick(std::size_t lo, std::size_t hi, bool second, ThreadState& ts) {
   // Locals, not members: GCC would reload them in every iteration (they might alias the arrays).
   const double dt = settings_.dt, half = 0.5 * dt;
-  const Vec3 g = settings_.gravity;
+  const Vec3 g = weight_acceleration();
   if (second && fluid_forces_) second_kick(lo, hi, ts);  // the drag's books keep the two kicks apart
     double* __restrict x = p_.x.data();
     double *__restrict y = p_.y.data(), *__restrict z = p_.z.data();

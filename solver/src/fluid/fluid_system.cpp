@@ -1,5 +1,6 @@
 #include <meltsim/solver/fluid/fluid_system.hpp>
 #include <meltsim/solver/state_archive.hpp>
+#include <meltsim/solver/fluid/swept_cells.hpp>
 #include <meltsim/solver/fluid/void_fraction.hpp>
 
 #include <algorithm>
@@ -40,6 +41,14 @@ FluidSystem::FluidSystem(FluidSettings settings, std::vector<FluidSolid> solids)
     const double lo = g.origin[s.axis], hi = lo + n[s.axis] * g.h, tol = 1e-9 * g.h;
     if (s.sign > 0 && s.position >= lo - tol) boundary_wall_[2 * s.axis] = int(w);
     if (s.sign < 0 && s.position <= hi + tol) boundary_wall_[2 * s.axis + 1] = int(w);
+  }
+  // A turning part changes only the cells by its surface's radii (for a ring, by its grooves).
+  swept_.resize(solids_.size());
+  for (std::size_t w = 0; w < solids_.size(); ++w) {
+    auto& s = solids_[w];
+    if (s.mesh && s.motion && s.motion->kind() == dem::RigidMotion::Kind::rotate)
+      swept_[w] = swept_cells(g, std::max(1, settings_.subsamples), *s.mesh, s.motion->origin(), s.motion->axis());
+    s.mesh = nullptr;  // not kept: the caller's
   }
   update_open_fraction(true);
   if (settings_.mode == "flow") {
@@ -82,7 +91,8 @@ int FluidSystem::solid_at(const Vec3& x) const {
   return -1;
 }
 
-bool FluidSystem::Region::covers(const Vec3& lo, double h) const {
+bool FluidSystem::Region::covers(const Vec3& lo, double h, std::size_t cell) const {
+  if (swept) return (*swept)[cell];
   if (!cylinder) return (lo.array() <= box.hi.array()).all() && ((lo.array() + h) >= box.lo.array()).all();
   const Vec3 d = lo + Vec3::Constant(0.5 * h) - origin;
   const double t = d.dot(axis), half = 0.8660254037844386 * h;  // the cell's half diagonal
@@ -106,6 +116,7 @@ bool FluidSystem::update_open_fraction(bool all) {
     if (solid.motion && solid.motion->kind() == dem::RigidMotion::Kind::rotate) {
       // a rotating part stays inside the cylinder its body bounds sweep: only the rim moves by R dphi
       region.cylinder = true;
+      if (!swept_[s].empty()) region.swept = &swept_[s];
       region.origin = solid.motion->origin(), region.axis = solid.motion->axis().normalized();
       region.t0 = 1e300, region.t1 = -1e300;
       for (const auto& c : body) {
@@ -139,7 +150,7 @@ bool FluidSystem::update_open_fraction(bool all) {
         const Vec3 lo = g.origin + g.h * Vec3(i, j, k);
         if (!all) {
           bool touched = false;
-          for (const auto& r : regions) touched = touched || r.covers(lo, g.h);
+          for (const auto& r : regions) touched = touched || r.covers(lo, g.h, g.index(i, j, k));
           if (!touched) continue;
         }
         int open = 0, first = -1;

@@ -45,9 +45,9 @@ const std::vector<NumericsPreset>& numerics_presets() {
       {"accurate", "as paper, but the material's own Young's modulus (no softening)",
        derived(paper, {}, {"physics.contact.youngs_modulus", "physics.heat.area_correction"})},
       // A softer modulus or a longer step made the pressed apparatus unstable or inflated its
-      // frictional heat; a heavier granule keeps every contact's step against its period, so the
-      // step grows with sqrt(density_scaling) at the same accuracy as long as inertia does not
-      // matter (the pressed bed's inertial number: about 6e-4, 6e-3 scaled). Heat about every 0.3 ms
+      // frictional heat; more inertia keeps every contact's step against its period, so the step
+      // grows with sqrt(density_scaling) at the same accuracy as long as inertia does not matter
+      // (the pressed bed's inertial number: about 6e-4, 6e-3 scaled; the weight stays real). Heat about every 0.3 ms
       // (paper: 0.09 ms), the fluid as paper in steps; the ring's triangles at 4 mm.
       {"fast",
        "as paper, but the granules' inertia scaled by 100 (numerics.density_scaling: a step 10x as long, for a bed "

@@ -119,6 +119,10 @@ class DemSystem {
   void set_deterministic(bool on) { deterministic_ = on; }
 
  private:
+  // What the weight accelerates the particles' masses by: gravity over the inertia factor
+  // (numerics.density_scaling), so that a granule of scaled inertia weighs what the real one does
+  // and a pressed bed's forces stay the real ones.
+  Vec3 weight_acceleration() const { return settings_.gravity / p_.inertia_factor; }
   // One step (or, with integrate = false, only the forces of the current state) in one parallel
   // region: each thread owns a contiguous range of particles, balanced by neighbour count.
   void advance(bool integrate, std::size_t steps);

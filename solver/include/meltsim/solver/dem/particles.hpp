@@ -54,9 +54,10 @@ struct Particles {
   // weight and moment of inertia are the scaled ones (the mechanics stay those of a real, denser
   // sphere, so the mechanical books balance); the mass books use solid_mass().
   double inertial_radius = 0;
-  // Density scaling (numerics.density_scaling; 1: off): every particle moves as if its material
-  // were this much denser. For quasi-static beds, whose inertia does not matter: the time step
-  // grows with the square root of it.
+  // Density scaling (numerics.density_scaling; 1: off): every particle's mass and moment of inertia
+  // are this much larger, its weight is not (DemSystem divides gravity by the factor). For
+  // quasi-static beds, whose inertia does not matter: the forces stay the real ones and the time
+  // step grows with the square root of the factor.
   double inertia_factor = 1;
 
   std::size_t size() const { return x.size(); }

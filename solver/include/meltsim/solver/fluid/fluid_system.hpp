@@ -46,6 +46,9 @@ struct FluidSettings {
 struct FluidSolid {
   const geometry::SurfaceQuery* query = nullptr;  // null for a plane
   const dem::RigidMotion* motion = nullptr;       // null: fixed
+  // The closed mesh in its body frame: read only while the FluidSystem is built, for the cells a
+  // turning part can change (swept_cells.hpp); null leaves every cell it covers to be recomputed.
+  const geometry::TriangleMesh* mesh = nullptr;
   geometry::Aabb body_box;                        // the mesh's bounds in its body frame
   int axis = -1;                                  // a plane: coordinate `axis` beyond position is solid
   double position = 0;
@@ -130,14 +133,16 @@ class FluidSystem {
   // Per moving solid, where a few of its body points were when the open fraction was last computed.
   std::vector<std::array<geometry::Vec3, 8>> placed_;
   // Where a moved part can have changed cells: a box (old and new bounds), or for a rotating part
-  // the cylinder its bounds sweep about the axis.
+  // the cylinder its bounds sweep about the axis, or (its mesh known) the cells swept_cells found.
   struct Region {
     geometry::Aabb box;
     bool cylinder = false;
     geometry::Vec3 origin, axis;
     double radius = 0, t0 = 0, t1 = 0;
-    bool covers(const geometry::Vec3& cell_lo, double h) const;
+    const std::vector<std::uint8_t>* swept = nullptr;
+    bool covers(const geometry::Vec3& cell_lo, double h, std::size_t cell) const;
   };
+  std::vector<std::vector<std::uint8_t>> swept_;  // per solid: empty, or per cell swept_cells' answer
   std::vector<Region> regions_;  // scratch
   std::vector<double> placed_angle_;
   std::size_t mask_updates_ = 0;
