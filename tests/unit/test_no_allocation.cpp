@@ -176,12 +176,13 @@ TEST(NoAllocation, TheTimeStepAllocatesNothingOnTwoThreads) { EXPECT_EQ(allocati
 // What a granule with 3 shells and its contact history costs (pairs, wall contacts, mesh
 // candidates, with the room every buffer keeps to grow without allocating): the difference of two
 // bed sizes, so that the walls, the paddle's mesh and the threads' fixed buffers cancel. Issue 8's
-// budget is 1 KB: 950 B measured (1838 B before session 18, 1527 B before session 19). Where it
-// goes, per granule (live allocations by size, 800 granules): the particle arrays 352 B (38
-// doubles, the position at the last rebuild, the shells' radii), the wall contact history 192 B
-// (6 slots of a 32-bit key and step and 3 history values), the pairs 227 B (list, history and
-// flags at up to twice the pair count, the rebuild's saved history at twice the contacts), the
-// paddle's candidates and their test 140 B, the shells' temperatures and the lists' indices 48 B.
+// budget is 1 KB: 814 B measured (1838 B before session 18, 1527 B before session 19, 950 B
+// before session 22). Where it goes, per granule (live allocations by size, 800 granules): the
+// particle arrays 352 B (38 doubles, the position at the last rebuild, the shells' radii), the
+// wall contact history 192 B (6 slots of a 32-bit key and step and 3 history values), the pairs
+// 227 B (list, history and flags at up to twice the pair count, the rebuild's saved history at
+// twice the contacts), the shells' temperatures and the lists' indices 48 B; the paddle's
+// candidates and their test 140 B a granule near it (a pool's slot), 4 B for the others.
 TEST(Memory, AGranuleWithThreeShellsAndItsContactHistoryCostsUnderOneKilobyte) {
   const long small = live_bytes(400), large = live_bytes(800);
   const double per_particle = double(large - small) / 400;
@@ -190,15 +191,14 @@ TEST(Memory, AGranuleWithThreeShellsAndItsContactHistoryCostsUnderOneKilobyte) {
   EXPECT_LT(per_particle, 1024);
 }
 
-// The same with three mesh parts, as in the apparatus: each part keeps its candidates and their
-// test for every granule (140 B): 1275 B measured. Issue 8's 1 KB is not met here; this guards
-// against growth.
-TEST(Memory, WithThreeMeshPartsAGranuleCostsUnderFourteenHundredBytes) {
+// The same with three mesh parts (two plates at the side): a part keeps candidates only for the
+// granules near it, 878 B measured (1275 B when every part kept them for every granule).
+TEST(Memory, WithThreeMeshPartsAGranuleCostsUnderOneKilobyte) {
   const long small = live_bytes(400, 3), large = live_bytes(800, 3);
   const double per_particle = double(large - small) / 400;
   std::printf("with three mesh parts: 400 granules %.1f kB, 800 granules %.1f kB: %.0f B per granule\n",
               small / 1024.0, large / 1024.0, per_particle);
-  EXPECT_LT(per_particle, 1400);
+  EXPECT_LT(per_particle, 1024);
 }
 #else
 TEST(NoAllocation, TheTimeStepRunsRaceFreeOnTwoThreads) {

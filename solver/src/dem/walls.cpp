@@ -54,18 +54,36 @@ void Walls::attach(Particles& p, int history_per_contact, double skin) {
   p.attach(&seen_, kSlots);
   p.attach(&history_values_, kSlots * std::max(history_, 1));
   stale_ = true;  // the near lists are made at the first step
-  // Candidates per mesh part and particle (planes need none), and the test's arrays.
-  for (auto& c : candidates_) p.detach(&c);
-  for (auto& c : check_) p.detach(&c);
-  candidates_.assign(parts_.size(), {});  // not resized again: the particles hold pointers to their arrays
+  // Per mesh part (planes need none) and particle, its candidates' slot: none until refresh()
+  // lists the particle near the part.
+  for (auto& c : slot_) p.detach(&c);
+  slot_.assign(parts_.size(), {});  // not resized again: the particles hold pointers to these
+  candidates_.assign(parts_.size(), {});
   check_.assign(parts_.size(), {});
+  free_slots_.assign(parts_.size(), {});
   for (std::size_t w = 0; w < parts_.size(); ++w)
     if (!parts_[w].is_plane()) {
-      candidates_[w].assign(p.size() * kWords, 0);
-      p.attach(&candidates_[w], int(kWords));
-      unfound(check_[w], p.size());
-      p.attach(&check_[w], kCheck);
+      slot_[w].assign(p.size(), kNoSlot);
+      p.attach(&slot_[w], 1);
     }
+}
+
+std::uint32_t Walls::take_slot(std::size_t w) {
+  std::uint32_t s;
+  if (!free_slots_[w].empty()) {
+    s = free_slots_[w].back();
+    free_slots_[w].pop_back();
+  } else {  // the pool grows (by doubling its capacity: rarely once the bed has settled)
+    s = std::uint32_t(check_[w].size() / kCheck);
+    check_[w].resize(check_[w].size() + kCheck);
+    candidates_[w].resize(candidates_[w].size() + kWords);
+    // refresh()'s lists of slots grow with the pool's room, not slot by slot
+    const std::size_t room = check_[w].capacity() / kCheck;
+    free_slots_[w].reserve(room);
+    if (slot_held_.capacity() < room) slot_held_.reserve(room);
+  }
+  unfound(w, s);
+  return s;
 }
 
 double Walls::keep(std::uint32_t* slots, const std::vector<std::uint32_t>& triangles,
@@ -97,9 +115,11 @@ double Walls::keep(std::uint32_t* slots, const std::vector<std::uint32_t>& trian
   return left_out;
 }
 
-void Walls::unfound(std::vector<double>& check, std::size_t n) {
-  check.assign(n * kCheck, 1e300);  // never found: the first test refreshes
-  for (std::size_t i = 0; i < n; ++i) check[i * kCheck + 3] = check[i * kCheck + 4] = 0;
+void Walls::unfound(std::size_t w, std::uint32_t slot) {
+  double* c = &check_[w][std::size_t(slot) * kCheck];
+  c[0] = c[1] = c[2] = 1e300;  // never found: the first test refreshes
+  c[3] = c[4] = 0;
+  candidates_[w][std::size_t(slot) * kWords] = 0;
 }
 
 void Walls::checkpoint(StateArchive& ar, const Particles& p) {
@@ -128,14 +148,16 @@ void Walls::checkpoint(StateArchive& ar, const Particles& p) {
       counts.assign(ids, 0);
       std::vector<std::size_t> index_of(ids, p.size());
       for (std::size_t i = 0; i < p.size(); ++i) {
-        const double* k = &check_[w][i * kCheck];
+        const std::uint32_t slot = slot_[w][i];
+        if (slot == kNoSlot) continue;  // never found (as far as a restored run needs to know)
+        const double* k = &check_[w][std::size_t(slot) * kCheck];
         at[p.id[i]] = Vec3(k[0], k[1], k[2]);
         refresh[p.id[i]] = k[4];
         index_of[p.id[i]] = i;
       }
       for (std::uint32_t id = 0; id < ids; ++id) {
         if (index_of[id] == p.size()) continue;
-        const std::uint32_t* slots = &candidates_[w][index_of[id] * kWords];
+        const std::uint32_t* slots = &candidates_[w][std::size_t(slot_[w][index_of[id]]) * kWords];
         counts[id] = slots[0];
         for (std::uint32_t k = 0; k < slots[0]; ++k) triangles.push_back(slots[1 + 2 * k]);
       }
@@ -148,8 +170,8 @@ void Walls::checkpoint(StateArchive& ar, const Particles& p) {
     if (!ar.loading() || ar.has("candidates_refresh")) ar.array("candidates_refresh", refresh);
     else refresh.assign(at.size(), 0.5 * skin_);
     if (!ar.loading()) continue;
-    unfound(check_[w], p.size());
-    std::fill(candidates_[w].begin(), candidates_[w].end(), 0u);
+    slot_[w].assign(p.size(), kNoSlot);
+    check_[w].clear(), candidates_[w].clear(), free_slots_[w].clear();
     if (!same_mesh) {
       // Other triangles: the candidates are found anew at each particle's first test, and the
       // history of this part's contacts (keyed by triangle id) is cleared below.
@@ -171,7 +193,9 @@ void Walls::checkpoint(StateArchive& ar, const Particles& p) {
       const std::uint32_t id = p.id[i];
       if (id >= at.size()) throw std::runtime_error("checkpoint: wall candidates do not match");
       const Vec3& a = at[id];
-      double* c = &check_[w][i * kCheck];
+      if (a.x() >= 1e299 && counts[id] == 0) continue;  // never found: no slot until it is listed near
+      const std::uint32_t slot = slot_[w][i] = take_slot(w);
+      double* c = &check_[w][std::size_t(slot) * kCheck];
       c[0] = a.x(), c[1] = a.y(), c[2] = a.z(), c[4] = refresh[id];
       found.assign(triangles.begin() + std::ptrdiff_t(first[id]), triangles.begin() + std::ptrdiff_t(first[id + 1]));
       if (a.x() < 1e299) {
@@ -180,7 +204,7 @@ void Walls::checkpoint(StateArchive& ar, const Particles& p) {
         c[3] = 0.0;
         distance.assign(found.size(), 0.0);  // never found: all may touch
       }
-      const double left_out = keep(&candidates_[w][i * kWords], found, distance, order);
+      const double left_out = keep(&candidates_[w][std::size_t(slot) * kWords], found, distance, order);
       if (left_out < std::numeric_limits<double>::infinity()) {
         const double reach_out = left_out - p.radius[i] * (1 + 1e-6);
         c[4] = reach_out > 0 ? std::min(c[4], reach_out) : kEveryStep;
@@ -229,6 +253,16 @@ void Walls::refresh(const Particles& p) {
   }
   reach_max_ = 0;
   for (const double r : p.radius) reach_max_ = std::max(reach_max_, r);
+  // The free slots of each mesh part: those no particle holds (a removed particle's too).
+  for (std::size_t w = 0; w < slot_.size(); ++w) {
+    if (slot_[w].empty()) continue;
+    slot_held_.assign(check_[w].size() / kCheck, 0);
+    for (const std::uint32_t s : slot_[w])
+      if (s != kNoSlot) slot_held_[s] = 1;
+    free_slots_[w].clear();
+    for (std::uint32_t s = 0; s < slot_held_.size(); ++s)
+      if (!slot_held_[s]) free_slots_[w].push_back(s);
+  }
   for (std::size_t i = 0; i < p.size(); ++i) {
     const Vec3 world(p.x[i], p.y[i], p.z[i]);
     for (std::size_t w = 0; w < parts_.size(); ++w) {
@@ -239,6 +273,9 @@ void Walls::refresh(const Particles& p) {
         near = part.sign * (c - part.position) < p.radius[i] + skin_;
       } else {
         near = part.mesh->any_within(part.motion.to_body(world), p.radius[i] + skin_ + margin_[w]);
+        std::uint32_t& slot = slot_[w][i];
+        if (near && slot == kNoSlot) slot = take_slot(w);
+        if (!near && slot != kNoSlot) free_slots_[w].push_back(slot), slot = kNoSlot;
       }
       if (near) near_.push_back({std::uint32_t(i), std::uint32_t(w)});
     }
@@ -388,7 +425,8 @@ void Walls::mesh_contacts(std::size_t w, const Particles& p, std::size_t i, std:
   const auto& box = part.mesh->bounds();
   const double reach = r + skin_;
   if ((body.array() < box.lo.array() - reach).any() || (body.array() > box.hi.array() + reach).any()) return;
-  double* check = &check_[w][i * kCheck];
+  const std::size_t slot = slot_[w][i];  // listed near: it has one
+  double* check = &check_[w][slot * kCheck];
   double moved2 = (body - Vec3(check[0], check[1], check[2])).squaredNorm();
   if (check[4] < 0 || moved2 > check[4] * check[4]) {
     // The grid's candidates (boxes within r + skin: all others are farther), then only those nearer
@@ -401,7 +439,7 @@ void Walls::mesh_contacts(std::size_t w, const Particles& p, std::size_t i, std:
     double dropped = 0;
     check[0] = body.x(), check[1] = body.y(), check[2] = body.z();
     check[3] = part.mesh->keep_within(body, (r + kKeep * skin_) * (1 + 1e-6), query, &scratch.distance, &dropped);
-    const double left_out = keep(&candidates_[w][i * kWords], query, scratch.distance, scratch.order);
+    const double left_out = keep(&candidates_[w][slot * kWords], query, scratch.distance, scratch.order);
     const double reach_out = std::min(dropped, left_out) - r * (1 + 1e-6);
     check[4] = reach_out > 0 ? std::min(skin_, reach_out) : kEveryStep;
     moved2 = 0;
@@ -421,7 +459,7 @@ void Walls::mesh_contacts(std::size_t w, const Particles& p, std::size_t i, std:
       if (scratch.distance[k] < within) near.push_back(scratch.query[k]);
     std::sort(near.begin(), near.end());
   } else {
-    const std::uint32_t* slots = &candidates_[w][i * kWords];
+    const std::uint32_t* slots = &candidates_[w][slot * kWords];
     for (std::uint32_t k = 0; k < slots[0]; ++k)
       if (std::bit_cast<float>(slots[2 + 2 * k]) < within) near.push_back(slots[1 + 2 * k]);
   }

@@ -84,7 +84,7 @@ class Walls {
  private:
   struct PerThread;
   double* slot_for(std::size_t particle, std::uint32_t key);
-  static void unfound(std::vector<double>& check, std::size_t n);
+  void unfound(std::size_t part, std::uint32_t slot);  // never found: the first test finds them
   // Adds the contact of particle i with plane part w, if they touch.
   void plane_contact(const Particles& p, std::size_t i, std::size_t w, std::vector<WallContact>& out) const;
   void mesh_contacts(std::size_t part, const Particles& p, std::size_t i, std::vector<WallContact>& out,
@@ -103,15 +103,15 @@ class Walls {
   std::vector<double> history_values_;
   std::uint64_t step_ = 0;
   void load_slots_of_older_checkpoint(StateArchive& ar, const Particles& p);
-  // Mesh candidate triangles per mesh part and particle, attached (they follow the re-sorts, so the
-  // test every step reads them in order): those within r + skin / 8 of where they were found (body
+  // Mesh candidate triangles per mesh part and particle near it (in a slot of the part's pool; see
+  // slot_ below): those within r + skin / 8 of where they were found (body
   // frame), found again once the particle has moved farther than any other triangle could come (at
   // most skin). At most kCandidates, the nearest: the nearest one left out sets the refresh distance
   // as a dropped one does, so the contacts are the same. Per particle kWords words: the count, then
   // each triangle and its distance from there (a float rounded down, so the test keeps every triangle
   // the exact one keeps): a triangle farther than the radius plus the way moved since cannot touch.
   static constexpr std::size_t kWords = 1 + 2 * kCandidates;
-  std::vector<std::vector<std::uint32_t>> candidates_;  // [part][particle index * kWords]
+  std::vector<std::vector<std::uint32_t>> candidates_;  // [part][slot * kWords]
   // Writes the (at most kCandidates nearest) triangles with their distances into `slots`, in triangle
   // order; returns the distance of the nearest one left out (infinity: none).
   static double keep(std::uint32_t* slots, const std::vector<std::uint32_t>& triangles,
@@ -120,17 +120,25 @@ class Walls {
   // kEveryStep: its candidates are found at every step and all of them tested (exact, rare: a sphere
   // on a vertex where many triangles meet).
   static constexpr double kEveryStep = -1;
-  // Per mesh part and particle index (attached: they follow the re-sorts, so the test every step
-  // makes reads them in order, not at random through the ids): where the candidates were found
-  // (body frame), their clearance, the distance from there to the nearest of them, and how far the
-  // particle may move before they must be found again. A particle that moved less than the
-  // clearance less its radius touches none of them, so the narrow phase is skipped (exactly: the
-  // same contacts, none).
+  // Per mesh part and slot: where the candidates were found (body frame), their clearance, the
+  // distance from there to the nearest of them, and how far the particle may move before they
+  // must be found again. A particle that moved less than the clearance less its radius touches
+  // none of them, so the narrow phase is skipped (exactly: the same contacts, none).
   static constexpr int kCheck = 5;  // at x, y, z, clearance, refresh distance
   // The candidates keep the triangles within r + kKeep * skin: a band so thin that few of them do
   // not touch, refound often (a query on the grid) but far fewer candidates every step.
   static constexpr double kKeep = 0.125;
-  std::vector<std::vector<double>> check_;
+  std::vector<std::vector<double>> check_;  // [part][slot * kCheck]
+  // Per mesh part and particle (attached: it follows the re-sorts), the slot of its candidates and
+  // their test, or kNoSlot. Only a particle listed near the part has one (refresh() hands them out
+  // and takes back those of particles no longer near, whose candidates are found anew when they
+  // come back: the same triangles, so the same contacts). Most granules are near no mesh part or
+  // one: 140 B a part and granule became 4 B and 140 B a listed pair.
+  static constexpr std::uint32_t kNoSlot = 0xffffffffu;
+  std::vector<std::vector<std::uint32_t>> slot_;
+  std::vector<std::vector<std::uint32_t>> free_slots_;  // per mesh part
+  std::vector<std::uint8_t> slot_held_;                 // refresh()'s scratch
+  std::uint32_t take_slot(std::size_t part);            // a free slot, its candidates not found yet
   // The particle-part pairs that can touch until the next refresh, in particle then part order
   // (the order contacts() reports in): only these are tested. A particle moves at most skin from
   // where it was at a refresh (skin / 2 since the last neighbour rebuild, which was at most skin / 2
