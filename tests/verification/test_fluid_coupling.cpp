@@ -171,6 +171,17 @@ TEST(MeltField, APocketsOverflowLeavesTheDomain) {
 
 using meltsim::test::cube;
 
+// Air in 2 mm cells over x, y in [-half, half], z in [0, 16 mm]: the grid the moving-part tests share.
+static fluid::FluidSettings gas_in_cells_of_2mm(double half) {
+  fluid::FluidSettings fs;
+  meltsim::geometry::Aabb box;
+  box.expand(Vec3(-half, -half, 0));
+  box.expand(Vec3(half, half, 0.016));
+  fs.grid = fluid::Grid::covering(box, 2e-3);
+  fs.properties = {1.0, 1000.0, 0.03, 750, 2000, 0.2, 418.15};
+  return fs;
+}
+
 // The open fraction follows moving parts: after the part turned (or moved) the cells it swept are
 // classified again, and the result equals a fresh classification in the new pose, cell for cell.
 TEST(FluidSystem, OpenFractionFollowsMovingParts) {
@@ -180,12 +191,7 @@ TEST(FluidSystem, OpenFractionFollowsMovingParts) {
   for (const bool rotating : {true, false}) {
     dem::RigidMotion motion = rotating ? dem::RigidMotion::rotate(Vec3::UnitZ(), Vec3::Zero(), 60.0)
                                        : dem::RigidMotion::translate(Vec3(0, 0.1, 0));
-    fluid::FluidSettings fs;
-    meltsim::geometry::Aabb box;
-    box.expand(Vec3(-0.03, -0.03, 0));
-    box.expand(Vec3(0.03, 0.03, 0.016));
-    fs.grid = fluid::Grid::covering(box, 2e-3);
-    fs.properties = {1.0, 1000.0, 0.03, 750, 2000, 0.2, 418.15};
+    const fluid::FluidSettings fs = gas_in_cells_of_2mm(0.03);
     fluid::FluidSolid solid;
     solid.query = &query, solid.motion = &motion, solid.body_box = mesh.bounds();
     fluid::FluidSystem moving(fs, {solid});
@@ -233,12 +239,7 @@ TEST(FluidSystem, ATurningWheelChangesOnlyTheCellsByItsTeeth) {
   }
   ASSERT_GT(wheel.signed_volume(), 0);
   const meltsim::geometry::SurfaceQuery query(wheel);
-  fluid::FluidSettings fs;
-  meltsim::geometry::Aabb box;
-  box.expand(Vec3(-0.016, -0.016, 0));
-  box.expand(Vec3(0.016, 0.016, 0.016));
-  fs.grid = fluid::Grid::covering(box, 2e-3);
-  fs.properties = {1.0, 1000.0, 0.03, 750, 2000, 0.2, 418.15};
+  const fluid::FluidSettings fs = gas_in_cells_of_2mm(0.016);
   const auto swept = fluid::swept_cells(fs.grid, fs.subsamples, wheel, Vec3::Zero(), Vec3::UnitZ());
   dem::RigidMotion motion = dem::RigidMotion::rotate(Vec3::UnitZ(), Vec3::Zero(), 60.0);
   fluid::FluidSolid solid;
