@@ -103,11 +103,11 @@ class Walls {
   std::vector<double> history_values_;
   std::uint64_t step_ = 0;
   void load_slots_of_older_checkpoint(StateArchive& ar, const Particles& p);
-  // Mesh candidate triangles per mesh part and particle near it (in a slot of the part's pool; see
-  // slot_ below): those within r + skin / 8 of where they were found (body
-  // frame), found again once the particle has moved farther than any other triangle could come (at
-  // most skin). At most kCandidates, the nearest: the nearest one left out sets the refresh distance
-  // as a dropped one does, so the contacts are the same. Per particle kWords words: the count, then
+  // Mesh candidate triangles per mesh part and particle near it (in a slot of the part's pool, see
+  // slot_ below): those within r + skin / 8 of where they were found (body frame), found again once
+  // the particle has moved farther than any other triangle could come (at most skin). At most
+  // kCandidates, the nearest: the nearest one left out sets the refresh distance as a dropped one
+  // does, so the contacts are the same. Per slot kWords words: the count, then
   // each triangle and its distance from there (a float rounded down, so the test keeps every triangle
   // the exact one keeps): a triangle farther than the radius plus the way moved since cannot touch.
   static constexpr std::size_t kWords = 1 + 2 * kCandidates;
