@@ -25,6 +25,7 @@ add_library(meltsim_solver
   src/dem/mesh_wall.cpp
   src/dem/walls.cpp
   src/dem/dem_system.cpp
+  src/dem/team_choice.cpp
   src/heat/shell_model.cpp
   src/heat/convection.cpp
   src/heat/thermal_system.cpp

@@ -1014,8 +1014,10 @@ RunSummary Simulation::run(RunObserver& observer) {
                          {"rebuild_and_first_barrier", phases[t + 3]}, {"waiting_for_other_threads", phases[t + 4]},
                          {"ghost_sums_and_kick", phases[t + 5]}});
     const double accounted = dem_seconds_ + thermal_seconds_ + fluid_seconds_ + output_seconds_;
+    const auto by_team = dem_->steps_by_team();
     sum.wall_time_breakdown = {
         {"dem_s", dem_seconds_}, {"dem_threads_s", threads},
+        {"dem_steps_on_one_thread", by_team[0]}, {"dem_steps_on_more_threads", by_team[1]},
         {"heat_shells_melting_s", thermal_seconds_}, {"fluid_s", fluid_seconds_}, {"output_s", output_seconds_},
         {"other_s", std::max(0.0, sum.wall_time_s - accounted)}};
   }

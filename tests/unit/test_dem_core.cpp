@@ -5,6 +5,7 @@
 #include <meltsim/solver/dem/force_kernel.hpp>
 #include <meltsim/solver/dem/neighbor_list.hpp>
 #include <meltsim/solver/dem/spin_barrier.hpp>
+#include <meltsim/solver/dem/team_choice.hpp>
 #include <meltsim/solver/particle_fill.hpp>
 #include <meltsim/solver/scene.hpp>
 
@@ -320,7 +321,8 @@ TEST(DemCore, SpinBarrierLetsNoThreadAheadOfTheOthers) {
 
 TEST(DemCore, PhaseTimesOutliveAChangeOfTheTeam) {
   // 300 granules run on 2 threads; with 100 removed (below kParallelMin) the system goes on with
-  // one. Each thread's times keep what it spent before: the run's breakdown covers the whole run.
+  // one (deterministic: not a timed choice). Each thread's times keep what it spent before: the
+  // run's breakdown covers the whole run.
   omp_set_num_threads(2);
   Particles p;
   p.density = 900;
@@ -336,6 +338,7 @@ TEST(DemCore, PhaseTimesOutliveAChangeOfTheTeam) {
   s.domain.expand(Vec3::Constant(-0.01));
   s.domain.expand(Vec3::Constant(0.052));
   DemSystem dem(std::move(p), std::move(walls), s);
+  dem.set_deterministic(true);
   dem.run(300);
   const auto two = dem.phase_times();
   ASSERT_EQ(two.size(), 2u);
@@ -349,5 +352,112 @@ TEST(DemCore, PhaseTimesOutliveAChangeOfTheTeam) {
   EXPECT_EQ(after[1].forces, two[1].forces);  // thread 1 did nothing since
   EXPECT_GT(after[0].forces, two[0].forces);
   EXPECT_GE(after[0].kick, two[0].kick);
+  omp_set_num_threads(omp_get_num_procs());
+}
+
+namespace {
+// Steps a TeamChoice through `calls` calls whose cost per particle step is cost(call, team); returns
+// the seconds spent on each team ([0] one thread, [1] two) from call `from` on.
+template <class Cost>
+std::array<double, 2> time_on_teams(TeamChoice& choice, int calls, Cost cost, int from = 0) {
+  std::array<double, 2> spent{0, 0};
+  const double particle_steps = 50 * 200;  // a chunk of 50 steps of 200 granules
+  for (int c = 0; c < calls; ++c) {
+    const int team = choice.choose(2);
+    const double seconds = cost(c, team) * particle_steps;
+    choice.record(team, seconds, particle_steps);
+    if (c >= from) spent[team > 1 ? 1 : 0] += seconds;
+  }
+  return spent;
+}
+}  // namespace
+
+TEST(TeamChoice, StepsOnTheCheaperTeamAndTimesTheOtherAtMostTwoPercent) {
+  {  // two threads faster (a bed among mesh walls): they step, one thread is timed now and then
+    TeamChoice choice;
+    const auto spent = time_on_teams(choice, 20000, [](int, int team) { return team > 1 ? 80e-9 : 100e-9; });
+    EXPECT_LT(spent[0] / (spent[0] + spent[1]), 0.025);
+    EXPECT_GT(spent[0], 0.0);  // it was timed again
+  }
+  {  // a team whose other core runs another process: 100x slower; one thread steps
+    TeamChoice choice;
+    const auto spent = time_on_teams(choice, 20000, [](int, int team) { return team > 1 ? 10e-6 : 100e-9; });
+    EXPECT_LT(spent[1] / (spent[0] + spent[1]), 0.03);
+  }
+  {  // one thread faster (a small bed in a box)
+    TeamChoice choice;
+    const auto spent = time_on_teams(choice, 20000, [](int, int team) { return team > 1 ? 130e-9 : 100e-9; });
+    EXPECT_LT(spent[1] / (spent[0] + spent[1]), 0.025);
+  }
+}
+
+TEST(TeamChoice, FollowsABedWhoseCostsChange) {
+  // Two threads win for the first 10 000 calls, then lose 3:1 (another process took the other
+  // core); later one thread slows down 4x (the bed grew denser). Each time the choice follows:
+  // over the last half of each phase at least 95 % of the time is on the cheaper team.
+  TeamChoice choice;
+  const auto phase = [](int c) { return c < 10000 ? 0 : c < 20000 ? 1 : 2; };
+  const auto cost = [&](int c, int team) {
+    switch (phase(c)) {
+      case 0: return team > 1 ? 60e-9 : 100e-9;
+      case 1: return team > 1 ? 300e-9 : 100e-9;
+      default: return team > 1 ? 300e-9 : 400e-9;
+    }
+  };
+  std::array<double, 2> late[3] = {};
+  const double particle_steps = 1e4;
+  for (int c = 0; c < 30000; ++c) {
+    const int team = choice.choose(2);
+    const double seconds = cost(c, team) * particle_steps;
+    choice.record(team, seconds, particle_steps);
+    if (c % 10000 >= 5000) late[phase(c)][team > 1 ? 1 : 0] += seconds;
+  }
+  EXPECT_GT(late[0][1] / (late[0][0] + late[0][1]), 0.95);
+  EXPECT_GT(late[1][0] / (late[1][0] + late[1][1]), 0.95);
+  EXPECT_GT(late[2][1] / (late[2][0] + late[2][1]), 0.95);
+}
+
+TEST(DemCore, ABedOfMiddlingSizeStepsOnEitherTeamWithItsBooksClosed) {
+  // 150 granules settling in a box on 2 threads, in chunks of 20 steps: the team size is timed
+  // (both are used), every step is counted once, and the mechanical book closes as on one thread.
+  omp_set_num_threads(2);
+  const auto settle = [](bool deterministic) {
+    Particles p;
+    p.density = 900;
+    const double r = 1.5e-3;
+    for (int k = 0; k < 150; ++k)
+      p.add(0.004 + 0.0035 * (k % 6), 0.004 + 0.0035 * ((k / 6) % 5), 0.004 + 0.0035 * (k / 30), r);
+    Walls walls;
+    const char* names[6] = {"xmin", "xmax", "ymin", "ymax", "zmin", "zmax"};
+    for (int f = 0; f < 6; ++f) walls.add_plane(names[f], f / 2, (f % 2) * 0.025, f % 2 ? -1 : 1, 293.15);
+    DemSettings s;
+    s.particle_particle = s.particle_wall = MaterialPair::between(1e8, 0.4, 1e8, 0.4, 0.6, 0.3, 0, 1, false);
+    s.dt = 0.2 * rayleigh_time(r, 900, 1e8, 0.4);
+    s.skin = 0.5 * r;
+    s.domain.expand(Vec3::Constant(-0.01));
+    s.domain.expand(Vec3::Constant(0.035));
+    auto dem = std::make_unique<DemSystem>(std::move(p), std::move(walls), s);
+    dem->set_deterministic(deterministic);
+    for (int c = 0; c < 400; ++c) dem->run(20);
+    return dem;
+  };
+  const auto timed = settle(false), fixed = settle(true);
+  const auto by_team = timed->steps_by_team();
+  EXPECT_EQ(by_team[0] + by_team[1], timed->steps());
+  EXPECT_GT(by_team[0], 0u);
+  EXPECT_GT(by_team[1], 0u);  // timed at least once
+  EXPECT_EQ(fixed->steps_by_team()[1], 0u);
+  EXPECT_EQ(timed->particles().size(), 150u);
+  // The bed settles alike: its mean height within 10 % of its drop (from 11 mm: layers 0-4 at 4 +
+  // 3.5 k mm) of the one-thread bed's
+  const auto mean_z = [](const DemSystem& d) {
+    double z = 0;
+    for (std::size_t i = 0; i < d.particles().size(); ++i) z += d.particles().z[i];
+    return z / double(d.particles().size());
+  };
+  const double drop = 0.011 - mean_z(*fixed);
+  ASSERT_GT(drop, 1e-3);
+  EXPECT_NEAR(mean_z(*timed), mean_z(*fixed), 0.1 * drop);
+  EXPECT_GE(timed->mechanical_residual(), -0.01 * std::abs(timed->gravity_work()));
   omp_set_num_threads(omp_get_num_procs());
 }

@@ -199,14 +199,11 @@ void DemSystem::advance(bool integrate, std::size_t steps) {
   const double step_dt = settings_.dt;
   // The initial forces put no heat in: heat counts from the first step on.
   const ContactHeat heat = integrate ? settings_.heat : ContactHeat{};
-  const int threads = p_.size() > kParallelMin ? omp_get_max_threads() : 1;
-  if (threads_.size() != std::size_t(threads)) {
-    if (phase_before_.size() < threads_.size()) phase_before_.resize(threads_.size());
-    for (std::size_t t = 0; t < threads_.size(); ++t) phase_before_[t] += threads_[t].phase;
-    threads_.clear();
-    threads_.resize(threads);
-    ranges_.clear();
-  }
+  const int threads = team_size();
+  team_ = threads;
+  // A team that shrinks keeps the states of the threads that leave (their phase times, buffers):
+  // a timed team size (TeamChoice) may come back to them at the next call.
+  if (threads_.size() < std::size_t(threads)) threads_.resize(threads);
   for (auto& ts : threads_) ts.loads.resize(walls_.size()), ts.wall_heat.assign(walls_.size(), {0.0, 0.0});
   // The ghost buffers are sized at each rebuild; a team that grew since (a run resumed on more
   // threads than it was saved with) has threads without one until then.
@@ -259,7 +256,7 @@ void DemSystem::advance(bool integrate, std::size_t steps) {
       // Every thread takes the same decision from the same numbers.
       bool rebuild = step == 0 && first_rebuild;
       if (integrate)
-        for (const auto& s : threads_) rebuild = rebuild || s.worst > list_.rebuild_limit2();
+        for (int k = 0; k < threads; ++k) rebuild = rebuild || threads_[k].worst > list_.rebuild_limit2();
       if (rebuild) {
         // Lost particles are looked for when the list is rebuilt: between rebuilds none moves more
         // than half a skin, and the domain has a margin. The pair search and the history hand-over
@@ -362,11 +359,16 @@ void DemSystem::advance(bool integrate, std::size_t steps) {
       ts.phase.wait += t4 - t3, ts.phase.finish += t5 - t4, ts.phase.walls += t3 - walls_from;
     }
   };
+  const double called = omp_get_wtime();
   if (threads == 1) {
     region();  // without a team: in a team of one each barrier still makes a futex syscall
   } else {
 #pragma omp parallel num_threads(threads)
     region();
+  }
+  if (integrate) {
+    team_choice_.record(threads, omp_get_wtime() - called, double(steps) * double(p_.size()));
+    steps_by_team_[threads > 1 ? 1 : 0] += steps;
   }
 
   sum_loads();
@@ -569,11 +571,21 @@ void DemSystem::second_kick(std::size_t lo, std::size_t hi, ThreadState& ts) {
 
 void DemSystem::sum_loads() {
   std::fill(loads_.begin(), loads_.end(), WallLoad{});
-  for (const auto& ts : threads_)
+  for (int k = 0; k < team_; ++k)  // not the threads left out of a smaller team: their loads are old
     for (std::size_t w = 0; w < loads_.size(); ++w) {
+      const auto& ts = threads_[k];
       loads_[w].fx += ts.loads[w].fx, loads_[w].fy += ts.loads[w].fy, loads_[w].fz += ts.loads[w].fz;
       loads_[w].dissipation += ts.loads[w].dissipation, loads_[w].heat += ts.loads[w].heat;
     }
+}
+
+int DemSystem::team_size() {
+  const int most = omp_get_max_threads();
+  const std::size_t n = p_.size();
+  if (n > kParallelMin) return most;
+  // A deterministic run keeps the fixed rule: a timed choice would differ from run to run.
+  if (n < kTeamTrialMin || deterministic_) return 1;
+  return team_choice_.choose(most);
 }
 
 void DemSystem::step() { advance(true, 1); }
@@ -583,9 +595,8 @@ void DemSystem::run(std::size_t steps) {
 }
 
 std::vector<DemSystem::PhaseTimes> DemSystem::phase_times() const {
-  std::vector<PhaseTimes> out = phase_before_;
-  if (out.size() < threads_.size()) out.resize(threads_.size());
-  for (std::size_t t = 0; t < threads_.size(); ++t) out[t] += threads_[t].phase;
+  std::vector<PhaseTimes> out(threads_.size());
+  for (std::size_t t = 0; t < threads_.size(); ++t) out[t] = threads_[t].phase;
   return out;
 }
 

@@ -373,9 +373,8 @@ std::size_t Walls::contacts_without_history() const {
 void Walls::begin_step(const Particles& p, int threads) {
   step_ += 1;
   if (stale_ || refreshed_for_ != p.size()) refresh(p);
-  if (per_thread_.size() > std::size_t(threads))  // a smaller team: keep the count of those leaving
-    for (std::size_t k = std::size_t(threads); k < per_thread_.size(); ++k) unslotted_before_ += per_thread_[k].unslotted;
-  per_thread_.resize(threads);
+  // A smaller team keeps the others' buffers (and their counts): the next call may bring them back.
+  if (per_thread_.size() < std::size_t(threads)) per_thread_.resize(threads);
   // Room for the contacts of one particle with one mesh (a few: faces, edges, corners around it)
   // on every thread, before a thread meets its first particle in a corner.
   for (auto& t : per_thread_) {

@@ -5,6 +5,7 @@
 #include <meltsim/solver/dem/force_kernel.hpp>
 #include <meltsim/solver/dem/neighbor_list.hpp>
 #include <meltsim/solver/dem/particles.hpp>
+#include <meltsim/solver/dem/team_choice.hpp>
 #include <meltsim/solver/dem/walls.hpp>
 
 #include <array>
@@ -111,6 +112,8 @@ class DemSystem {
     }
   };
   std::vector<PhaseTimes> phase_times() const;
+  // Time steps taken on one thread and on more (a bed of middling size times both, TeamChoice).
+  std::array<std::size_t, 2> steps_by_team() const { return steps_by_team_; }
   // Saves or restores the whole solid phase: particles, walls, the neighbour list with its contact
   // history, the thread ranges, the books. A restored system steps on as this one would.
   void checkpoint(StateArchive& ar);
@@ -136,6 +139,9 @@ class DemSystem {
   void sum_loads();  // the threads' wall loads of the last step into loads_
   void remove_lost();
   void balance(int threads);
+  // Threads for the next advance(): one below kTeamTrialMin particles, all above kParallelMin,
+  // timed in between (TeamChoice; fixed at one in a deterministic run).
+  int team_size();
   double contact_elastic_energy();  // the normal springs' energy now (the tangential ones start empty)
 
   // Whole cache lines for a thread's small per-wall sums: two threads' buffers side by side in
@@ -174,9 +180,11 @@ class DemSystem {
   NeighborList list_;
   std::vector<WallLoad> loads_;
   std::vector<ThreadState> threads_;
-  // Phase times of teams before the current one (a bed that falls below kParallelMin goes on with
-  // one thread): thread t's times are phase_before_[t] + threads_[t].phase.
-  std::vector<PhaseTimes> phase_before_;
+  // The team of the last advance(): the first team_ of threads_ (which keeps the states of
+  // threads that a smaller team left out); chosen by team_size().
+  int team_ = 1;
+  TeamChoice team_choice_;
+  std::array<std::size_t, 2> steps_by_team_{0, 0};  // steps on one thread, on more
   std::vector<std::size_t> ranges_;     // thread t owns particles [ranges_[t], ranges_[t + 1])
   std::vector<std::size_t> ghost_end_;  // thread t's pairs reach particles below ghost_end_[t]
   std::vector<double> balance_weight_;

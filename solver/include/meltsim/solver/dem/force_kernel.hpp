@@ -13,10 +13,11 @@
 
 namespace meltsim::solver::dem {
 
-// Below this many particles a step runs on one thread: thread start-up would cost more than it saves.
-// Beds among mesh walls gain from a second thread sooner (1.26x with 139 granules, bench/README.md,
-// session 17), but a lower threshold for them was not adopted: two such 2-thread runs side by side
-// on two cores (ctest -j 2) spun in each other's barriers and took over 2 min instead of 35 s.
+// Above this many particles a step runs on every thread. Smaller beds (down to kTeamTrialMin)
+// time one thread against all and step on with the cheaper (team_choice.hpp): beds among mesh walls
+// gain from a second thread sooner (1.26x with 139 granules, bench/README.md, session 17), but a
+// fixed lower threshold made two such 2-thread runs side by side on two cores (ctest -j 2) spin in
+// each other's barriers for over 2 min instead of 35 s.
 constexpr std::size_t kParallelMin = 256;
 
 // One particle-wall contact found this step by a wall module (planes or meshes).

@@ -167,7 +167,7 @@ class Walls {
     std::size_t unslotted = 0;    // how often that happened on this thread
   };
   std::vector<PerThread> per_thread_;
-  std::size_t unslotted_before_ = 0;  // of threads no longer in the team, and of a restored run
+  std::size_t unslotted_before_ = 0;  // of a restored run
 };
 
 }  // namespace meltsim::solver::dem
