@@ -13,6 +13,7 @@
 #include <omp.h>
 
 #include <cmath>
+#include <memory>
 #include <random>
 #include <set>
 #include <thread>
@@ -319,25 +320,35 @@ TEST(DemCore, SpinBarrierLetsNoThreadAheadOfTheOthers) {
   }
 }
 
-TEST(DemCore, PhaseTimesOutliveAChangeOfTheTeam) {
-  // 300 granules run on 2 threads; with 100 removed (below kParallelMin) the system goes on with
-  // one (deterministic: not a timed choice). Each thread's times keep what it spent before: the
-  // run's breakdown covers the whole run.
-  omp_set_num_threads(2);
+namespace {
+// `count` granules of 1.5 mm radius on a 3.5 mm lattice of nx x ny columns from 4 mm up, in a
+// closed box of side `side`: E 1e8 Pa, a step of 20 % of the Rayleigh time.
+std::unique_ptr<DemSystem> lattice_in_box(int count, int nx, int ny, double side) {
   Particles p;
   p.density = 900;
   const double r = 1.5e-3;
-  for (int k = 0; k < 300; ++k) p.add(0.004 + 0.0035 * (k % 10), 0.004 + 0.0035 * ((k / 10) % 10), 0.004 + 0.0035 * (k / 100), r);
+  for (int k = 0; k < count; ++k)
+    p.add(0.004 + 0.0035 * (k % nx), 0.004 + 0.0035 * ((k / nx) % ny), 0.004 + 0.0035 * (k / (nx * ny)), r);
   Walls walls;
   const char* names[6] = {"xmin", "xmax", "ymin", "ymax", "zmin", "zmax"};
-  for (int f = 0; f < 6; ++f) walls.add_plane(names[f], f / 2, (f % 2) * 0.042, f % 2 ? -1 : 1, 293.15);
+  for (int f = 0; f < 6; ++f) walls.add_plane(names[f], f / 2, (f % 2) * side, f % 2 ? -1 : 1, 293.15);
   DemSettings s;
   s.particle_particle = s.particle_wall = MaterialPair::between(1e8, 0.4, 1e8, 0.4, 0.6, 0.3, 0, 1, false);
   s.dt = 0.2 * rayleigh_time(r, 900, 1e8, 0.4);
   s.skin = 0.5 * r;
   s.domain.expand(Vec3::Constant(-0.01));
-  s.domain.expand(Vec3::Constant(0.052));
-  DemSystem dem(std::move(p), std::move(walls), s);
+  s.domain.expand(Vec3::Constant(side + 0.01));
+  return std::make_unique<DemSystem>(std::move(p), std::move(walls), s);
+}
+}  // namespace
+
+TEST(DemCore, PhaseTimesOutliveAChangeOfTheTeam) {
+  // 300 granules run on 2 threads; with 100 removed (below kParallelMin) the system goes on with
+  // one (deterministic: not a timed choice). Each thread's times keep what it spent before: the
+  // run's breakdown covers the whole run.
+  omp_set_num_threads(2);
+  const auto system = lattice_in_box(300, 10, 10, 0.042);
+  DemSystem& dem = *system;
   dem.set_deterministic(true);
   dem.run(300);
   const auto two = dem.phase_times();
@@ -422,21 +433,7 @@ TEST(DemCore, ABedOfMiddlingSizeStepsOnEitherTeamWithItsBooksClosed) {
   // (both are used), every step is counted once, and the mechanical book closes as on one thread.
   omp_set_num_threads(2);
   const auto settle = [](bool deterministic) {
-    Particles p;
-    p.density = 900;
-    const double r = 1.5e-3;
-    for (int k = 0; k < 150; ++k)
-      p.add(0.004 + 0.0035 * (k % 6), 0.004 + 0.0035 * ((k / 6) % 5), 0.004 + 0.0035 * (k / 30), r);
-    Walls walls;
-    const char* names[6] = {"xmin", "xmax", "ymin", "ymax", "zmin", "zmax"};
-    for (int f = 0; f < 6; ++f) walls.add_plane(names[f], f / 2, (f % 2) * 0.025, f % 2 ? -1 : 1, 293.15);
-    DemSettings s;
-    s.particle_particle = s.particle_wall = MaterialPair::between(1e8, 0.4, 1e8, 0.4, 0.6, 0.3, 0, 1, false);
-    s.dt = 0.2 * rayleigh_time(r, 900, 1e8, 0.4);
-    s.skin = 0.5 * r;
-    s.domain.expand(Vec3::Constant(-0.01));
-    s.domain.expand(Vec3::Constant(0.035));
-    auto dem = std::make_unique<DemSystem>(std::move(p), std::move(walls), s);
+    auto dem = lattice_in_box(150, 6, 5, 0.025);
     dem->set_deterministic(deterministic);
     for (int c = 0; c < 400; ++c) dem->run(20);
     return dem;
