@@ -200,7 +200,6 @@ void DemSystem::advance(bool integrate, std::size_t steps) {
   // The initial forces put no heat in: heat counts from the first step on.
   const ContactHeat heat = integrate ? settings_.heat : ContactHeat{};
   const int threads = team_size();
-  team_ = threads;
   // A team that shrinks keeps the states of the threads that leave (their phase times, buffers):
   // a timed team size (TeamChoice) may come back to them at the next call.
   if (threads_.size() < std::size_t(threads)) threads_.resize(threads);
@@ -341,7 +340,7 @@ void DemSystem::advance(bool integrate, std::size_t steps) {
       if (t == 0 && integrate) {
         if (step + 1 < steps) {
           if (walls_moving_) {
-            sum_loads();
+            sum_loads(threads);
             walls_.move(dt, loads_);
           }
           walls_.begin_step(p_, threads);
@@ -371,7 +370,7 @@ void DemSystem::advance(bool integrate, std::size_t steps) {
     steps_by_team_[threads > 1 ? 1 : 0] += steps;
   }
 
-  sum_loads();
+  sum_loads(threads);
   if (!integrate) return;
   // Each thread's sums over the steps (the sum of the powers times the constant step)
   ContactPower power;
@@ -569,9 +568,9 @@ void DemSystem::second_kick(std::size_t lo, std::size_t hi, ThreadState& ts) {
     }
 }
 
-void DemSystem::sum_loads() {
+void DemSystem::sum_loads(int threads) {
   std::fill(loads_.begin(), loads_.end(), WallLoad{});
-  for (int k = 0; k < team_; ++k)  // not the threads left out of a smaller team: their loads are old
+  for (int k = 0; k < threads; ++k)  // not the threads left out of a smaller team: their loads are old
     for (std::size_t w = 0; w < loads_.size(); ++w) {
       const auto& ts = threads_[k];
       loads_[w].fx += ts.loads[w].fx, loads_[w].fy += ts.loads[w].fy, loads_[w].fz += ts.loads[w].fz;

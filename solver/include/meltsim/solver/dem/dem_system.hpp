@@ -136,7 +136,7 @@ class DemSystem {
   // the second half kick alone (the last step of advance()).
   void first_kick(std::size_t lo, std::size_t hi, bool second, ThreadState& ts);
   void second_kick(std::size_t lo, std::size_t hi, ThreadState& ts);
-  void sum_loads();  // the threads' wall loads of the last step into loads_
+  void sum_loads(int threads);  // the team's wall loads of the last step into loads_
   void remove_lost();
   void balance(int threads);
   // Threads for the next advance(): one below kTeamTrialMin particles, all above kParallelMin,
@@ -180,9 +180,8 @@ class DemSystem {
   NeighborList list_;
   std::vector<WallLoad> loads_;
   std::vector<ThreadState> threads_;
-  // The team of the last advance(): the first team_ of threads_ (which keeps the states of
-  // threads that a smaller team left out); chosen by team_size().
-  int team_ = 1;
+  // A team is the first threads of threads_, which keeps the states of threads that a smaller
+  // team left out; its size is chosen by team_size().
   TeamChoice team_choice_;
   std::array<std::size_t, 2> steps_by_team_{0, 0};  // steps on one thread, on more
   std::vector<std::size_t> ranges_;     // thread t owns particles [ranges_[t], ranges_[t + 1])

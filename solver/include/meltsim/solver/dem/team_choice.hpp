@@ -21,9 +21,6 @@ class TeamChoice {
   int choose(int most);
   // What the call on `team` threads cost: `seconds` of wall time for `particle_steps`.
   void record(int team, double seconds, double particle_steps);
-  // The last estimate of a team's cost (s per particle step; 0 before it was timed): index 0 for
-  // one thread, 1 for `most`.
-  double cost(int index) const { return t_[index].per_step; }
 
  private:
   struct Timing {
