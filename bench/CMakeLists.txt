@@ -16,3 +16,5 @@ target_compile_definitions(bench_work_precision PRIVATE MELTSIM_SOURCE_DIR="${PR
 add_executable(bench_skipping bench_skipping.cpp)
 target_link_libraries(bench_skipping PRIVATE meltsim::solver)
 target_compile_definitions(bench_skipping PRIVATE MELTSIM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_executable(bench_ring_contacts bench_ring_contacts.cpp)
+target_link_libraries(bench_ring_contacts PRIVATE meltsim::solver)

@@ -23,6 +23,8 @@ add_library(meltsim_solver
   src/dem/simd_hertz_history_avx2.cpp
   src/dem/motion.cpp
   src/dem/mesh_wall.cpp
+  src/dem/grooved_ring.cpp
+  src/dem/box_surfaces.cpp
   src/dem/walls.cpp
   src/dem/dem_system.cpp
   src/dem/team_choice.cpp

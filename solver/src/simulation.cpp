@@ -1,5 +1,7 @@
 #include <meltsim/geometry/builder.hpp>
 #include <meltsim/geometry/surface_query.hpp>
+#include <meltsim/solver/dem/box_surfaces.hpp>
+#include <meltsim/solver/dem/grooved_ring.hpp>
 #include <meltsim/solver/fluid/fluid_system.hpp>
 #include <meltsim/solver/melting_analysis.hpp>
 #include <meltsim/solver/particle_fill.hpp>
@@ -63,6 +65,15 @@ json RunSummary::to_json() const {
 }
 
 namespace {
+
+// Whether the resolved scene `now` has every value of `then`, the scene a checkpoint was made of: a
+// checkpoint of an older meltsim lacks the keys added since, which `now` resolves to their defaults.
+bool holds(const json& now, const json& then) {
+  if (!then.is_object() || !now.is_object()) return now == then;
+  for (const auto& [key, value] : then.items())
+    if (!now.contains(key) || !holds(now[key], value)) return false;
+  return true;
+}
 
 Vec3 vec(const json& a) { return {a[0].get<double>(), a[1].get<double>(), a[2].get<double>()}; }
 
@@ -166,12 +177,26 @@ SceneWalls apparatus_walls(const Scene& scene, double d_max, double bin) {
   const double R = spec.ring.diameter / 2;
   add_part(s, *model.find("ring"), dem::RigidMotion::rotate(Vec3::UnitX(), Vec3(0, 0, -R), g["ring"]["rpm"]),
            g["ring"]["temperature"], bin);
+  const bool exact = g["mesh"]["wall_contacts"] == "exact";
+  if (exact)
+    s.walls.set_exact_surface(s.solid_walls.back(),
+                              std::make_unique<dem::GroovedRing>(R, spec.ring.width, spec.ring.grooves));
   add_part(s, *model.find("prechamber"), dem::RigidMotion::fixed(), g["prechamber"]["temperature"], bin);
+  const auto& chamber = spec.prechamber;
+  if (exact)  // its walls' lower edges are highest (at the ring's gap) above the ring's top
+    s.walls.set_exact_surface(s.solid_walls.back(),
+                              std::make_unique<dem::BoxCavity>(Vec3::Zero(), chamber.depth / 2, chamber.width / 2,
+                                                               chamber.gap, chamber.height));
   s.stamp = int(s.walls.size());
   add_part(s, *model.find("stamp"),
            // Its face stops at the prechamber's floor, the ring's top (z = 0).
            dem::RigidMotion::servo(-Vec3::UnitZ(), g["stamp"]["force"], g["stamp"]["max_speed"], spec.stamp.position),
            g["stamp"]["temperature"], bin);
+  if (exact)
+    s.walls.set_exact_surface(
+        s.solid_walls.back(),
+        std::make_unique<dem::SolidBox>(Vec3(-chamber.depth / 2, -chamber.width / 2, spec.stamp.position),
+                                        Vec3(chamber.depth / 2, chamber.width / 2, spec.stamp.position + spec.stamp.thickness)));
   s.stamp_face = spec.stamp.position;
   const auto& c = spec.prechamber;
   // Granules live in the channel (and its grooves); one that gets past the walls is lost.
@@ -517,7 +542,7 @@ void Simulation::checkpoint(StateArchive& ar) {
     if (version != 1) throw std::runtime_error("checkpoint: format version " + std::to_string(version) + ", this meltsim reads 1");
     std::string scene = scene_text_;
     ar.text("scene", scene);
-    if (scene != scene_text_)
+    if (scene != scene_text_ && !holds(json::parse(scene_text_), json::parse(scene, nullptr, false)))
       throw SceneError("--resume", "the checkpoint is of another scene than DIR/scene.resolved.json (edited since?)");
     double t = std::max(0.0, dem_->time() - time0_);
     ar.value("time_s", t);

@@ -60,3 +60,6 @@ meltsim_add_test(NAME verification_checkpoint LABEL verification
   SOURCES test_checkpoint.cpp
   LIBS nlohmann_json::nlohmann_json ${HDF5_C_LIBRARIES})
 target_include_directories(verification_checkpoint PRIVATE ${HDF5_C_INCLUDE_DIRS})
+meltsim_add_test(NAME verification_exact_surfaces LABEL verification
+  SOURCES test_exact_surfaces.cpp
+  LIBS meltsim::solver meltsim::geometry)

@@ -43,11 +43,15 @@ double ring_angle(const fs::path& vtk, const std::string& vtm) {
 }
 }  // namespace
 
-TEST(ApparatusRun, StampRingHeatMeltingAndMeltTransportAllAct) {
-  const fs::path out = fs::temp_directory_path() / "meltsim_apparatus_run";
+// Once with the parts' triangles, once with their exact surfaces (geometry.mesh.wall_contacts).
+class ApparatusRun : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(ApparatusRun, StampRingHeatMeltingAndMeltTransportAllAct) {
+  const fs::path out = fs::temp_directory_path() / ("meltsim_apparatus_run_" + GetParam());
   fs::remove_all(out);
   const std::string scene = std::string(MELTSIM_SOURCE_DIR) + "/examples/scenes/apparatus.json";
   const auto r = meltsim::test::run("run " + scene + " --out " + out.string() + " --quiet --threads 1" +
+                                    " --set geometry.mesh.wall_contacts=" + GetParam() +
                                     " --set \"particles.fill.mass=4 g\" --set \"particles.temperature=143 degC\"" +
                                     " --set \"geometry.stamp.position=25 mm\" --set \"numerics.settle_time=0.1 s\"" +
                                     " --set numerics.end_time=1.0 --set \"output.interval=0.1 s\" --set output.images=false");
@@ -125,3 +129,5 @@ TEST(ApparatusRun, StampRingHeatMeltingAndMeltTransportAllAct) {
   EXPECT_GT(m["wall_work_J"].get<double>(), 1.0);
   EXPECT_GT(m["residual_J"].get<double>(), -0.01 * m["wall_work_J"].get<double>());
 }
+
+INSTANTIATE_TEST_SUITE_P(WallContacts, ApparatusRun, ::testing::Values("triangles", "exact"));

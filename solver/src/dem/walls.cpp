@@ -44,6 +44,16 @@ std::size_t Walls::add_mesh(const std::string& name, const geometry::TriangleMes
   return parts_.size() - 1;
 }
 
+void Walls::set_exact_surface(std::size_t part, std::unique_ptr<ExactSurface> surface) {
+  WallPart& w = parts_.at(part);
+  if (!w.mesh) throw std::invalid_argument("wall '" + w.name + "': an exact surface needs a mesh part");
+  const auto first = std::uint32_t(w.mesh->triangles());
+  if (std::size_t(first) + surface->features() >= (std::size_t(1) << kFeatureBits))
+    throw std::invalid_argument("wall '" + w.name + "': too many triangles and features for its contact keys");
+  surface->number_features_from(first);
+  w.exact = std::move(surface);
+}
+
 void Walls::attach(Particles& p, int history_per_contact, double skin) {
   history_ = history_per_contact;
   skin_ = skin;
@@ -421,6 +431,12 @@ void Walls::mesh_contacts(std::size_t w, const Particles& p, std::size_t i, std:
   const Vec3 world(p.x[i], p.y[i], p.z[i]);
   const Vec3 body = part.motion.to_body(world);
   const double r = p.radius[i];
+  if (part.exact && part.exact->covers(body, r)) {
+    auto& found = scratch.found;
+    found.clear();
+    if (part.exact->contacts(body, r, found)) add_found(w, i, found, out);
+    return;
+  }
   const auto& box = part.mesh->bounds();
   const double reach = r + skin_;
   if ((body.array() < box.lo.array() - reach).any() || (body.array() > box.hi.array() + reach).any()) return;
@@ -466,6 +482,12 @@ void Walls::mesh_contacts(std::size_t w, const Particles& p, std::size_t i, std:
   auto& found = scratch.found;
   found.clear();
   part.mesh->contacts(body, r, near, found);
+  add_found(w, i, found, out);
+}
+
+void Walls::add_found(std::size_t w, std::size_t i, const std::vector<MeshContact>& found,
+                      std::vector<WallContact>& out) const {
+  const WallPart& part = parts_[w];
   const Vec3 spin = moving_ ? part.motion.angular_velocity() : Vec3::Zero();
   for (const auto& m : found) {
     const Vec3 n = part.motion.to_world_direction(m.normal);

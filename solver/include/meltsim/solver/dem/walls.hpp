@@ -4,6 +4,7 @@
 // their history (tangential spring) per particle, keyed by wall and triangle.
 #include <meltsim/geometry/triangle_mesh.hpp>
 #include <meltsim/solver/dem/force_kernel.hpp>
+#include <meltsim/solver/dem/exact_surface.hpp>
 #include <meltsim/solver/dem/mesh_wall.hpp>
 #include <meltsim/solver/dem/motion.hpp>
 #include <meltsim/solver/dem/particles.hpp>
@@ -27,6 +28,8 @@ struct WallPart {
   double position = 0;
   int sign = 1;
   std::unique_ptr<MeshWall> mesh;  // or a triangle mesh in its body frame
+  // A mesh part's exact surface, where it answers (ExactSurface::covers); the mesh elsewhere.
+  std::unique_ptr<ExactSurface> exact;
   bool is_plane() const { return axis >= 0; }
 };
 
@@ -46,6 +49,9 @@ class Walls {
   std::size_t add_plane(const std::string& name, int axis, double position, int sign, double temperature);
   std::size_t add_mesh(const std::string& name, const geometry::TriangleMesh& body_mesh, RigidMotion motion,
                        double temperature, double bin_size);
+  // A mesh part's contacts from its exact surface (body frame) where that covers the particle, from
+  // its triangles elsewhere; the surface's feature ids follow the triangles'.
+  void set_exact_surface(std::size_t part, std::unique_ptr<ExactSurface> surface);
   std::size_t size() const { return parts_.size(); }
   WallPart& part(std::size_t i) { return parts_[i]; }
   const WallPart& part(std::size_t i) const { return parts_[i]; }
@@ -89,6 +95,8 @@ class Walls {
   void plane_contact(const Particles& p, std::size_t i, std::size_t w, std::vector<WallContact>& out) const;
   void mesh_contacts(std::size_t part, const Particles& p, std::size_t i, std::vector<WallContact>& out,
                      PerThread& scratch);
+  // Appends the contacts `found` (body frame) of particle i with part w, in the world frame.
+  void add_found(std::size_t w, std::size_t i, const std::vector<MeshContact>& found, std::vector<WallContact>& out) const;
 
   std::vector<WallPart> parts_;
   std::vector<std::string> remeshed_;  // mesh parts whose checkpointed triangles were not these
