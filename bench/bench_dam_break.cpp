@@ -8,6 +8,8 @@
 
 #include <meltsim/solver/fluid/dam_break.hpp>
 
+#include "process.hpp"
+
 #include <omp.h>
 
 #include <algorithm>
@@ -22,6 +24,8 @@
 
 using namespace meltsim;
 using solver::fluid::FrontSample;
+
+using meltsim::bench::median;
 
 namespace {
 
@@ -59,11 +63,6 @@ Timed run_meltsim(const solver::fluid::DamBreakSettings& s) {
   r.wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   r.cpu = cpu_now() - c0;
   return r;
-}
-
-double median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  return v[v.size() / 2];
 }
 
 }  // namespace

@@ -9,6 +9,8 @@
 #include <meltsim/solver/scene.hpp>
 #include <meltsim/solver/simulation.hpp>
 
+#include "process.hpp"
+
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
@@ -18,6 +20,8 @@
 #include <vector>
 
 using namespace meltsim;
+
+using meltsim::bench::median;
 
 namespace {
 // examples/scenes/melting-box.json, 1.5 s by default, output every 0.25 s without VTK files
@@ -45,10 +49,6 @@ Result run(const std::string& mode, double end_time) {
   return r;
 }
 
-double median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
-}
 }  // namespace
 
 int main(int argc, char** argv) {

@@ -9,6 +9,8 @@
 #include <meltsim/solver/dem/grooved_ring.hpp>
 #include <meltsim/solver/dem/walls.hpp>
 
+#include "process.hpp"
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -21,6 +23,8 @@
 using namespace meltsim;
 using geometry::Vec3;
 namespace dem = solver::dem;
+
+using meltsim::bench::median;
 
 namespace {
 
@@ -56,11 +60,6 @@ Result run(const geometry::TriangleMesh& mesh, const geometry::ApparatusParams& 
   }
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return r;
-}
-
-double median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  return v[v.size() / 2];
 }
 
 }  // namespace

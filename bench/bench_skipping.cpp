@@ -17,6 +17,8 @@
 #include <meltsim/solver/scene.hpp>
 #include <meltsim/solver/simulation.hpp>
 
+#include "process.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -26,6 +28,8 @@
 #include <vector>
 
 using namespace meltsim;
+
+using meltsim::bench::median;
 
 namespace {
 
@@ -53,11 +57,6 @@ Outcome run_once(const std::string& file, std::vector<std::string> set) {
   const auto& p = sim.dem().particles();
   for (std::size_t i = 0; i < p.size(); ++i) o.state[p.id[i]] = {p.x[i], p.y[i], p.z[i], p.temperature[i]};
   return o;
-}
-
-double median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
 }
 
 struct Pair {

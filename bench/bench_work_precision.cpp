@@ -27,6 +27,8 @@
 #include <meltsim/solver/scene.hpp>
 #include <meltsim/solver/simulation.hpp>
 
+#include "process.hpp"
+
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
@@ -40,6 +42,8 @@
 #include <vector>
 
 using namespace meltsim;
+
+using meltsim::bench::median;
 
 namespace {
 
@@ -199,11 +203,6 @@ void score(Result& r, const Result& ref) {
   const double scale = std::max(std::abs(ref.molten_final), 1e-12);
   r.err_l2 = n > 0 ? std::sqrt(num / n) / scale : 0;
   r.err_rate = std::abs(r.rate - ref.rate) / std::max(std::abs(ref.rate), 1e-12);
-}
-
-double median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  return v.empty() ? 0 : v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
 }
 
 }  // namespace

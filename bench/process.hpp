@@ -1,5 +1,5 @@
 #pragma once
-// Helpers for the benchmarks that drive a reference code through its command line.
+// Helpers for the benchmarks: driving a reference code through its command line, medians.
 #include <filesystem>
 #include <initializer_list>
 #include <optional>
@@ -19,6 +19,9 @@ std::optional<std::filesystem::path> find_on_path(std::initializer_list<const ch
 // ("NAME=value" entries) instead of this process's.
 int run_process(const std::vector<std::string>& argv, const std::filesystem::path& dir,
                 const std::filesystem::path& out, const std::vector<std::string>* env = nullptr);
+
+// The median of the values (of an even count, the mean of the middle two; 0 for none).
+double median(std::vector<double> values);
 
 // The whole file (empty when it cannot be read).
 std::string read_text(const std::filesystem::path& p);

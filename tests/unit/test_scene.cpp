@@ -94,8 +94,9 @@ TEST(Scene, APresetFillsWhatTheSceneLeavesOutAndExplicitKeysWin) {
   EXPECT_EQ(s["numerics"]["thermal_interval"], 7);        // the scene's
   EXPECT_EQ(s["physics"]["melting"]["shells"], 5);        // --set's
   EXPECT_EQ(s["numerics"]["coupling_interval"], 100);     // the preset's (paper's)
-  EXPECT_DOUBLE_EQ(s["numerics"]["density_scaling"].get<double>(), 100);  // the preset's
+  EXPECT_DOUBLE_EQ(s["numerics"]["density_scaling"].get<double>(), 64);  // the preset's
   EXPECT_DOUBLE_EQ(s["geometry"]["mesh"]["size"].get<double>(), 4e-3);
+  EXPECT_EQ(s["geometry"]["mesh"]["wall_contacts"], "exact");
   EXPECT_DOUBLE_EQ(s["physics"]["contact"]["youngs_modulus"].get<double>(), 1e8);
   EXPECT_EQ(s["physics"]["heat"], false);
   // every preset resolves on the shipped apparatus, and paper is what the scene itself uses
@@ -110,9 +111,11 @@ TEST(Scene, APresetFillsWhatTheSceneLeavesOutAndExplicitKeysWin) {
   EXPECT_DOUBLE_EQ(shipped["geometry"]["mesh"]["size"].get<double>(), 2e-3);
   EXPECT_DOUBLE_EQ(shipped["numerics"]["density_scaling"].get<double>(), 1);
   EXPECT_EQ(shipped["numerics"]["mass_scaling"], false);
+  EXPECT_EQ(shipped["geometry"]["mesh"]["wall_contacts"], "triangles");  // the paper's meshed walls
   // accurate: the material's own modulus
   const auto accurate = solver::load_scene(examples / "scenes" / "apparatus.json", {"numerics.preset=accurate"}).resolved;
   EXPECT_FALSE(accurate["physics"]["contact"].contains("youngs_modulus"));
+  EXPECT_EQ(accurate["geometry"]["mesh"]["wall_contacts"], "exact");
   EXPECT_EQ(error_key(minimal_apparatus(), {"numerics.preset=quick"}), "numerics.preset");
 }
 

@@ -140,10 +140,9 @@ Compared compare_ring(GroovePattern pattern, double helix_angle, int spheres, un
 
 // The mesh's facets depart from the surfaces by up to 0.4^2 / (8 x 40) mm = 0.5 um, its lips are
 // polylines: overlaps agree within 10 um (of up to 1.4 mm), normals within a few facet angles.
-TEST(GroovedRing, HelicalGroovesTouchAsTheirFineMeshDoes) {
-  const Compared c = compare_ring(GroovePattern::helical, 30 * deg, 4000, 1);
-  EXPECT_GT(c.touching, 2000);
-  EXPECT_LT(c.mesh_twins, c.spheres / 50);
+namespace {
+// Every feature of the grooves was touched, and the contacts are the mesh's.
+void expect_grooves_as_their_mesh(const Compared& c) {
   EXPECT_GT(c.floor, 100);
   EXPECT_GT(c.flank, 100);
   EXPECT_GT(c.lip, 50);
@@ -152,15 +151,19 @@ TEST(GroovedRing, HelicalGroovesTouchAsTheirFineMeshDoes) {
   EXPECT_LT(c.worst_overlap, 1e-5);
   EXPECT_LT(c.worst_normal, 0.05);
 }
+}  // namespace
+
+TEST(GroovedRing, HelicalGroovesTouchAsTheirFineMeshDoes) {
+  const Compared c = compare_ring(GroovePattern::helical, 30 * deg, 4000, 1);
+  EXPECT_GT(c.touching, 2000);
+  EXPECT_LT(c.mesh_twins, c.spheres / 50);
+  expect_grooves_as_their_mesh(c);
+}
 
 TEST(GroovedRing, AxialGroovesTouchAsTheirFineMeshDoes) {
   const Compared c = compare_ring(GroovePattern::axial, 0, 3000, 2);
-  EXPECT_GT(c.floor, 100);
-  EXPECT_GT(c.flank, 100);
-  EXPECT_GT(c.lip, 50);
-  EXPECT_LE(c.mismatched, c.spheres / 200);
-  EXPECT_LT(c.worst_overlap, 1e-5);
-  EXPECT_LT(c.worst_normal, 0.05);
+  EXPECT_EQ(c.mesh_twins, 0);
+  expect_grooves_as_their_mesh(c);
 }
 
 TEST(GroovedRing, ASmoothRingIsItsCylinder) {

@@ -42,17 +42,26 @@ const std::vector<NumericsPreset>& numerics_presets() {
        paper},
       // The softened modulus was the largest error of `paper` on the work-precision scene; the
       // material's own modulus costs sqrt(E / 1e8) more steps (3.2x for PP).
-      {"accurate", "as paper, but the material's own Young's modulus (no softening)",
-       derived(paper, {}, {"physics.contact.youngs_modulus", "physics.heat.area_correction"})},
+      // Both below also take the parts' exact surfaces where they are known (the apparatus' ring,
+      // stamp and prechamber; docs/dem.md): exact geometry, and their contacts cost less.
+      {"accurate", "as paper, but the material's own Young's modulus (no softening) and the parts' exact surfaces",
+       derived(paper, {{"geometry.mesh.wall_contacts", "exact"}},
+               {"physics.contact.youngs_modulus", "physics.heat.area_correction"})},
       // A softer modulus or a longer step made the pressed apparatus unstable or inflated its
       // frictional heat; more inertia keeps every contact's step against its period, so the step
       // grows with sqrt(density_scaling) at the same accuracy as long as inertia does not matter
       // (the pressed bed's inertial number: about 6e-4, 6e-3 scaled; the weight stays real). Heat about every 0.3 ms
-      // (paper: 0.09 ms), the fluid as paper in steps; the ring's triangles at 4 mm.
+      // (paper: 0.09 ms), the fluid as paper in steps; the parts' exact surfaces, their triangles at 4 mm.
+      // The factor: the rate's bias grows about with its square root (+1.4 % at 25, +2-3 % at 100,
+      // docs/work-precision.md); 64 keeps 10x with the exact surfaces' cheaper contacts.
       {"fast",
-       "as paper, but the granules' inertia scaled by 100 (numerics.density_scaling: a step 10x as long, for a bed "
-       "pressed quasi-statically), heat every 17 DEM steps, the walls meshed at 4 mm",
-       derived(paper, {{"numerics.density_scaling", 100}, {"numerics.thermal_interval", 17}, {"geometry.mesh.size", "4 mm"}})},
+       "as paper, but the granules' inertia scaled by 64 (numerics.density_scaling: a step 8x as long, for a bed "
+       "pressed quasi-statically), heat every 17 DEM steps, the parts' exact surfaces (their triangles, where still "
+       "needed, at 4 mm)",
+       derived(paper, {{"numerics.density_scaling", 64},
+                       {"numerics.thermal_interval", 17},
+                       {"geometry.mesh.size", "4 mm"},
+                       {"geometry.mesh.wall_contacts", "exact"}})},
   };
   return presets;
 }
