@@ -66,15 +66,6 @@ json RunSummary::to_json() const {
 
 namespace {
 
-// Whether the resolved scene `now` has every value of `then`, the scene a checkpoint was made of: a
-// checkpoint of an older meltsim lacks the keys added since, which `now` resolves to their defaults.
-bool holds(const json& now, const json& then) {
-  if (!then.is_object() || !now.is_object()) return now == then;
-  for (const auto& [key, value] : then.items())
-    if (!now.contains(key) || !holds(now[key], value)) return false;
-  return true;
-}
-
 Vec3 vec(const json& a) { return {a[0].get<double>(), a[1].get<double>(), a[2].get<double>()}; }
 
 // What particle i touches now, for a blow-up's diagnostic: "radius 0.53 mm, touching ring,
@@ -542,7 +533,7 @@ void Simulation::checkpoint(StateArchive& ar) {
     if (version != 1) throw std::runtime_error("checkpoint: format version " + std::to_string(version) + ", this meltsim reads 1");
     std::string scene = scene_text_;
     ar.text("scene", scene);
-    if (scene != scene_text_ && !holds(json::parse(scene_text_), json::parse(scene, nullptr, false)))
+    if (scene != scene_text_ && !scene_holds(json::parse(scene_text_), json::parse(scene, nullptr, false)))
       throw SceneError("--resume", "the checkpoint is of another scene than DIR/scene.resolved.json (edited since?)");
     double t = std::max(0.0, dem_->time() - time0_);
     ar.value("time_s", t);

@@ -119,6 +119,27 @@ TEST(Scene, APresetFillsWhatTheSceneLeavesOutAndExplicitKeysWin) {
   EXPECT_EQ(error_key(minimal_apparatus(), {"numerics.preset=quick"}), "numerics.preset");
 }
 
+// A checkpoint's scene is the run's if the run's resolved scene has every value of it: keys added
+// to the schema since (resolved to their defaults) are no change, an edited value or array is.
+TEST(Scene, ACheckpointsSceneHoldsWhenOnlyNewKeysWereAdded) {
+  const auto now = solver::load_scene(examples / "scenes" / "apparatus.json").resolved;
+  auto then = now;
+  EXPECT_TRUE(solver::scene_holds(now, then));
+  then["geometry"]["mesh"].erase("wall_contacts");  // a checkpoint from before the key
+  then["numerics"].erase("density_scaling");
+  EXPECT_TRUE(solver::scene_holds(now, then));
+  auto edited = then;
+  edited["geometry"]["ring"]["rpm"] = 2;
+  EXPECT_FALSE(solver::scene_holds(now, edited));
+  edited = then;
+  edited["physics"]["gravity"] = {0, 0, -9.8};
+  EXPECT_FALSE(solver::scene_holds(now, edited));
+  edited = then;
+  edited["geometry"]["mesh"]["made_up"] = 1;  // a key the run's scene does not have
+  EXPECT_FALSE(solver::scene_holds(now, edited));
+  EXPECT_FALSE(solver::scene_holds(now, nlohmann::json()));  // unreadable text
+}
+
 TEST(Scene, UnknownKeyNamesPathAndSuggests) {
   auto doc = minimal_apparatus();
   doc["geometry"]["ring"]["grooves"] = {{"cout", 8}};

@@ -126,6 +126,13 @@ std::string one_line(std::string_view text) {
   return out;
 }
 
+bool scene_holds(const json& now, const json& then) {
+  if (!then.is_object() || !now.is_object()) return now == then;
+  for (const auto& [key, value] : then.items())
+    if (!now.contains(key) || !scene_holds(now[key], value)) return false;
+  return true;
+}
+
 const json& scene_schema() {
   static const json schema = json::parse(embedded_schema[0].second);
   return schema;

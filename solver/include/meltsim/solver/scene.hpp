@@ -45,6 +45,10 @@ Scene resolve_scene(nlohmann::json document, const std::filesystem::path& direct
 // Applies one `KEY.PATH=VALUE` override to a raw document (arrays by index: `physics.gravity.2=-1`).
 void apply_override(nlohmann::json& document, const std::string& assignment);
 
+// Whether the resolved scene `now` has every value of `then`, a scene a checkpoint was made of: one
+// of an older meltsim lacks the keys added since, which `now` resolves to their defaults.
+bool scene_holds(const nlohmann::json& now, const nlohmann::json& then);
+
 // The scene schema shipped with the program (solver/schema/scene.schema.json).
 const nlohmann::json& scene_schema();
 
