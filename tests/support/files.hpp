@@ -1,5 +1,7 @@
 #pragma once
 // Small file helpers the tests share: read a whole file, write a scene into a test's temp folder.
+#include <gtest/gtest.h>
+
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -17,10 +19,21 @@ inline std::string slurp(const std::filesystem::path& f) {
   return s.str();
 }
 
-// Writes `text` to <temp>/<folder>/<name> and returns the path.
-inline std::filesystem::path write_file(const std::string& folder, const std::string& name, const std::string& text) {
-  const std::filesystem::path dir = std::filesystem::temp_directory_path() / folder;
+// <temp>/<folder>/<the running test's name>, created: ctest runs a file's tests side by side, so
+// two tests writing the same file name must not share a folder.
+inline std::filesystem::path test_folder(const std::string& folder) {
+  const auto* info = testing::UnitTest::GetInstance()->current_test_info();
+  std::string name = info ? std::string(info->test_suite_name()) + "." + info->name() : "outside-a-test";
+  for (char& c : name)
+    if (c == '/') c = '_';
+  const std::filesystem::path dir = std::filesystem::temp_directory_path() / folder / name;
   std::filesystem::create_directories(dir);
+  return dir;
+}
+
+// Writes `text` to <test_folder(folder)>/<name> and returns the path.
+inline std::filesystem::path write_file(const std::string& folder, const std::string& name, const std::string& text) {
+  const std::filesystem::path dir = test_folder(folder);
   std::ofstream(dir / name) << text;
   return dir / name;
 }

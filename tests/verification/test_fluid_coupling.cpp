@@ -625,7 +625,7 @@ TEST(FluidRun, BadFluidInput) {
   })");
   expect_bad_input("run " + outlet.string() + " --out /tmp/meltsim_fluid_bad", "physics.fluid.outlets[0].box");
   // a part that fills the domain but for a slab thinner than half a cell leaves no open cell
-  std::ofstream(fs::temp_directory_path() / "meltsim_fluid_test" / "block.stl") << [] {
+  std::ofstream(meltsim::test::test_folder("meltsim_fluid_test") / "block.stl") << [] {
     std::string s = "solid b\n";
     const double v[8][3] = {{-1, -1, -1}, {1, -1, -1}, {1, 1, -1}, {-1, 1, -1}, {-1, -1, 0.48}, {1, -1, 0.48}, {1, 1, 0.48}, {-1, 1, 0.48}};
     const int t[12][3] = {{0, 2, 1}, {0, 3, 2}, {4, 5, 6}, {4, 6, 7}, {0, 1, 5}, {0, 5, 4},

@@ -25,9 +25,10 @@ using namespace meltsim;
 
 namespace {
 // A run folder as `meltsim run` leaves it: 40 particles in two blocks side by side along x, the
-// left one at 200 degC, the right one at 20 degC; a timeseries of 11 rows.
+// left one at 200 degC, the right one at 20 degC; a timeseries of 11 rows. In a folder of the
+// test's own: ctest runs the tests of this file side by side.
 fs::path synthetic_run() {
-  const fs::path dir = fs::temp_directory_path() / "meltsim_render_test" / "run";
+  const fs::path dir = meltsim::test::test_folder("meltsim_render") / "run";
   fs::remove_all(dir);
   fs::create_directories(dir / "vtk");
   solver::dem::Particles p;
@@ -172,9 +173,9 @@ TEST(Render, BadInput) {
 // output.images: the run renders its images itself, here without a display. Then its report:
 // report.html carries every image as PNG data that decodes to the image itself.
 TEST(Render, RunWithOutputImagesRendersThemAndItsReport) {
-  const fs::path dir = fs::temp_directory_path() / "meltsim_render_test" / "with-images";
+  const fs::path dir = fs::temp_directory_path() / "meltsim_render_images" / "with-images";
   fs::remove_all(dir);
-  const fs::path scene = meltsim::test::write_file("meltsim_render_test", "images.json", R"({
+  const fs::path scene = meltsim::test::write_file("meltsim_render_images", "images.json", R"({
     "geometry": {"kind": "box", "size": ["20 mm", "20 mm", "40 mm"], "walls": {"open": ["zmax"]}},
     "particles": {"fill": {"count": 40}, "diameter": "3.5 mm", "temperature": "20 degC"},
     "physics": {"contact": {"youngs_modulus": "1e7 Pa"}, "fluid": {"enabled": false}},
@@ -314,7 +315,7 @@ TEST(Render, StudyRatePlotHasTitledAxesAndTheCases) {
   EXPECT_EQ(both.series[2].name, "grooves 8, melted only");
   ASSERT_EQ(both.series[2].y.size(), 2u);
   EXPECT_DOUBLE_EQ(both.series[2].y[1], 1.25);  // 2 rpm, 8 grooves: half of 2.5
-  const fs::path file = fs::temp_directory_path() / "meltsim_render_test" / "rate_vs_rpm.png";
+  const fs::path file = fs::temp_directory_path() / "meltsim_render_study" / "rate_vs_rpm.png";
   fs::create_directories(file.parent_path());
   NoDisplay no_display;
   postprocess::VirtualDisplay display;

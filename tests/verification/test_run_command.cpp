@@ -127,8 +127,7 @@ TEST(RunCommand, ListedParticleOutsideTheWalls) {
 }
 
 TEST(RunCommand, PartFileThatIsNotClosed) {
-  const fs::path dir = fs::temp_directory_path() / "meltsim_run_test";
-  fs::create_directories(dir);
+  const fs::path dir = meltsim::test::test_folder("meltsim_run_test");
   std::ofstream(dir / "open.stl") << "solid o\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 1 0\n"
                                      "endloop\nendfacet\nendsolid o\n";
   const auto scene = scene_file("stl.json", R"({
