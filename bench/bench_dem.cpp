@@ -5,6 +5,9 @@
 //   bench_dem [steps] [runs] [threads [heat]]   (with threads: only that meltsim run, and the heat
 //   case after it with `heat`, for profiling)
 //   bench_dem handover                           (only the machine's cache line hand-over time, ns)
+//   bench_dem scaling                            (only what 2 threads of private arithmetic give
+//                                                 over 1 on this machine: the ceiling of any code's
+//                                                 1 -> 2 threads here)
 #include "liggghts_reference.hpp"
 
 #include <meltsim/solver/dem/dem_system.hpp>
@@ -164,7 +167,47 @@ double handover_ns() {
   return rounds[rounds.size() / 2];
 }
 
+// Work that shares nothing (each thread a chain of multiply-adds on its own registers, and a pass
+// over its own 256 KB array) timed on 1 and on 2 threads: the ratio of the throughputs, median of 5
+// rounds, is what this machine's two cores give together when nothing is shared. A VM's vCPUs can
+// be one core's two hardware threads or share their host core with other guests, whatever lscpu
+// says.
+double scaling_ratio() {
+  const auto work = [](long n, std::vector<double>& a) {
+    double x0 = 1, x1 = 1.1, x2 = 1.2, x3 = 1.3;
+    for (long k = 0; k < n; ++k) {
+      x0 = x0 * 0.9999999 + 1e-7, x1 = x1 * 0.9999998 + 2e-7, x2 = x2 * 0.9999997 + 3e-7, x3 = x3 * 0.9999996 + 4e-7;
+      if ((k & 1023) == 0)
+        for (double& v : a) v = v * 0.5 + x0;
+    }
+    return x0 + x1 + x2 + x3 + a[7];
+  };
+  const long n = 40'000'000;
+  std::vector<double> rounds;
+  for (int round = 0; round < 5; ++round) {
+    double secs[2];
+    for (int threads = 1; threads <= 2; ++threads) {
+      const auto t0 = std::chrono::steady_clock::now();
+      double sink = 0;
+#pragma omp parallel num_threads(threads) reduction(+ : sink)
+      {
+        std::vector<double> a(32768, 1.0);
+        sink += work(n, a);
+      }
+      secs[threads - 1] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      if (sink == 42) std::printf(" ");  // keeps the work
+    }
+    rounds.push_back(2 * secs[0] / secs[1]);  // twice the work in secs[1]
+  }
+  std::sort(rounds.begin(), rounds.end());
+  return rounds[rounds.size() / 2];
+}
+
 int main(int argc, char** argv) {
+  if (argc > 1 && std::string(argv[1]) == "scaling") {  // the machine figure alone (bench/apparatus_threads)
+    std::printf("%.2f\n", scaling_ratio());
+    return 0;
+  }
   if (argc > 1 && std::string(argv[1]) == "handover") {  // the machine figure alone (bench/apparatus_threads)
     std::printf("%.0f\n", handover_ns());
     return 0;

@@ -14,6 +14,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <limits>
 #include <numbers>
 
@@ -438,6 +439,11 @@ Simulation::Simulation(const Scene& scene, int threads) : scene_(scene), threads
                                                           mat["rolling_friction"], v_char, limit);
   settings.particle_wall = dem::MaterialPair::between(E, nu, E_wall, nu_wall, mat["restitution"], mat["wall_friction"],
                                                       mat["rolling_friction"], v_char, limit);
+  // A granule pressed flat (Hertz overlap = its radius) stores (8/15) Y* R^3 and, let go, moves at
+  // sqrt(0.25 Y* / rho): no contact throws one faster than sqrt(Y* / rho) (rho with the inertia's
+  // scaling: the same energy moves a heavier granule less fast).
+  squeeze_speed_limit_ = std::sqrt(std::max(settings.particle_particle.youngs, settings.particle_wall.youngs) /
+                                   (num["density_scaling"].get<double>() * mat["density"].get<double>()));
   // Heat at contacts (the paper's Eqs. 5-6, 25-27): conductances from the conductivities and the
   // contact area, corrected back to the real Young's modulus if the contact is softened.
   const json& phys = r["physics"];
@@ -674,23 +680,26 @@ Snapshot Simulation::make_snapshot(int index) const {
 
 void Simulation::check_health() const {
   const auto& p = dem_->particles();
-  // A particle faster than this has gained energy from nowhere (too large a time step, or a
-  // particle created inside a wall): stop before NaNs reach the outputs.
-  const double v_limit = 50.0;
+  // A particle in the domain faster than this has gained energy from nowhere (too large a time
+  // step, or a particle created inside a wall): stop before NaNs reach the outputs.
+  const double v_limit = kSpeedLimit;
   const auto& lost = dem_->fastest_lost();
-  // More than half lost fast (faster than a drift) stops the run too. Those that drift out slowly,
-  // however many (a ring carrying granules out under a wall in its grooves: a result of the
-  // geometry, warned about at 10 % of the mass and in the summary), do not count, nor does the odd
-  // one squeezed out fast among them.
-  if (!(lost.speed <= v_limit) || 2 * dem_->lost_fast() > initial_count_) {
+  // One that has left may have been faster: a granule pressed under a wall (the ring's groove
+  // carrying it against a wall's edge) holds the contacts' elastic energy and takes it along when
+  // it slips out (50 m/s seen in the shipped apparatus). Only a speed beyond what its contacts
+  // could have stored (squeeze_speed_limit_) or a NaN is a blow-up. More than half lost fast (faster
+  // than a drift) stops the run too: an opening. Those that drift out slowly, however many (a ring
+  // carrying granules out under a wall in its grooves: a result of the geometry, warned about at
+  // 10 % of the mass and in the summary), do not count, nor does the odd one squeezed out fast.
+  if (!(lost.speed <= squeeze_speed_limit_) || 2 * dem_->lost_fast() > initial_count_) {
     char buf[512];
-    if (!(lost.speed <= v_limit))
+    if (!(lost.speed <= squeeze_speed_limit_))
       std::snprintf(buf, sizeof buf,
-                    "numerical blow-up: particle %u left the domain at t = %.6g s at %.3g m/s from (%.4g, %.4g, %.4g) m "
-                    "(%zu of %zu particles lost); likely cause: the time step (%.3g s, %.0f %% of the Rayleigh time) is "
-                    "too large for the contact stiffness",
+                    "numerical blow-up: particle %u left the domain at t = %.6g s at %.3g m/s from (%.4g, %.4g, %.4g) m, "
+                    "faster than contacts can throw a granule (%.3g m/s; %zu of %zu particles lost); likely cause: the "
+                    "time step (%.3g s, %.0f %% of the Rayleigh time) is too large for the contact stiffness",
                     lost.id, lost.time - time0_, lost.speed, lost.position.x(), lost.position.y(), lost.position.z(),
-                    dem_->lost(), initial_count_, dt_, 100 * dt_ / rayleigh_);
+                    squeeze_speed_limit_, dem_->lost(), initial_count_, dt_, 100 * dt_ / rayleigh_);
     else
       std::snprintf(buf, sizeof buf,
                     "%zu of %zu particles left the domain faster than %.3g m/s (more than half; %zu lost in all), the "
@@ -1048,13 +1057,20 @@ RunSummary Simulation::run(RunObserver& observer) {
                          sum.wall_contacts_without_history, dem::Walls::kSlots));
   if (dem_->lost()) {
     const auto& f = dem_->fastest_lost();
-    char buf[400];
+    char buf[800];
     std::snprintf(buf, sizeof buf,
                   "%zu particles left the domain and were removed (%.3g g, %.3g g/min over %s; in molten_mass_percent "
                   "and melting_rate_g_per_min, not in melted_*); the fastest, particle %u, at t = %.4g s from (%.1f, %.1f, %.1f) mm at %.3g m/s",
                   dem_->lost(), dem_->lost_mass() * 1e3, sum.lost_rate_g_per_min,
                   sum.melting_rate_window_s[1] > sum.melting_rate_window_s[0] ? "the melting rate's window" : "the run", f.id, f.time - time0_, f.position.x() * 1e3,
                   f.position.y() * 1e3, f.position.z() * 1e3, f.speed);
+    if (f.speed > kSpeedLimit) {  // squeezed out under a wall, not a blow-up (check_health)
+      const std::size_t used = std::strlen(buf);
+      std::snprintf(buf + used, sizeof buf - used,
+                    " (faster than any particle may move in the domain, %.3g m/s: a granule pressed under a wall that "
+                    "slipped out with its contacts' elastic energy; below %.3g m/s, what those contacts can hold)",
+                    kSpeedLimit, squeeze_speed_limit_);
+    }
     observer.warning(buf);
   }
   return sum;

@@ -431,6 +431,25 @@ TEST(RunCommand, ParticlesThatDriftOutAreCountedAndOnlyFastLossesStopTheRun) {
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_EQ(nlohmann::json::parse(slurp(out / "summary.json"))["status"], "ok");
   EXPECT_EQ(nlohmann::json::parse(slurp(out / "summary.json"))["particles_lost"], 6);
+  // Even at 60 m/s, past the 50 m/s no particle may reach in the domain (a granule pressed under
+  // a wall takes its contacts' elastic energy along: 50 m/s in the shipped apparatus): it is
+  // named, and the run goes on. Beyond what contacts can throw a granule at (sqrt(Y* / rho): about
+  // 115 m/s here, E = 1e7 Pa against steel), a lost one is a blow-up.
+  fs::remove_all(out);
+  r = run("run " + scene_file("drift_one_squeezed.json", scene_at(0.05, 1, 60.0)).string() + " --out " + out.string() +
+          " --quiet");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_EQ(nlohmann::json::parse(slurp(out / "summary.json"))["status"], "ok");
+  EXPECT_NE(r.output.find("the fastest, particle 0, at t = "), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("at 60 m/s (faster than any particle may move in the domain, 50 m/s"), std::string::npos)
+      << r.output;
+  fs::remove_all(out);
+  r = run("run " + scene_file("drift_one_blown.json", scene_at(0.05, 1, 400.0)).string() + " --out " + out.string() +
+          " --quiet");
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("numerical blow-up: particle 0 left the domain"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("at 400 m/s from"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("faster than contacts can throw a granule (115 m/s"), std::string::npos) << r.output;
   // More than half of them fast stops it.
   fs::remove_all(out);
   r = run("run " + scene_file("four_shot.json", scene_at(0.05, 4, 5.0)).string() + " --out " + out.string() +

@@ -184,6 +184,10 @@ class Simulation {
   double dt_ = 0, rayleigh_ = 0, settle_ = 0, end_ = 0, interval_ = 0;
   double temperature_ = 293.15;
   double temperature_limit_ = 0;  // K: the hottest wall, granule, gas or melt plus 1000 K (check_health)
+  // m/s: faster, a particle in the domain is a blow-up; one that has left may be up to
+  // squeeze_speed_limit_ (check_health)
+  static constexpr double kSpeedLimit = 50.0;
+  double squeeze_speed_limit_ = 0;  // m/s: the fastest contacts can throw a granule (sqrt(Y* / rho))
   double initial_mass_ = 0;
   std::size_t initial_count_ = 0;
   int stamp_ = -1;               // wall index of the servo stamp, if any
