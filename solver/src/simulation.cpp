@@ -765,6 +765,20 @@ void Simulation::check_energy_created() const {
   const double turnover = dem_->initial_kinetic_energy() + dem_->initial_elastic_energy() + std::abs(dem_->gravity_work()) +
                           std::abs(dem_->wall_work()) + std::abs(dem_->drag_work()) + dem_->dissipated();
   if (!(residual >= -kEnergyCreatedLimit * turnover)) {
+    // Where it went, for the next one to be found: the fastest particle now and what it touches
+    // (a 2-thread run does not repeat step for step, so one without a checkpoint cannot be replayed).
+    const auto& p = dem_->particles();
+    std::size_t fastest = 0;
+    double v2_max = -1;
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      const double v2 = p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i];
+      if (v2 > v2_max) v2_max = v2, fastest = i;
+    }
+    char where[400] = "";
+    if (p.size())
+      std::snprintf(where, sizeof where, "; the fastest particle then: %u at %.3g m/s at (%.4g, %.4g, %.4g) m (%s)",
+                    p.id[fastest], std::sqrt(v2_max), p.x[fastest], p.y[fastest], p.z[fastest],
+                    surroundings(*dem_, fastest).c_str());
     char buf[600];
     std::snprintf(buf, sizeof buf,
                   "numerical blow-up: by t = %.6g s (step %zu) the contacts and the drag have dissipated %.3g J, %.3g J "
@@ -774,7 +788,7 @@ void Simulation::check_energy_created() const {
                   "time assumes): use a smaller numerics.rayleigh_fraction",
                   std::max(0.0, dem_->time() - time0_), dem_->steps(), dem_->dissipated() - std::min(0.0, dem_->drag_work()),
                   -residual, 100 * -residual / turnover, dt_, 100 * dt_ / rayleigh_);
-    throw RunFailure(buf);
+    throw RunFailure(std::string(buf) + where);
   }
 }
 

@@ -191,6 +191,8 @@ TEST_P(Stress, CompletesWithTheBooksClosedOrStopsWithADiagnostic) {
     EXPECT_EQ(r.exit_code, 1) << r.output;
     EXPECT_EQ(reason.rfind("numerical blow-up:", 0), 0u) << reason;
     EXPECT_NE(reason.find("likely cause"), std::string::npos) << reason;
+    if (reason.find("created by the time integration") != std::string::npos)  // and where it shows
+      EXPECT_NE(reason.find("; the fastest particle then: "), std::string::npos) << reason;
     EXPECT_NE(r.output.find(reason.substr(0, 40)), std::string::npos) << "the diagnostic is not on the console";
   } else {
     o.verdict = "holds";
