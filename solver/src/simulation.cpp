@@ -680,9 +680,8 @@ Snapshot Simulation::make_snapshot(int index) const {
 
 void Simulation::check_health() const {
   const auto& p = dem_->particles();
-  // A particle in the domain faster than this has gained energy from nowhere (too large a time
-  // step, or a particle created inside a wall): stop before NaNs reach the outputs.
-  const double v_limit = kSpeedLimit;
+  // A particle in the domain faster than kSpeedLimit has gained energy from nowhere (too large a
+  // time step, or a particle created inside a wall): stop before NaNs reach the outputs.
   const auto& lost = dem_->fastest_lost();
   // One that has left may have been faster: a granule pressed under a wall (the ring's groove
   // carrying it against a wall's edge) holds the contacts' elastic energy and takes it along when
@@ -742,7 +741,7 @@ void Simulation::check_health() const {
   }
   for (std::size_t i = 0; i < p.size(); ++i) {
     const double v2 = p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i];
-    if (!std::isfinite(v2) || !std::isfinite(p.x[i] + p.y[i] + p.z[i]) || v2 > v_limit * v_limit) {
+    if (!std::isfinite(v2) || !std::isfinite(p.x[i] + p.y[i] + p.z[i]) || v2 > kSpeedLimit * kSpeedLimit) {
       char buf[640];
       std::snprintf(buf, sizeof buf,
                     "numerical blow-up: particle %u at t = %.6g s (step %zu) moves at %.3g m/s at (%.4g, %.4g, %.4g) m "
