@@ -213,6 +213,35 @@ TEST(FluidSystem, OpenFractionFollowsMovingParts) {
   }
 }
 
+// A granule pressed between the stamp and the ring, far from a groove, has only closed cells
+// around it for more than two cells: its heat and melt go to the nearest open cell all the same,
+// and the fluid's books take them (a fast run stopped at 55.7 s on "far from any open fluid cell").
+TEST(FluidSystem, AParticleDeepInClosedCellsTradesWithTheNearestOpenOne) {
+  const fluid::FluidSettings fs = gas_in_cells_of_2mm(0.03);  // 8 layers of 2 mm cells
+  fluid::FluidSolid below;  // everything under z = 14 mm is wall: only the top layer is open
+  below.axis = 2, below.position = 0.014, below.sign = 1;
+  fluid::FluidSystem fluid(fs, {below});
+  const dem::Particles none;
+  fluid.couple(none, 1e-4);  // the cells' contents
+  const Vec3 deep(0.001, -0.002, 0.003);  // in the second layer, five layers under the open one
+  const double before = fluid.energy().stored(), melt_before = fluid.melt().mass();
+  ASSERT_NO_THROW(fluid.add_heat(deep, 2.0));
+  EXPECT_NEAR(fluid.energy().books().particles, 2.0, 1e-12);
+  EXPECT_NEAR(fluid.energy().stored() - before, 2.0, 1e-9);
+  ASSERT_NO_THROW(fluid.add_melt(deep, 1e-6));  // 1/6 of a cell: it displaces warmed gas
+  EXPECT_NEAR(fluid.melt().mass() - melt_before, 1e-6, 1e-15);
+  EXPECT_LT(fluid.energy().balance_error(), 1e-12);
+  // the cell that took them is open and straight above the particle, in the top layer
+  const double T = fluid.temperature_at(deep);
+  EXPECT_GT(T, fs.properties.melt_temperature - 200);
+  int i = 0, j = 0, k = 0;
+  ASSERT_TRUE(fluid.grid().locate(deep, i, j, k));
+  const std::size_t above = fluid.grid().index(i, j, fluid.grid().nz - 1);
+  EXPECT_GT(fluid.energy().heat_capacity(above), 0);
+  EXPECT_DOUBLE_EQ(fluid.energy().temperature(above), T);
+  EXPECT_GT(fluid.melt().volume()[above], 0);
+}
+
 // A toothed wheel (a star prism about z, 12 teeth between radii 8 and 10 mm): as it turns, only
 // the cells by its teeth can open or close. Checked against the classification itself: a cell
 // whose open fraction differs between any two of 24 poses (1.5 rad, three pitches) must be among swept_cells'; a wheel

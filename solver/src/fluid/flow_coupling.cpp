@@ -38,18 +38,7 @@ std::size_t FlowCoupling::fluid_cell(const Vec3& x) const {
   const Grid& g = grid_;
   const auto at = [&](double v, double lo, int n) { return std::clamp(int(std::floor((v - lo) / g.h)), 0, n - 1); };
   const int i = at(x.x(), g.origin.x(), g.nx), j = at(x.y(), g.origin.y(), g.ny), k = at(x.z(), g.origin.z(), g.nz);
-  const std::size_t c = g.index(i, j, k);
-  if (!solid(c)) return c;
-  for (int r = 1; r <= 2; ++r)
-    for (int dz = -r; dz <= r; ++dz)
-      for (int dy = -r; dy <= r; ++dy)
-        for (int dx = -r; dx <= r; ++dx) {
-          const int a = i + dx, b = j + dy, e = k + dz;
-          if (a < 0 || b < 0 || e < 0 || a >= g.nx || b >= g.ny || e >= g.nz) continue;
-          const std::size_t n = g.index(a, b, e);
-          if (!solid(n)) return n;
-        }
-  return c;
+  return g.nearest(i, j, k, [&](std::size_t c) { return !solid(c); });
 }
 
 Vec3 FlowCoupling::velocity(std::size_t c) const {

@@ -252,17 +252,8 @@ std::size_t FluidSystem::cell_at(const Vec3& x) const {
 }
 
 std::size_t FluidSystem::fluid_cell_near(const Vec3& x) const {
-  const std::size_t c = cell_at(x);
-  if (energy_.holds_fluid(c)) return c;
-  const Grid& g = settings_.grid;
-  for (int r = 1; r <= 2; ++r)  // a particle's centre in a closed cell: a neighbour with fluid
-    for (int dz = -r; dz <= r; ++dz)
-      for (int dy = -r; dy <= r; ++dy)
-        for (int dx = -r; dx <= r; ++dx) {
-          const std::size_t n = cell_at(x + g.h * Vec3(dx, dy, dz));
-          if (energy_.holds_fluid(n)) return n;
-        }
-  return c;
+  const auto [i, j, k] = settings_.grid.ijk(cell_at(x));
+  return settings_.grid.nearest(i, j, k, [&](std::size_t c) { return energy_.holds_fluid(c); });
 }
 
 void FluidSystem::add_melt(const Vec3& where, double kg) {
@@ -277,7 +268,7 @@ void FluidSystem::add_melt(const Vec3& where, double kg) {
 void FluidSystem::add_heat(const Vec3& where, double joules) {
   const std::size_t c = fluid_cell_near(where);
   if (!energy_.holds_fluid(c))
-    throw std::runtime_error("a particle exchanges heat with the gas far from any open fluid cell (at " +
+    throw std::runtime_error("a particle exchanges heat with the gas, but no fluid cell is open (particle at " +
                              std::to_string(where.x()) + ", " + std::to_string(where.y()) + ", " +
                              std::to_string(where.z()) + " m)");
   energy_.add_heat(c, joules);
