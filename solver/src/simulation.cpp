@@ -379,7 +379,9 @@ Simulation::Simulation(const Scene& scene, int threads) : scene_(scene), threads
       throw SceneError("numerics.rayleigh_fraction", fmt("%g is above 0.5, where contacts are unstable", f) +
                                                          " (a pressed bed already is at 0.2 of a granule's Rayleigh time: docs/stress.md)."
                                                          " Use a smaller fraction or numerics.force_dt");
-    if (f > 0.2) warnings_.push_back(fmt("numerics.rayleigh_fraction = %g is above the usual 0.2", f));
+    if (f > 0.25)
+      warnings_.push_back(fmt("numerics.rayleigh_fraction = %g is above 0.25 (paper 0.2, fast 0.25); the pressed apparatus "
+                              "holds at 0.35 and creates energy from 0.5 on (docs/stress.md)", f));
   } else {
     dt_ = num["dt"];
     const double f = dt_ / rayleigh_;

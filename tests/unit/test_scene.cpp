@@ -94,7 +94,8 @@ TEST(Scene, APresetFillsWhatTheSceneLeavesOutAndExplicitKeysWin) {
   EXPECT_EQ(s["numerics"]["thermal_interval"], 7);        // the scene's
   EXPECT_EQ(s["physics"]["melting"]["shells"], 5);        // --set's
   EXPECT_EQ(s["numerics"]["coupling_interval"], 100);     // the preset's (paper's)
-  EXPECT_DOUBLE_EQ(s["numerics"]["density_scaling"].get<double>(), 64);  // the preset's
+  EXPECT_DOUBLE_EQ(s["numerics"]["density_scaling"].get<double>(), 49);  // the preset's
+  EXPECT_DOUBLE_EQ(s["numerics"]["rayleigh_fraction"].get<double>(), 0.25);
   EXPECT_DOUBLE_EQ(s["geometry"]["mesh"]["size"].get<double>(), 4e-3);
   EXPECT_EQ(s["geometry"]["mesh"]["wall_contacts"], "exact");
   EXPECT_DOUBLE_EQ(s["physics"]["contact"]["youngs_modulus"].get<double>(), 1e8);

@@ -53,12 +53,15 @@ const std::vector<NumericsPreset>& numerics_presets() {
       // (the pressed bed's inertial number: about 6e-4, 6e-3 scaled; the weight stays real). Heat about every 0.3 ms
       // (paper: 0.09 ms), the fluid as paper in steps; the parts' exact surfaces, their triangles at 4 mm.
       // The factor: the rate's bias grows about with its square root (+1.4 % at 25, +2-3 % at 100,
-      // docs/work-precision.md); 64 keeps 10x with the exact surfaces' cheaper contacts.
+      // +2.8 % at 64 over three runs, +0.6 % at 49 over seven: docs/work-precision.md), the step
+      // does not move it (half the step at 100: the same rate); so 49 and a step of 25 % of the
+      // scaled Rayleigh time (the stress suite's pressed apparatus holds at 35 %, stops at 50 %).
       {"fast",
-       "as paper, but the granules' inertia scaled by 64 (numerics.density_scaling: a step 8x as long, for a bed "
-       "pressed quasi-statically), heat every 17 DEM steps, the parts' exact surfaces (their triangles, where still "
-       "needed, at 4 mm)",
-       derived(paper, {{"numerics.density_scaling", 64},
+       "as paper, but the granules' inertia scaled by 49 (numerics.density_scaling) and the step 25 % of their Rayleigh "
+       "time (8.75x paper's, for a bed pressed quasi-statically), heat every 17 DEM steps, the parts' exact surfaces "
+       "(their triangles, where still needed, at 4 mm)",
+       derived(paper, {{"numerics.density_scaling", 49},
+                       {"numerics.rayleigh_fraction", 0.25},
                        {"numerics.thermal_interval", 17},
                        {"geometry.mesh.size", "4 mm"},
                        {"geometry.mesh.wall_contacts", "exact"}})},
