@@ -47,13 +47,13 @@ const std::vector<NumericsPreset>& numerics_presets() {
       {"accurate", "as paper, but the material's own Young's modulus (no softening) and the parts' exact surfaces",
        derived(paper, {{"geometry.mesh.wall_contacts", "exact"}},
                {"physics.contact.youngs_modulus", "physics.heat.area_correction"})},
-      // A softer modulus or a longer step made the pressed apparatus unstable or inflated its
-      // frictional heat; more inertia keeps every contact's step against its period, so the step
+      // A softer modulus, or a step sized for whole granules (mass scaling), made the pressed apparatus
+      // unstable or inflated its frictional heat; more inertia keeps every contact's step against its period, so the step
       // grows with sqrt(density_scaling) at the same accuracy as long as inertia does not matter
       // (the pressed bed's inertial number: about 6e-4, 6e-3 scaled; the weight stays real). Heat about every 0.3 ms
       // (paper: 0.09 ms), the fluid as paper in steps; the parts' exact surfaces, their triangles at 4 mm.
       // The factor: the rate's bias grows about with its square root (+1.4 % at 25, +2-3 % at 100,
-      // +2.8 % at 64 over three runs, +0.6 % at 49 over seven: docs/work-precision.md), the step
+      // +2.8 % at 64 over three runs, +0.7 % at 49 over seven: docs/work-precision.md), the step
       // does not move it (half the step at 100: the same rate); so 49 and a step of 25 % of the
       // scaled Rayleigh time (the stress suite's pressed apparatus holds at 35 %, stops at 50 %).
       {"fast",
