@@ -328,6 +328,7 @@ std::unique_ptr<fluid::FluidSystem> make_fluid(const json& r, SceneWalls& s, dou
     fsld.motion = &walls.part(s.solid_walls[k]).motion;
     fsld.body_box = s.solid_boxes[k];
     fsld.temperature = walls.part(s.solid_walls[k]).temperature;
+    fsld.wall = s.solid_walls[k];
     solids.push_back(fsld);
   }
   for (std::size_t k = 0; k < s.planes.size(); ++k) {
@@ -335,6 +336,7 @@ std::unique_ptr<fluid::FluidSystem> make_fluid(const json& r, SceneWalls& s, dou
     fluid::FluidSolid plane;
     plane.axis = face / 2, plane.position = pos, plane.sign = face % 2 ? -1 : 1;
     plane.temperature = walls.part(s.plane_walls[k]).temperature;
+    plane.wall = s.plane_walls[k];
     solids.push_back(plane);
   }
   auto fluid = std::make_unique<fluid::FluidSystem>(std::move(fs), std::move(solids));
@@ -372,6 +374,7 @@ Simulation::Simulation(const Scene& scene, int threads) : scene_(scene), threads
   const double r_smallest = 0.5 * d_min * (melts_down ? r["physics"]["melting"]["r_min"].get<double>() : 1.0);
   const double density_scaling = num["density_scaling"];
   rayleigh_ = dem::rayleigh_time(r_smallest, density_scaling * mat["density"].get<double>(), E, nu);
+  youngs_modulus_ = E;
   if (num["dt"] == "auto") {
     const double f = num["rayleigh_fraction"];
     dt_ = f * rayleigh_;
@@ -757,6 +760,27 @@ void Simulation::check_health() const {
   check_energy_created();
 }
 
+void Simulation::check_buried() const {
+  // A granule pressed into a wall deeper than its radius has no contact left to push it out and
+  // stays in the part: silent garbage (the stress suite's 5000 N at 60 rpm on the ring's triangles).
+  // Looked for at each output, against the fluid's inside test of the parts (none without fluid).
+  if (!fluid_) return;
+  const auto& p = dem_->particles();
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const auto b = fluid_->buried(Vec3(p.x[i], p.y[i], p.z[i]), p.radius[i]);
+    if (b.solid < 0) continue;
+    char buf[700];
+    std::snprintf(buf, sizeof buf,
+                  "numerical blow-up: particle %u at t = %.6g s has gone into the %s: its centre, at (%.4g, %.4g, %.4g) m, "
+                  "is %.3g mm inside it, deeper than its radius (%.3g mm), where no contact pushes it back out; likely "
+                  "cause: a load beyond what the contact stiffness holds (physics.contact.youngs_modulus %.3g Pa; the "
+                  "stamp's force, the ring's speed): a stiffer modulus or a smaller load",
+                  p.id[i], dem_->time() - time0_, dem_->walls().part(b.wall).name.c_str(), p.x[i], p.y[i], p.z[i],
+                  b.depth * 1e3, p.radius[i] * 1e3, youngs_modulus_);
+    throw RunFailure(buf);
+  }
+}
+
 void Simulation::check_energy_created() const {
   // Passive contacts and drag only dissipate what gravity, the moving walls and the fluid put in
   // (the rest the contacts store, elastically): energy beyond kEnergyCreatedLimit of the turnover
@@ -946,6 +970,7 @@ RunSummary Simulation::run(RunObserver& observer) {
           observer.warning(buf);
           warned_lost_ = true;
         }
+        check_buried();
         observer.snapshot(make_snapshot(snapshot_++));
         next_output_ += interval_;
         output_seconds_ += seconds_since(output_from);

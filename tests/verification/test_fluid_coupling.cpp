@@ -242,6 +242,32 @@ TEST(FluidSystem, AParticleDeepInClosedCellsTradesWithTheNearestOpenOne) {
   EXPECT_GT(fluid.melt().volume()[above], 0);
 }
 
+// Where a granule has been pressed into a part deeper than its radius (no contact reaches its
+// centre there): a plane's half space and a cube's inside, by the depth to the surface.
+TEST(FluidSystem, ASphereBuriedInAPartDeeperThanItsRadiusIsFound) {
+  const auto mesh = cube(Vec3(0.012, -0.004, 0.004), Vec3(0.02, 0.004, 0.012));  // 8 mm
+  const meltsim::geometry::SurfaceQuery query(mesh);
+  fluid::FluidSolid block;
+  block.query = &query, block.body_box = mesh.bounds(), block.wall = 7;
+  fluid::FluidSolid floor;  // z < 2 mm is wall
+  floor.axis = 2, floor.position = 0.002, floor.sign = 1, floor.wall = 3;
+  const fluid::FluidSystem fluid(gas_in_cells_of_2mm(0.03), {block, floor});
+  const auto at = [&](double x, double y, double z, double r) { return fluid.buried(Vec3(x, y, z), r); };
+  // the cube's centre is 4 mm from its faces
+  const auto deep = at(0.016, 0, 0.008, 1e-3);
+  EXPECT_EQ(deep.solid, 0);
+  EXPECT_EQ(deep.wall, 7u);
+  EXPECT_NEAR(deep.depth, 4e-3, 1e-9);
+  EXPECT_EQ(at(0.016, 0, 0.008, 4.5e-3).solid, -1);   // a contact still reaches it
+  EXPECT_EQ(at(0.0125, 0, 0.008, 1e-3).solid, -1);    // 0.5 mm in: pushed back out by its contact
+  EXPECT_EQ(at(0.025, 0, 0.008, 1e-3).solid, -1);     // outside
+  const auto under = at(-0.01, 0.01, -0.002, 1e-3);   // 4 mm under the floor
+  EXPECT_EQ(under.solid, 1);
+  EXPECT_EQ(under.wall, 3u);
+  EXPECT_NEAR(under.depth, 4e-3, 1e-12);
+  EXPECT_EQ(at(-0.01, 0.01, 0.0015, 1e-3).solid, -1);  // 0.5 mm into the floor
+}
+
 // A toothed wheel (a star prism about z, 12 teeth between radii 8 and 10 mm): as it turns, only
 // the cells by its teeth can open or close. Checked against the classification itself: a cell
 // whose open fraction differs between any two of 24 poses (1.5 rad, three pitches) must be among swept_cells'; a wheel

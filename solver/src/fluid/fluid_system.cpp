@@ -91,6 +91,24 @@ int FluidSystem::solid_at(const Vec3& x) const {
   return -1;
 }
 
+FluidSystem::Buried FluidSystem::buried(const Vec3& x, double r) const {
+  for (std::size_t w = 0; w < solids_.size(); ++w) {
+    const auto& s = solids_[w];
+    double depth = 0;
+    if (s.axis >= 0) {
+      depth = -s.sign * (x[s.axis] - s.position);
+    } else {
+      const Vec3 b = s.motion ? s.motion->to_body(x) : x;
+      // deeper than r inside: r inside the part's bounds too
+      if ((b.array() < s.body_box.lo.array() + r).any() || (b.array() > s.body_box.hi.array() - r).any()) continue;
+      if (!s.query->inside(b)) continue;
+      depth = -s.query->signed_distance(b);
+    }
+    if (depth > r) return {int(w), s.wall, depth};
+  }
+  return {};
+}
+
 bool FluidSystem::Region::covers(const Vec3& lo, double h, std::size_t cell) const {
   if (swept) return (*swept)[cell];
   if (!cylinder) return (lo.array() <= box.hi.array()).all() && ((lo.array() + h) >= box.lo.array()).all();

@@ -149,6 +149,7 @@ class Simulation {
   Snapshot make_snapshot(int index) const;
   void check_health() const;
   void check_energy_created() const;  // the mechanical energy book (DemSystem::mechanical_residual)
+  void check_buried() const;          // no granule pressed into a wall part past its radius (at outputs)
   // The largest share of the mechanical energy turnover a run may create before it stops. Measured
   // (docs/stress.md): settling on plane or mesh walls -0.2 to -1.2 %, pressed and turning beds >= 0,
   // but a paddle stirring granules that melt into static melt -21 % (-25 % in the ASan build; not
@@ -182,6 +183,7 @@ class Simulation {
   bool warned_lost_ = false;                               // the 10 % lost warning was given
   int threads_ = 1;
   double dt_ = 0, rayleigh_ = 0, settle_ = 0, end_ = 0, interval_ = 0;
+  double youngs_modulus_ = 0;  // Pa, the contacts' (softened or not), for diagnostics
   double temperature_ = 293.15;
   double temperature_limit_ = 0;  // K: the hottest wall, granule, gas or melt plus 1000 K (check_health)
   // m/s: faster, a particle in the domain is a blow-up; one that has left may be up to

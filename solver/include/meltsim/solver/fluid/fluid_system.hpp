@@ -54,6 +54,7 @@ struct FluidSolid {
   double position = 0;
   int sign = 1;                                   // +1: x[axis] < position is solid
   double temperature = 293.15;                    // K; NaN: adiabatic
+  std::size_t wall = 0;                           // the DEM's wall index of the part (for messages)
 };
 
 class FluidSystem {
@@ -88,6 +89,15 @@ class FluidSystem {
   // The drag heat of particle i now, into its cell's fluid (before it melts away).
   void collect_drag_heat(dem::Particles& p, std::size_t i);
   double drag_heat_to_particles() const { return drag_heat_particles_; }  // J so far
+
+  // A sphere (centre x, radius r) whose centre lies inside a wall part deeper than r: no contact
+  // reaches it there to push it back out (a part's triangles are one-sided within the radius).
+  struct Buried {
+    int solid = -1;        // index of the part among the fluid's solids; -1: none
+    std::size_t wall = 0;  // its DEM wall index
+    double depth = 0;      // m from the centre to the part's surface
+  };
+  Buried buried(const geometry::Vec3& x, double r) const;
 
   const Grid& grid() const { return settings_.grid; }
   const std::vector<float>& open_fraction() const { return open_; }
