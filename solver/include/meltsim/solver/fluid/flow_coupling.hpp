@@ -52,7 +52,7 @@ class FlowCoupling {
   void set_void_fraction(const std::vector<double>& eps);
   bool solid(std::size_t c) const { return solver_.inputs.solid[c] != 0; }
   // The cell that takes what happens at x (a particle's drag, its melt): the cell holding x (clamped
-  // to the grid) or, if that one is solid, the first fluid cell within two cells of it.
+  // to the grid) or, if that one is solid, the nearest fluid cell (Grid::nearest).
   std::size_t fluid_cell(const geometry::Vec3& x) const;
   // Fluid velocity at the cell centre (mean of its faces), m/s.
   geometry::Vec3 velocity(std::size_t c) const;

@@ -122,7 +122,7 @@ class FluidSystem {
   void settle_melt(const std::vector<float>& open, const std::vector<double>& eps, bool rehome = false);
   int solid_at(const geometry::Vec3& x) const;  // the solid there, -1 none
   std::size_t cell_at(const geometry::Vec3& x) const;  // nearest cell (clamped)
-  std::size_t fluid_cell_near(const geometry::Vec3& x) const;  // that cell or a neighbour with fluid
+  std::size_t fluid_cell_near(const geometry::Vec3& x) const;  // that cell, or the nearest with fluid (Grid::nearest)
   void drag_heat_into_particle(dem::Particles& p, std::size_t i);
   double drag_heat_particles_ = 0;
   std::vector<double> exchange_g_, exchange_gt_;  // exchange_temperatures(): per cell sum G, sum G T
