@@ -47,6 +47,7 @@ json RunSummary::to_json() const {
           {"particles_lost", particles_lost}, {"lost_mass_kg", lost_mass_kg},
           {"lost_rate_g_per_min", lost_rate_g_per_min}, {"particle_steps_per_s", particle_steps_per_s},
           {"peak_memory_mb", peak_memory_mb}, {"wall_contacts_without_history", wall_contacts_without_history},
+          {"fastest_squeezed_m_per_s", fastest_squeezed_m_per_s},
           {"solid_mass_initial_kg", solid_mass_initial_kg}, {"solid_mass_final_kg", solid_mass_final_kg},
           {"molten_mass_percent", molten_mass_percent}, {"melting_rate_g_per_min", melting_rate_g_per_min},
           {"melted_mass_percent", melted_mass_percent}, {"melted_rate_g_per_min", melted_rate_g_per_min},
@@ -267,6 +268,33 @@ std::string fmt(const char* f, double a, double b = 0) {
   return buf;
 }
 
+// The wall parts as solids (their inside tests, kept in `store`; planes as half spaces), for the
+// fluid's open cells and the buried-granule check. The meshes are only valid while `s` lives.
+std::vector<fluid::FluidSolid> wall_solids(SceneWalls& s, const dem::Walls& walls,
+                                           std::vector<geometry::SurfaceQuery>& store) {
+  std::vector<fluid::FluidSolid> solids;
+  store = std::move(s.solids);
+  for (std::size_t k = 0; k < store.size(); ++k) {
+    fluid::FluidSolid fsld;
+    fsld.query = &store[k];
+    fsld.mesh = &s.part_geometry[k].mesh;
+    fsld.motion = &walls.part(s.solid_walls[k]).motion;
+    fsld.body_box = s.solid_boxes[k];
+    fsld.temperature = walls.part(s.solid_walls[k]).temperature;
+    fsld.wall = s.solid_walls[k];
+    solids.push_back(fsld);
+  }
+  for (std::size_t k = 0; k < s.planes.size(); ++k) {
+    const auto [face, pos] = s.planes[k];
+    fluid::FluidSolid plane;
+    plane.axis = face / 2, plane.position = pos, plane.sign = face % 2 ? -1 : 1;
+    plane.temperature = walls.part(s.plane_walls[k]).temperature;
+    plane.wall = s.plane_walls[k];
+    solids.push_back(plane);
+  }
+  return solids;
+}
+
 // The fluid grid over the scene's fluid box, its walls (mesh parts in their motion's pose, planes),
 // outlets and initial melt. Throws SceneError for settings that cannot work.
 std::unique_ptr<fluid::FluidSystem> make_fluid(const json& r, SceneWalls& s, double d_max, const dem::Walls& walls,
@@ -319,27 +347,7 @@ std::unique_ptr<fluid::FluidSystem> make_fluid(const json& r, SceneWalls& s, dou
     fs.outlets.push_back(b);
   }
   for (const auto& m : initial) fs.initial_melt.push_back({read_box(m["box"]), m.value("alpha_melt", 1.0)});
-  std::vector<fluid::FluidSolid> solids;
-  solids_store = std::move(s.solids);
-  for (std::size_t k = 0; k < solids_store.size(); ++k) {
-    fluid::FluidSolid fsld;
-    fsld.query = &solids_store[k];
-    fsld.mesh = &s.part_geometry[k].mesh;
-    fsld.motion = &walls.part(s.solid_walls[k]).motion;
-    fsld.body_box = s.solid_boxes[k];
-    fsld.temperature = walls.part(s.solid_walls[k]).temperature;
-    fsld.wall = s.solid_walls[k];
-    solids.push_back(fsld);
-  }
-  for (std::size_t k = 0; k < s.planes.size(); ++k) {
-    const auto [face, pos] = s.planes[k];
-    fluid::FluidSolid plane;
-    plane.axis = face / 2, plane.position = pos, plane.sign = face % 2 ? -1 : 1;
-    plane.temperature = walls.part(s.plane_walls[k]).temperature;
-    plane.wall = s.plane_walls[k];
-    solids.push_back(plane);
-  }
-  auto fluid = std::make_unique<fluid::FluidSystem>(std::move(fs), std::move(solids));
+  auto fluid = std::make_unique<fluid::FluidSystem>(std::move(fs), wall_solids(s, walls, solids_store));
   if (fluid->open_cells() == 0)
     throw SceneError("physics.fluid", "the fluid domain has no open cells: every cell of the grid lies inside a wall part");
   return fluid;
@@ -525,6 +533,9 @@ Simulation::Simulation(const Scene& scene, int threads) : scene_(scene), threads
     fluid_ = make_fluid(r, s, d_max, dem_->walls(), solids_);
     coupling_interval_ = num["coupling_interval"];
     modules_.push_back("fluid");
+  } else {
+    buried_solids_ = wall_solids(s, dem_->walls(), solids_);
+    for (auto& solid : buried_solids_) solid.mesh = nullptr;  // s's, gone after the constructor
   }
   double hottest = std::max({temperature_, mat["melting_temperature"].get<double>(),
                              heat_options(phys["heat"])["convection"]["fluid_temperature"].get<double>()});
@@ -583,6 +594,14 @@ void Simulation::checkpoint(StateArchive& ar) {
   ar.array_of<double>("molten_history", molten_history_, 2);
   if (!ar.loading() || ar.has("lost_history")) ar.array_of<double>("lost_history", lost_history_, 2);
   if (!ar.loading() || ar.has("warned_lost")) ar.value("warned_lost", warned_lost_);
+  if (!ar.loading() || ar.has("squeezed")) {
+    const auto& f = fastest_squeezed_;
+    std::vector<double> squeezed{double(f.id), f.speed, f.time, f.position.x(), f.position.y(), f.position.z()};
+    ar.array("squeezed", squeezed);
+    ar.text("squeezed_touching", squeezed_touching_);
+    if (ar.loading() && squeezed.size() == 6)
+      fastest_squeezed_ = {std::uint32_t(squeezed[0]), squeezed[1], squeezed[2], Vec3(squeezed[3], squeezed[4], squeezed[5])};
+  }
   if (ar.loading()) restored_ = true;
 }
 
@@ -683,7 +702,7 @@ Snapshot Simulation::make_snapshot(int index) const {
   return s;
 }
 
-void Simulation::check_health() const {
+void Simulation::check_health() {
   const auto& p = dem_->particles();
   // A particle in the domain faster than kSpeedLimit has gained energy from nowhere (too large a
   // time step, or a particle created inside a wall): stop before NaNs reach the outputs.
@@ -744,30 +763,43 @@ void Simulation::check_health() const {
         throw RunFailure(buf);
       }
   }
+  // In the domain the same holds: a granule pinched between the ring's groove and a wall's edge is
+  // thrown by the contacts' elastic energy (60 m/s seen in the shipped apparatus' pressed bed, still
+  // touching both). Up to what contacts can store it is named (the fastest, in a warning and the
+  // summary) and the mechanical book below decides; beyond, or as NaN, it is a blow-up.
+  const double squeezed_before = fastest_squeezed_.speed;
   for (std::size_t i = 0; i < p.size(); ++i) {
     const double v2 = p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i];
-    if (!std::isfinite(v2) || !std::isfinite(p.x[i] + p.y[i] + p.z[i]) || v2 > kSpeedLimit * kSpeedLimit) {
-      char buf[640];
+    if (!std::isfinite(v2) || !std::isfinite(p.x[i] + p.y[i] + p.z[i]) || !(v2 <= squeeze_speed_limit_ * squeeze_speed_limit_)) {
+      char buf[700];
       std::snprintf(buf, sizeof buf,
                     "numerical blow-up: particle %u at t = %.6g s (step %zu) moves at %.3g m/s at (%.4g, %.4g, %.4g) m "
-                    "(%s); likely cause: the time step (%.3g s, %.0f %% of the Rayleigh time) is too large for the "
-                    "contact stiffness, or a wall moves through the particles too fast",
+                    "(%s), faster than contacts can throw a granule (%.3g m/s); likely cause: the time step (%.3g s, "
+                    "%.0f %% of the Rayleigh time) is too large for the contact stiffness, or a wall moves through the "
+                    "particles too fast",
                     p.id[i], dem_->time() - time0_, dem_->steps(), std::sqrt(v2), p.x[i], p.y[i], p.z[i],
-                    surroundings(*dem_, i).c_str(), dt_, 100 * dt_ / rayleigh_);
+                    surroundings(*dem_, i).c_str(), squeeze_speed_limit_, dt_, 100 * dt_ / rayleigh_);
       throw RunFailure(buf);
     }
+    if (v2 > kSpeedLimit * kSpeedLimit && v2 > fastest_squeezed_.speed * fastest_squeezed_.speed) {
+      fastest_squeezed_ = {p.id[i], std::sqrt(v2), dem_->time() - time0_, Vec3(p.x[i], p.y[i], p.z[i])};
+      squeezed_touching_.clear();  // found below, once for this check's fastest
+    }
   }
+  if (fastest_squeezed_.speed > squeezed_before)
+    for (std::size_t i = 0; i < p.size(); ++i)
+      if (p.id[i] == fastest_squeezed_.id) squeezed_touching_ = surroundings(*dem_, i);
   check_energy_created();
 }
 
 void Simulation::check_buried() const {
   // A granule pressed into a wall deeper than its radius has no contact left to push it out and
   // stays in the part: silent garbage (the stress suite's 5000 N at 60 rpm on the ring's triangles).
-  // Looked for at each output, against the fluid's inside test of the parts (none without fluid).
-  if (!fluid_) return;
+  // Looked for at each output, against the parts' inside tests (the fluid's, or kept for this alone).
   const auto& p = dem_->particles();
   for (std::size_t i = 0; i < p.size(); ++i) {
-    const auto b = fluid_->buried(Vec3(p.x[i], p.y[i], p.z[i]), p.radius[i]);
+    const Vec3 x(p.x[i], p.y[i], p.z[i]);
+    const auto b = fluid_ ? fluid_->buried(x, p.radius[i]) : fluid::find_buried(buried_solids_, x, p.radius[i]);
     if (b.solid < 0) continue;
     char buf[700];
     std::snprintf(buf, sizeof buf,
@@ -996,6 +1028,7 @@ RunSummary Simulation::run(RunObserver& observer) {
   sum.particles_lost = dem_->lost();
   sum.lost_mass_kg = dem_->lost_mass();
   sum.wall_contacts_without_history = dem_->walls().contacts_without_history();
+  sum.fastest_squeezed_m_per_s = fastest_squeezed_.speed;
   sum.mechanical_energy = {{"initial_kinetic_J", dem_->initial_kinetic_energy()},
                            {"initial_elastic_J", dem_->initial_elastic_energy()}, {"gravity_work_J", dem_->gravity_work()},
                            {"wall_work_J", dem_->wall_work()}, {"drag_work_J", dem_->drag_work()},
@@ -1107,10 +1140,22 @@ RunSummary Simulation::run(RunObserver& observer) {
     if (f.speed > kSpeedLimit) {  // squeezed out under a wall, not a blow-up (check_health)
       const std::size_t used = std::strlen(buf);
       std::snprintf(buf + used, sizeof buf - used,
-                    " (faster than any particle may move in the domain, %.3g m/s: a granule pressed under a wall that "
-                    "slipped out with its contacts' elastic energy; below %.3g m/s, what those contacts can hold)",
+                    " (faster than %.3g m/s: a granule pressed under a wall that slipped out with its contacts' elastic "
+                    "energy; below %.3g m/s, what those contacts can hold)",
                     kSpeedLimit, squeeze_speed_limit_);
     }
+    observer.warning(buf);
+  }
+  if (fastest_squeezed_.speed > 0) {
+    const auto& f = fastest_squeezed_;
+    char buf[900];
+    std::snprintf(buf, sizeof buf, "particle %u moved at %.3g m/s in the domain at t = %.4g s, at (%.1f, %.1f, %.1f) mm (%s; "
+                         "fastest_squeezed_m_per_s): faster than %.3g m/s, within what contacts can throw a granule "
+                         "(%.3g m/s): most likely a granule squeezed between a moving part and a wall's edge that slipped "
+                         "out with the contacts' elastic energy; the mechanical energy book, not the speed, tells a "
+                         "blow-up",
+                         f.id, f.speed, f.time, f.position.x() * 1e3, f.position.y() * 1e3, f.position.z() * 1e3,
+                         squeezed_touching_.c_str(), kSpeedLimit, squeeze_speed_limit_);
     observer.warning(buf);
   }
   return sum;

@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -153,24 +154,88 @@ TEST(RunCommand, BlowUpStopsWithADiagnosticAndStatusFailed) {
   EXPECT_EQ(slurp(out / "timeseries.csv").find("nan"), std::string::npos);
 }
 
-// A granule thrown along a slot narrower than itself at 60 m/s (past the 50 m/s a blow-up is
-// called at): the diagnostic names its size and what it touches, as for a granule squeezed out
-// between a groove and a wall's edge.
+// A granule thrown along a slot narrower than itself, touching both sides: at 60 m/s (past the
+// 50 m/s at which a particle in the domain is named, as a granule squeezed out between a groove and
+// a wall's edge is) the run goes on and the warning names it and what it touches; beyond what
+// contacts can throw a granule (sqrt(Y* / rho), 115 m/s at E = 1e7 Pa against steel) it is a
+// blow-up, with the same diagnostic.
 TEST(RunCommand, AFastParticleIsReportedWithWhatItTouches) {
-  const auto scene = scene_file("slot.json", R"({
+  const auto slot = [](const char* speed) {
+    return std::string(R"({
     "geometry": {"kind": "box", "size": ["400 mm", "3.45 mm", "30 mm"]},
-    "particles": {"list": [{"position": ["20 mm", "1.725 mm", "5 mm"], "velocity": ["60 m/s", 0, 0]}],
+    "particles": {"list": [{"position": ["20 mm", "1.725 mm", "5 mm"], "velocity": [")") +
+           speed + R"(", 0, 0]}],
                   "diameter": "3.5 mm", "temperature": "20 degC"},
     "physics": {"gravity": [0, 0, 0], "contact": {"youngs_modulus": "1e7 Pa"}, "fluid": {"enabled": false}},
-    "numerics": {"settle_time": 0, "end_time": "0.01 s"},
+    "numerics": {"settle_time": 0, "end_time": "0.004 s"},
     "output": {"interval": "0.001 s"}
-  })");
+  })";
+  };
   const fs::path out = fs::temp_directory_path() / "meltsim_run_fast_particle";
+  fs::remove_all(out);
+  auto r = run("run " + scene_file("slot.json", slot("60 m/s")).string() + " --out " + out.string() + " --quiet");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("particle 0 moved at 5"), std::string::npos) << r.output;  // slowed by the slot's friction
+  EXPECT_NE(r.output.find("(radius 1.75 mm, touching ymin and ymax; fastest_squeezed_m_per_s)"), std::string::npos)
+      << r.output;
+  const auto summary = nlohmann::json::parse(slurp(out / "summary.json"));
+  EXPECT_EQ(summary["status"], "ok");
+  EXPECT_GT(summary["fastest_squeezed_m_per_s"].get<double>(), 50.0);
+  EXPECT_LE(summary["fastest_squeezed_m_per_s"].get<double>(), 60.0);
+  fs::remove_all(out);
+  r = run("run " + scene_file("slot_blown.json", slot("200 m/s")).string() + " --out " + out.string() + " --quiet");
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("numerical blow-up: particle 0 at t = 0.001"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("(radius 1.75 mm, touching ymin and ymax), faster than contacts can throw a granule"),
+            std::string::npos)
+      << r.output;
+}
+
+// A granule pressed into mesh parts deeper than its radius, in a run without fluid: a plate driven
+// down into a block squeezes it between them until its centre is past both surfaces by more than
+// its radius, where no triangle reaches it and no contact pushes it back out. The check at each
+// output (the parts' inside tests, kept for it when there is no fluid) stops the run.
+TEST(RunCommand, AGranulePressedIntoAPartStopsTheRunWithoutFluid) {
+  const fs::path dir = meltsim::test::test_folder("meltsim_run_test");
+  using P = std::array<double, 3>;
+  const auto box = [&](const char* name, P lo, P hi) {  // a closed box, outward facets
+    std::ofstream stl(dir / name);
+    stl << "solid box\n";
+    const auto quad = [&](const P& a, const P& b, const P& c, const P& d) {
+      for (const auto& t : {std::array<P, 3>{a, b, c}, std::array<P, 3>{a, c, d}}) {
+        stl << "facet normal 0 0 0\nouter loop\n";
+        for (const P& v : t) stl << "vertex " << v[0] << " " << v[1] << " " << v[2] << "\n";
+        stl << "endloop\nendfacet\n";
+      }
+    };
+    const P p000{lo[0], lo[1], lo[2]}, p100{hi[0], lo[1], lo[2]}, p110{hi[0], hi[1], lo[2]}, p010{lo[0], hi[1], lo[2]};
+    const P p001{lo[0], lo[1], hi[2]}, p101{hi[0], lo[1], hi[2]}, p111{hi[0], hi[1], hi[2]}, p011{lo[0], hi[1], hi[2]};
+    quad(p000, p010, p110, p100), quad(p001, p101, p111, p011);  // bottom, top
+    quad(p000, p100, p101, p001), quad(p010, p011, p111, p110);  // y = lo, y = hi
+    quad(p000, p001, p011, p010), quad(p100, p110, p111, p101);  // x = lo, x = hi
+    stl << "endsolid box\n";
+  };
+  box("block.stl", {-0.02, -0.02, -0.02}, {0.02, 0.02, 0.02});
+  box("plate.stl", {-0.02, -0.02, 0.0236}, {0.02, 0.02, 0.0276});
+  // The granule (1.75 mm radius) rests 0.05 mm above the block; the plate, 0.05 mm above it, comes
+  // down at 5 m/s and passes 10 mm into the block by 3 ms.
+  const auto scene = scene_file("pressed_in.json", R"({
+    "geometry": {"kind": "stl", "parts": [{"file": "block.stl"},
+                                          {"file": "plate.stl", "motion": {"translate": {"velocity": [0, 0, "-5 m/s"]}}}],
+                 "domain": {"box": [[-0.05, -0.05, -0.05], [0.05, 0.05, 0.05]]}},
+    "particles": {"list": [{"position": [0, 0, "21.8 mm"]}], "diameter": "3.5 mm", "temperature": "20 degC"},
+    "physics": {"gravity": [0, 0, 0], "contact": {"youngs_modulus": "1e7 Pa"}, "fluid": {"enabled": false}},
+    "numerics": {"settle_time": 0, "end_time": "0.003 s"},
+    "output": {"interval": "5e-4 s", "vtk": false}
+  })");
+  const fs::path out = fs::temp_directory_path() / "meltsim_run_pressed_in";
   fs::remove_all(out);
   const auto r = run("run " + scene.string() + " --out " + out.string() + " --quiet");
   EXPECT_EQ(r.exit_code, 1) << r.output;
-  EXPECT_NE(r.output.find("numerical blow-up: particle 0 at t = 0.001"), std::string::npos) << r.output;
-  EXPECT_NE(r.output.find("(radius 1.75 mm, touching ymin and ymax)"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("numerical blow-up: particle 0 at t = "), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("deeper than its radius (1.75 mm), where no contact pushes it back out"), std::string::npos)
+      << r.output;
+  EXPECT_EQ(nlohmann::json::parse(slurp(out / "summary.json"))["status"], "failed");
 }
 
 // Heat and melting input (issue 4): one line naming the key, exit 2.
@@ -431,9 +496,9 @@ TEST(RunCommand, ParticlesThatDriftOutAreCountedAndOnlyFastLossesStopTheRun) {
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_EQ(nlohmann::json::parse(slurp(out / "summary.json"))["status"], "ok");
   EXPECT_EQ(nlohmann::json::parse(slurp(out / "summary.json"))["particles_lost"], 6);
-  // Even at 60 m/s, past the 50 m/s no particle may reach in the domain (a granule pressed under
-  // a wall takes its contacts' elastic energy along: 50 m/s in the shipped apparatus): it is
-  // named, and the run goes on. Beyond what contacts can throw a granule at (sqrt(Y* / rho): about
+  // Even at 60 m/s, past the 50 m/s at which a particle is named (a granule pressed under a wall
+  // takes its contacts' elastic energy along: 50 m/s in the shipped apparatus): it is named, and
+  // the run goes on. Beyond what contacts can throw a granule at (sqrt(Y* / rho): about
   // 115 m/s here, E = 1e7 Pa against steel), a lost one is a blow-up.
   fs::remove_all(out);
   r = run("run " + scene_file("drift_one_squeezed.json", scene_at(0.05, 1, 60.0)).string() + " --out " + out.string() +
@@ -441,7 +506,7 @@ TEST(RunCommand, ParticlesThatDriftOutAreCountedAndOnlyFastLossesStopTheRun) {
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_EQ(nlohmann::json::parse(slurp(out / "summary.json"))["status"], "ok");
   EXPECT_NE(r.output.find("the fastest, particle 0, at t = "), std::string::npos) << r.output;
-  EXPECT_NE(r.output.find("at 60 m/s (faster than any particle may move in the domain, 50 m/s"), std::string::npos)
+  EXPECT_NE(r.output.find("at 60 m/s (faster than 50 m/s: a granule pressed under a wall"), std::string::npos)
       << r.output;
   fs::remove_all(out);
   r = run("run " + scene_file("drift_one_blown.json", scene_at(0.05, 1, 400.0)).string() + " --out " + out.string() +

@@ -91,9 +91,9 @@ int FluidSystem::solid_at(const Vec3& x) const {
   return -1;
 }
 
-FluidSystem::Buried FluidSystem::buried(const Vec3& x, double r) const {
-  for (std::size_t w = 0; w < solids_.size(); ++w) {
-    const auto& s = solids_[w];
+BuriedIn find_buried(const std::vector<FluidSolid>& solids, const Vec3& x, double r) {
+  for (std::size_t w = 0; w < solids.size(); ++w) {
+    const auto& s = solids[w];
     double depth = 0;
     if (s.axis >= 0) {
       depth = -s.sign * (x[s.axis] - s.position);

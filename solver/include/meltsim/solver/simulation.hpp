@@ -4,6 +4,7 @@
 // snapshots and the summary to a RunObserver (postprocess plugs its writers in).
 #include <meltsim/geometry/surface_query.hpp>
 #include <meltsim/solver/dem/dem_system.hpp>
+#include <meltsim/solver/fluid/fluid_system.hpp>
 #include <meltsim/solver/heat/thermal_system.hpp>
 #include <meltsim/solver/scene.hpp>
 #include <meltsim/solver/state_archive.hpp>
@@ -17,10 +18,6 @@
 #include <vector>
 
 namespace meltsim::solver {
-
-namespace fluid {
-class FluidSystem;
-}
 
 // One row of timeseries.csv (shared/SCENE.md); columns that do not apply yet stay 0.
 struct TimeseriesRow {
@@ -77,10 +74,13 @@ struct RunSummary {
   double particle_steps_per_s = 0;
   double lost_mass_kg = 0;     // of the particles that left the domain
   double lost_rate_g_per_min = 0;  // the slope of the lost mass over the melting rate's window (whole run without one)
-  double peak_memory_mb = 0;
+  double peak_memory_mb = 0;  // the process' peak resident memory (the geometry build included)
   // Wall contact-steps without friction history: all of a particle's history slots were taken
   // (dem::Walls::kSlots wall contacts at once), so the contact had no tangential spring then.
-  std::size_t wall_contacts_without_history = 0;  // the process' peak resident memory (the geometry build included)
+  std::size_t wall_contacts_without_history = 0;
+  // m/s: the fastest particle seen in the domain beyond 50 m/s, squeezed out between a moving part
+  // and a wall (0: none); faster than its contacts could throw it, the run stops instead.
+  double fastest_squeezed_m_per_s = 0;
   double solid_mass_initial_kg = 0, solid_mass_final_kg = 0, molten_mass_percent = 0;
   double melting_rate_g_per_min = 0, energy_balance_relative_error = 0;
   // What melted (not lost): % of the initial solid, and its rate over the melting rate's window;
@@ -147,7 +147,7 @@ class Simulation {
   TimeseriesRow make_row() const;
   double molten_mass() const;  // kg melted so far
   Snapshot make_snapshot(int index) const;
-  void check_health() const;
+  void check_health();
   void check_energy_created() const;  // the mechanical energy book (DemSystem::mechanical_residual)
   void check_buried() const;          // no granule pressed into a wall part past its radius (at outputs)
   // The largest share of the mechanical energy turnover a run may create before it stops. Measured
@@ -161,6 +161,7 @@ class Simulation {
   std::unique_ptr<heat::ThermalSystem> thermal_;  // null when heat is off
   std::vector<geometry::SurfaceQuery> solids_;    // the wall parts' inside tests, for the fluid's open cells
   std::unique_ptr<fluid::FluidSystem> fluid_;     // null when physics.fluid is off
+  std::vector<fluid::FluidSolid> buried_solids_;  // without fluid: the parts, for check_buried alone
   int coupling_interval_ = 1;
   double max_alpha_ = 0;
   double fluid_seconds_ = 0;                      // wall time in the couplings
@@ -186,10 +187,14 @@ class Simulation {
   double youngs_modulus_ = 0;  // Pa, the contacts' (softened or not), for diagnostics
   double temperature_ = 293.15;
   double temperature_limit_ = 0;  // K: the hottest wall, granule, gas or melt plus 1000 K (check_health)
-  // m/s: faster, a particle in the domain is a blow-up; one that has left may be up to
-  // squeeze_speed_limit_ (check_health)
+  // m/s: a particle faster than this, in the domain or leaving it, is named in a warning; beyond
+  // squeeze_speed_limit_ it is a blow-up (check_health)
   static constexpr double kSpeedLimit = 50.0;
   double squeeze_speed_limit_ = 0;  // m/s: the fastest contacts can throw a granule (sqrt(Y* / rho))
+  // The fastest particle seen in the domain beyond kSpeedLimit (a granule squeezed out between the
+  // ring and a wall's edge): speed 0 if none; what it touched then.
+  dem::DemSystem::LostParticle fastest_squeezed_;
+  std::string squeezed_touching_;
   double initial_mass_ = 0;
   std::size_t initial_count_ = 0;
   int stamp_ = -1;               // wall index of the servo stamp, if any

@@ -57,6 +57,16 @@ struct FluidSolid {
   std::size_t wall = 0;                           // the DEM's wall index of the part (for messages)
 };
 
+// A sphere (centre x, radius r) whose centre lies inside a wall part deeper than r: no contact
+// reaches it there to push it back out (a part's triangles are one-sided within the radius). The
+// parts as the fluid sees them; a run without fluid keeps the same list for this test alone.
+struct BuriedIn {
+  int solid = -1;        // index of the part among `solids`; -1: none
+  std::size_t wall = 0;  // its DEM wall index
+  double depth = 0;      // m from the centre to the part's surface
+};
+BuriedIn find_buried(const std::vector<FluidSolid>& solids, const geometry::Vec3& x, double r);
+
 class FluidSystem {
  public:
   FluidSystem(FluidSettings settings, std::vector<FluidSolid> solids);
@@ -90,14 +100,9 @@ class FluidSystem {
   void collect_drag_heat(dem::Particles& p, std::size_t i);
   double drag_heat_to_particles() const { return drag_heat_particles_; }  // J so far
 
-  // A sphere (centre x, radius r) whose centre lies inside a wall part deeper than r: no contact
-  // reaches it there to push it back out (a part's triangles are one-sided within the radius).
-  struct Buried {
-    int solid = -1;        // index of the part among the fluid's solids; -1: none
-    std::size_t wall = 0;  // its DEM wall index
-    double depth = 0;      // m from the centre to the part's surface
-  };
-  Buried buried(const geometry::Vec3& x, double r) const;
+  // A sphere (centre x, radius r) whose centre lies inside one of the fluid's solids deeper than r
+  // (find_buried, below).
+  BuriedIn buried(const geometry::Vec3& x, double r) const { return find_buried(solids_, x, r); }
 
   const Grid& grid() const { return settings_.grid; }
   const std::vector<float>& open_fraction() const { return open_; }
