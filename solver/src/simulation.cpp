@@ -704,10 +704,10 @@ Snapshot Simulation::make_snapshot(int index) const {
 
 void Simulation::check_health() {
   const auto& p = dem_->particles();
-  // A particle in the domain faster than kSpeedLimit has gained energy from nowhere (too large a
-  // time step, or a particle created inside a wall): stop before NaNs reach the outputs.
+  // A particle faster than contacts can throw one has gained energy from nowhere (too large a time
+  // step): stop before NaNs reach the outputs. Below that, fast is not proof of a blow-up.
   const auto& lost = dem_->fastest_lost();
-  // One that has left may have been faster: a granule pressed under a wall (the ring's groove
+  // One that has left may have been fast: a granule pressed under a wall (the ring's groove
   // carrying it against a wall's edge) holds the contacts' elastic energy and takes it along when
   // it slips out (50 m/s seen in the shipped apparatus). Only a speed beyond what its contacts
   // could have stored (squeeze_speed_limit_) or a NaN is a blow-up. More than half lost fast (faster
