@@ -95,11 +95,14 @@ class Alternating : public solver::RunObserver {
     if (probe_n_ == 0) {  // about 10 ms on one thread
       probe_n_ = 100000;
       const auto from = std::chrono::steady_clock::now();
-      fp_chains(probe_n_);
+      volatile double used = fp_chains(probe_n_);  // else the call is left out and the probe sized 1e4x
+      (void)used;
       const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - from).count();
       probe_n_ = std::max(1000L, long(double(probe_n_) * 0.01 / std::max(s, 1e-6)));
     }
+    const auto probe_from = std::chrono::steady_clock::now();
     host_.push_back(host_scaling(probe_n_));
+    probe_seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - probe_from).count();
     from_ = std::chrono::steady_clock::now();
     // 1, 2, 2, 1, 1, 2, ...: each thread count as often first as second, so a host that drifts
     // within a pair favours neither.
@@ -124,6 +127,10 @@ class Alternating : public solver::RunObserver {
   std::vector<Phases> phases_;
   std::vector<double> host_;
   long probe_n_ = 0;
+  double probe_seconds_ = 0;
+
+ public:
+  double probe_seconds() const { return probe_seconds_; }
 };
 
 // Where a team's time went, ns a particle-step summed over its paired segments: each thread's DEM
@@ -210,6 +217,7 @@ int main(int argc, char** argv) {
                 "median %.2f; the speed-up over it: median %.2f; in the %zu pairs where the host gave at least 1.9: "
                 "median speed-up %s\n",
                 median(host), median(efficiency), full.size(), full.empty() ? "-" : bench::num(median(full)).substr(0, 4).c_str());
+    std::printf("(the host probes took %.1f s of the run)\n", observer.probe_seconds());
     std::printf("where the time went, ns a particle-step over the paired segments:\n");
     print_phases("1 thread", ones);
     print_phases("2 threads", twos);

@@ -71,6 +71,33 @@ TEST(DemCore, NeighborListMatchesBruteForce) {
   EXPECT_GT(expected, 100u);
 }
 
+// Two threads take the two halves of the particle order: sorted along the bed's longest side, a
+// flat bed (the shipped scene's pressed bed: 29 x 47 x 13 mm) is cut across that side, and only the
+// pairs near the cut cross. Cut across its height (cells in z-major order) a third of the first
+// half's pairs crossed.
+TEST(DemCore, ASortedFlatBedIsCutAcrossItsLongestSide) {
+  Particles p;
+  p.density = 900;
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> ux(0.0, 0.03), uy(0.0, 0.048), uz(0.0, 0.012);
+  for (int i = 0; i < 600; ++i) p.add(ux(rng), uy(rng), uz(rng), 1.6e-3);
+  Aabb box;
+  box.expand(Vec3(-0.005, -0.005, -0.005));
+  box.expand(Vec3(0.05, 0.05, 0.05));
+  NeighborList list(box, 0.4e-3, 3, /*sort_every=*/1);
+  list.update(p, true);
+  const std::size_t half = p.size() / 2;
+  double y_first = 0, y_second = 0;
+  std::size_t pairs = 0, crossing = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) (i < half ? y_first : y_second) += p.y[i];
+  for (std::size_t i = 0; i < half; ++i)
+    for (auto k = list.start[i]; k < list.start[i + 1]; ++k) ++pairs, crossing += list.j[k] >= half;
+  EXPECT_LT(y_first / double(half), 0.4 * 0.048);  // the first half lies at low y, the second at high
+  EXPECT_GT(y_second / double(p.size() - half), 0.6 * 0.048);
+  ASSERT_GT(pairs, 200u);
+  EXPECT_LT(double(crossing) / double(pairs), 0.2) << crossing << " of " << pairs;
+}
+
 TEST(DemCore, NeighborListRebuildsOnlyAfterHalfASkin) {
   Particles p = random_cloud(100, 4);
   NeighborList list(cube(0, 0.03), 1e-3, 0);

@@ -230,6 +230,7 @@ void DemSystem::advance(bool integrate, std::size_t steps) {
   // omp's); the rebuild's barriers and singles are omp's, orphaned, so they bind to the calling
   // team (none for one thread).
   SpinBarrier barrier(threads);
+  const std::size_t step0 = steps_;
   const auto region = [&] {
     bool sense = false;  // this thread's, for `barrier`
     const auto step_barrier = [&] { barrier.wait(sense); };
@@ -237,16 +238,19 @@ void DemSystem::advance(bool integrate, std::size_t steps) {
     const Vec3 g = weight_acceleration();
     const int t = omp_get_thread_num();
     ThreadState& ts = threads_[t];
-    // The kicks run over an even split of the particles, not over the force ranges: those are
-    // balanced for the forces (the walls' particles cost more there), and kicks over them left the
-    // thread with the cheap particles slower in the kick.
-    const auto kick_share = [&](std::size_t n) { return std::pair{n * t / threads, n * (t + 1) / threads}; };
+    // The kicks run over the force ranges, so that a particle's forces, position and velocities
+    // stay in the cache of the core that uses them; only the pairs across a range boundary read
+    // the other core's lines. (Over an even split instead, the particles between the two cuts
+    // crossed between the cores twice a step: on the shipped scene's pressed bed 1 -> 2 threads
+    // gave 1.31-1.58 that way, 1.45-1.75 this way with the balance below every kRebalanceSteps.)
+    // The kick's share is then uneven, but the kick is a few per cent of the step.
+    const auto kick_share = [&] { return std::pair{ranges_[t], ranges_[t + 1]}; };
     for (std::size_t step = 0; step < steps; ++step) {
       const double t0 = omp_get_wtime();
       if (integrate) {
         // The last step's second half kick (deferred to here: one pass over the arrays less), the
         // first half kick, the drift and the forces reset.
-        const auto [lo, hi] = kick_share(p_.size());
+        const auto [lo, hi] = kick_share();
         first_kick(lo, hi, step > 0, ts);
         ts.worst = step == 0 && first_rebuild ? 0.0 : list_.max_displacement2(p_, lo, hi);
       }
@@ -297,6 +301,12 @@ void DemSystem::advance(bool integrate, std::size_t steps) {
 #pragma omp single
         walls_.refresh(p_);
       }
+      if (threads > 1 && integrate && !rebuild && (step0 + step + 1) % kRebalanceSteps == 0) {
+        // The ranges anew from the force phases' times since the last balance: between rebuilds
+        // (thousands of steps in a pressed bed) the costs drift, and the faster thread waits.
+#pragma omp single
+        balance(threads);
+      }
       // Forces: this thread's pairs and wall contacts, then the ghost parts other threads left for it.
       const std::size_t n = p_.size(), lo = ranges_[t], hi = ranges_[t + 1];
       const double busy_from = omp_get_wtime();
@@ -322,10 +332,10 @@ void DemSystem::advance(bool integrate, std::size_t steps) {
       ts.busy += t3 - busy_from;
       if (threads > 1) step_barrier();
       const double t4 = omp_get_wtime();
-      // Into my kick share first the ghost forces that the threads' pairs left (thread k's reach
-      // [ranges_[k + 1], ghost_end_[k]); zeroed after use; added in thread order, as when the
-      // shares were the force ranges), then the second half kick.
-      const auto [klo, khi] = kick_share(n);
+      // Into my range first the ghost forces that the earlier threads' pairs left (thread k's reach
+      // [ranges_[k + 1], ghost_end_[k]); zeroed after use; added in thread order), then the second
+      // half kick.
+      const auto [klo, khi] = kick_share();
       for (int k = 0; k + 1 < threads; ++k) {
         double* gh = threads_[k].ghost.data();
         double* f[7] = {p_.fx.data(), p_.fy.data(), p_.fz.data(), p_.tx.data(),

@@ -183,11 +183,30 @@ std::size_t NeighborList::remove(Particles& p, const std::vector<std::uint8_t>& 
 void NeighborList::sort_by_cell(Particles& p) {
   // A counting sort by cell (stable: within a cell the particles keep their order); std::stable_sort
   // would allocate its buffer at every re-sort.
+  // The cells in order of the bed's longest extent first: the threads take consecutive ranges of
+  // particles, so each range is then a slab across the bed's long side and few pairs cross from
+  // one to the next. (In z-first order the shipped scene's bed, 13 mm high and 47 mm long, is cut
+  // across its three cell layers: a third of the first thread's pairs reached into the second's.)
   const std::size_t n = p.size();
   const int cells = nx_ * ny_ * nz_;
+  double lo[3] = {1e300, 1e300, 1e300}, hi[3] = {-1e300, -1e300, -1e300};
+  for (std::size_t i = 0; i < n; ++i) {
+    const double c[3] = {p.x[i], p.y[i], p.z[i]};
+    for (int a = 0; a < 3; ++a) lo[a] = std::min(lo[a], c[a]), hi[a] = std::max(hi[a], c[a]);
+  }
+  int axes[3] = {2, 1, 0};  // slowest to fastest
+  const auto longer = [&](int a, int b) { return hi[a] - lo[a] > hi[b] - lo[b]; };
+  for (int k = 1; k < 3; ++k)  // an insertion sort of three, stable (std::stable_sort may allocate)
+    for (int m = k; m > 0 && longer(axes[m], axes[m - 1]); --m) std::swap(axes[m], axes[m - 1]);
+  const int counts[3] = {nx_, ny_, nz_};
+  const auto key = [&](std::size_t i) {
+    const int c = cell_of(p.x[i], p.y[i], p.z[i]);
+    const int at[3] = {c % nx_, (c / nx_) % ny_, c / (nx_ * ny_)};
+    return (at[axes[0]] * counts[axes[1]] + at[axes[1]]) * counts[axes[2]] + at[axes[2]];
+  };
   particle_cell_.resize(n);
   cell_start_.assign(cells + 1, 0);
-  for (std::size_t i = 0; i < n; ++i) ++cell_start_[(particle_cell_[i] = cell_of(p.x[i], p.y[i], p.z[i])) + 1];
+  for (std::size_t i = 0; i < n; ++i) ++cell_start_[(particle_cell_[i] = key(i)) + 1];
   std::partial_sum(cell_start_.begin(), cell_start_.end(), cell_start_.begin());
   fill_.assign(cell_start_.begin(), cell_start_.end() - 1);
   order_.resize(n);

@@ -160,6 +160,8 @@ class DemSystem {
   };
   // Wall contacts are found and applied for this many particles at a time, into a buffer with room
   // for kWallChunkContacts (4 a particle: faces, edges and corners of a groove; more grow it once).
+  // Steps between two balances of the thread ranges on measured times (besides those at rebuilds).
+  static constexpr std::size_t kRebalanceSteps = 128;
   static constexpr std::size_t kWallChunk = 128, kWallChunkContacts = 4 * kWallChunk;
   struct ThreadState {  // what one thread accumulates in a step; padded against false sharing
     alignas(64) double worst = 0, work = 0, drag = 0;
