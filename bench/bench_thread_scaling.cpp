@@ -52,14 +52,17 @@ std::vector<Phases> minus(std::vector<Phases> a, const std::vector<Phases>& b) {
 
 // What the host gives two threads at this moment: independent multiply-add chains on each thread
 // (floating-point throughput, nothing shared), 2 x (one thread's time) / (two threads' time) for
-// the same work per thread. Two vCPUs on one physical core's hyperthreads, or a core whose
-// clock drops when its neighbour runs, show here as well as in the DEM.
+// the same work per thread. 128 chains a thread, 16 vectors: enough to fill a core's
+// floating-point pipes, so that two vCPUs on one physical core's hyperthreads would show here
+// (about 1x; 32 chains, until session 28, left most of the pipes idle and gave 2x there too), as
+// would a core whose clock drops when its neighbour runs.
 double fp_chains(long n) {
-  double a[32];
-  for (int i = 0; i < 32; ++i) a[i] = 1.0 + 1e-9 * i;
+  constexpr int kChains = 128;
+  double a[kChains];
+  for (int i = 0; i < kChains; ++i) a[i] = 1.0 + 1e-9 * i;
   for (long k = 0; k < n; ++k)
 #pragma omp simd
-    for (int i = 0; i < 32; ++i) a[i] = a[i] * 0.9999999 + 1e-7;
+    for (int i = 0; i < kChains; ++i) a[i] = a[i] * 0.9999999 + 1e-7;
   double sum = 0;
   for (double v : a) sum += v;
   return sum;
