@@ -118,6 +118,7 @@ class Alternating : public solver::RunObserver {
   const std::vector<Segment>& segments() const { return segments_; }
   // host()[k]: the host's two-thread throughput measured after segment k - 1, before segment k.
   const std::vector<double>& host() const { return host_; }
+  double probe_seconds() const { return probe_seconds_; }  // the probes' wall time, outside the segments
 
  private:
   const solver::Simulation& sim_;
@@ -131,9 +132,6 @@ class Alternating : public solver::RunObserver {
   std::vector<double> host_;
   long probe_n_ = 0;
   double probe_seconds_ = 0;
-
- public:
-  double probe_seconds() const { return probe_seconds_; }
 };
 
 // Where a team's time went, ns a particle-step summed over its paired segments: each thread's DEM
