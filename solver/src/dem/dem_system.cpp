@@ -238,19 +238,19 @@ void DemSystem::advance(bool integrate, std::size_t steps) {
     const Vec3 g = weight_acceleration();
     const int t = omp_get_thread_num();
     ThreadState& ts = threads_[t];
-    // The kicks run over the force ranges, so that a particle's forces, position and velocities
-    // stay in the cache of the core that uses them; only the pairs across a range boundary read
-    // the other core's lines. (Over an even split instead, the particles between the two cuts
+    // This thread's particles, for the forces and the kicks alike, so that a particle's forces,
+    // position and velocities stay in the cache of the core that uses them; only the pairs across
+    // a range boundary read the other core's lines. (Over an even split instead, the particles between the two cuts
     // crossed between the cores twice a step: on the shipped scene's pressed bed 1 -> 2 threads
     // gave 1.31-1.58 that way, 1.45-1.75 this way with the balance below every kRebalanceSteps.)
     // The kick's share is then uneven, but the kick is a few per cent of the step.
-    const auto kick_share = [&] { return std::pair{ranges_[t], ranges_[t + 1]}; };
+    const auto my_range = [&] { return std::pair{ranges_[t], ranges_[t + 1]}; };
     for (std::size_t step = 0; step < steps; ++step) {
       const double t0 = omp_get_wtime();
       if (integrate) {
         // The last step's second half kick (deferred to here: one pass over the arrays less), the
         // first half kick, the drift and the forces reset.
-        const auto [lo, hi] = kick_share();
+        const auto [lo, hi] = my_range();
         first_kick(lo, hi, step > 0, ts);
         ts.worst = step == 0 && first_rebuild ? 0.0 : list_.max_displacement2(p_, lo, hi);
       }
@@ -308,7 +308,8 @@ void DemSystem::advance(bool integrate, std::size_t steps) {
         balance(threads);
       }
       // Forces: this thread's pairs and wall contacts, then the ghost parts other threads left for it.
-      const std::size_t n = p_.size(), lo = ranges_[t], hi = ranges_[t + 1];
+      const std::size_t n = p_.size();
+      const auto [lo, hi] = my_range();
       const double busy_from = omp_get_wtime();
       ts.power += kernel_->pairs(p_, list_, settings_.particle_particle, heat, dt, lo, hi,
                                  t + 1 < threads ? ts.ghost.data() : nullptr);
@@ -335,7 +336,7 @@ void DemSystem::advance(bool integrate, std::size_t steps) {
       // Into my range first the ghost forces that the earlier threads' pairs left (thread k's reach
       // [ranges_[k + 1], ghost_end_[k]); zeroed after use; added in thread order), then the second
       // half kick.
-      const auto [klo, khi] = kick_share();
+      const auto [klo, khi] = my_range();
       for (int k = 0; k + 1 < threads; ++k) {
         double* gh = threads_[k].ghost.data();
         double* f[7] = {p_.fx.data(), p_.fy.data(), p_.fz.data(), p_.tx.data(),

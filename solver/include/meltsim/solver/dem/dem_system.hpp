@@ -158,10 +158,10 @@ class DemSystem {
     template <class U>
     bool operator==(const CacheLines<U>&) const { return true; }
   };
-  // Wall contacts are found and applied for this many particles at a time, into a buffer with room
-  // for kWallChunkContacts (4 a particle: faces, edges and corners of a groove; more grow it once).
   // Steps between two balances of the thread ranges on measured times (besides those at rebuilds).
   static constexpr std::size_t kRebalanceSteps = 128;
+  // Wall contacts are found and applied for this many particles at a time, into a buffer with room
+  // for kWallChunkContacts (4 a particle: faces, edges and corners of a groove; more grow it once).
   static constexpr std::size_t kWallChunk = 128, kWallChunkContacts = 4 * kWallChunk;
   struct ThreadState {  // what one thread accumulates in a step; padded against false sharing
     alignas(64) double worst = 0, work = 0, drag = 0;
