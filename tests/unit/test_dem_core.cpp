@@ -137,7 +137,7 @@ TEST(DemCore, HistoryFollowsThePairThroughResortAndRemoval) {
 
 TEST(DemCore, AttachedArraysFollowPermuteAndRemove) {
   Particles p = random_cloud(10, 6);
-  std::vector<double> t(20);
+  LineVector<double> t(20);
   for (int i = 0; i < 20; ++i) t[i] = i;  // two values per particle: 2i, 2i+1
   p.attach(&t, 2);
   std::vector<std::uint32_t> order{9, 8, 7, 6, 5, 4, 3, 2, 1, 0};

@@ -21,6 +21,15 @@ double default_skin(const Particles& p, double skin) {
   const double r = p.size() ? *std::max_element(p.radius.begin(), p.radius.end()) : 1e-3;
   return 0.5 * r;
 }
+// A cut between two threads' ranges moved to the nearest whole cache line of the particles' arrays
+// (line-aligned, cache_lines.hpp): no line then holds particles of both threads, which would hand
+// it back and forth between the cores at every pass that writes them (kick, forces, ghost sums).
+// On the shipped scene's pressed bed that, with the aligned arrays, took 1 -> 2 threads from
+// 1.37-1.46 to 1.43-1.73 (bench/README.md, session 29).
+std::size_t on_line(std::size_t cut, std::size_t n) {
+  constexpr std::size_t kLine = kCacheLine / sizeof(double);
+  return std::min(n, (cut + kLine / 2) / kLine * kLine);
+}
 }  // namespace
 
 DemSystem::DemSystem(Particles particles, Walls walls, const DemSettings& settings)
@@ -187,6 +196,7 @@ void DemSystem::balance(int threads) {
     sum += w[i];
     while (t < threads && sum >= total * t / threads) ranges_[t++] = i + 1;
   }
+  for (int k = 1; k < threads; ++k) ranges_[k] = on_line(ranges_[k], n);
   // How far into the later ranges each thread's ghost forces reach (the half list is sorted).
   ghost_end_.assign(std::size_t(threads), 0);
   for (int t = 0; t < threads; ++t)
@@ -213,7 +223,7 @@ void DemSystem::advance(bool integrate, std::size_t steps) {
   if (ranges_.size() != std::size_t(threads) + 1 || ranges_.back() != p_.size()) {
     if (first_rebuild) {  // no list for these particles yet: an even split until the rebuild below
       ranges_.resize(std::size_t(threads) + 1);
-      for (int t = 0; t <= threads; ++t) ranges_[t] = p_.size() * t / threads;
+      for (int t = 0; t <= threads; ++t) ranges_[t] = on_line(p_.size() * t / threads, p_.size());
       ghost_end_.assign(std::size_t(threads), p_.size());
     } else {
       balance(threads);

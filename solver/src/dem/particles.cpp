@@ -9,8 +9,8 @@
 namespace meltsim::solver::dem {
 
 namespace {
-template <class T>
-std::size_t compact(std::vector<T>& v, const std::vector<std::uint8_t>& remove, int stride) {
+template <class V>
+std::size_t compact(V& v, const std::vector<std::uint8_t>& remove, int stride) {
   std::size_t w = 0;
   for (std::size_t i = 0; i < remove.size(); ++i) {
     if (remove[i]) continue;
@@ -22,7 +22,7 @@ std::size_t compact(std::vector<T>& v, const std::vector<std::uint8_t>& remove, 
 }
 }  // namespace
 
-std::array<std::vector<double>*, Particles::kDoubles> Particles::doubles() {
+std::array<Particles::Array*, Particles::kDoubles> Particles::doubles() {
   return {&x, &y, &z, &vx, &vy, &vz, &wx, &wy, &wz, &fx, &fy, &fz, &tx, &ty, &tz, &pvx, &pvy, &pvz, &pwx, &pwy, &pwz,
           &radius, &mass, &inv_mass, &inv_inertia, &temperature, &heat, &drag_rate, &fext_x, &fext_y, &fext_z, &drag_loss,
           &fluid_vx, &fluid_vy, &fluid_vz, &drag_jx, &drag_jy, &drag_jz};
@@ -87,8 +87,8 @@ void Particles::clear_forces() {
   std::fill(tx.begin(), tx.end(), 0.0), std::fill(ty.begin(), ty.end(), 0.0), std::fill(tz.begin(), tz.end(), 0.0);
 }
 
-void Particles::attach(std::vector<double>* array, int stride) { attached_.push_back({array, nullptr, stride}); }
-void Particles::attach(std::vector<std::uint32_t>* array, int stride) { attached_.push_back({nullptr, array, stride}); }
+void Particles::attach(LineVector<double>* array, int stride) { attached_.push_back({array, nullptr, stride}); }
+void Particles::attach(LineVector<std::uint32_t>* array, int stride) { attached_.push_back({nullptr, array, stride}); }
 
 void Particles::detach(const void* array) {
   std::erase_if(attached_, [&](const Attached& a) { return a.doubles == array || a.words == array; });

@@ -44,8 +44,8 @@ class StateArchive {
 
   // Saves `v`, or replaces it with the saved array (resized to it). `stride` values per element of
   // T (e.g. 3 doubles per Vec3): T must be trivially copyable and made of `stride` Element values.
-  template <class Element, class T>
-  void array_of(const std::string& name, std::vector<T>& v, std::size_t stride) {
+  template <class Element, class T, class Allocator>
+  void array_of(const std::string& name, std::vector<T, Allocator>& v, std::size_t stride) {
     // plain values or fixed-size Eigen vectors (contiguous doubles), copied as bytes
     if (sizeof(T) != stride * sizeof(Element)) throw std::logic_error("StateArchive: " + name + ": bad stride");
     const std::string key = prefix_ + name;
@@ -61,8 +61,8 @@ class StateArchive {
     v.resize(e.count / stride);
     if (!v.empty()) std::memcpy(v.data(), e.bytes.data(), v.size() * sizeof(T));
   }
-  template <class T>
-  void array(const std::string& name, std::vector<T>& v) {
+  template <class T, class Allocator>
+  void array(const std::string& name, std::vector<T, Allocator>& v) {
     array_of<T>(name, v, 1);
   }
   // One value (a bool or an enum as its underlying integer).

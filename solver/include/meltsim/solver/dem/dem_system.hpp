@@ -144,20 +144,6 @@ class DemSystem {
   int team_size();
   double contact_elastic_energy();  // the normal springs' energy now (the tangential ones start empty)
 
-  // Whole cache lines for a thread's small per-wall sums: two threads' buffers side by side in
-  // the heap would share a line that both write at every wall contact.
-  template <class T>
-  struct CacheLines {
-    using value_type = T;
-    CacheLines() = default;
-    template <class U>
-    CacheLines(const CacheLines<U>&) {}
-    static std::size_t bytes(std::size_t n) { return (n * sizeof(T) + 63) / 64 * 64; }
-    T* allocate(std::size_t n) { return static_cast<T*>(::operator new(bytes(n), std::align_val_t(64))); }
-    void deallocate(T* p, std::size_t) { ::operator delete(p, std::align_val_t(64)); }
-    template <class U>
-    bool operator==(const CacheLines<U>&) const { return true; }
-  };
   // Steps between two balances of the thread ranges on measured times (besides those at rebuilds).
   static constexpr std::size_t kRebalanceSteps = 128;
   // Wall contacts are found and applied for this many particles at a time, into a buffer with room

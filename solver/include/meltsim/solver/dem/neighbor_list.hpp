@@ -71,7 +71,7 @@ class NeighborList {
   std::size_t rebuilds_ = 0;
   double cell_ = 0;
   int nx_ = 0, ny_ = 0, nz_ = 0;
-  std::vector<double> x0_, y0_, z0_;     // positions at the last build
+  Particles::Array x0_, y0_, z0_;        // positions at the last build (line-aligned, as the particles)
   std::vector<int> cell_start_, cell_particles_, particle_cell_, fill_;
   std::vector<std::uint32_t> order_;
   // A pair in contact at the last save: its ids (lower, higher) and where its history starts in

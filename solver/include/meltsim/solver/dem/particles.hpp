@@ -2,6 +2,8 @@
 // Particles as a structure of arrays: one vector per component, so per-particle loops vectorise and
 // threads touch disjoint memory. Other modules (heat, shells) keep their own per-particle arrays and
 // attach them, so that re-sorting and removal keep every array in step.
+#include <meltsim/solver/dem/cache_lines.hpp>
+
 #include <array>
 #include <cstdint>
 #include <vector>
@@ -21,31 +23,33 @@ struct ParticleFollower {
 };
 
 struct Particles {
-  std::vector<double> x, y, z;     // position, m
-  std::vector<double> vx, vy, vz;  // velocity, m/s
-  std::vector<double> wx, wy, wz;  // angular velocity, rad/s
-  std::vector<double> fx, fy, fz;  // force, N (accumulated each step)
-  std::vector<double> tx, ty, tz;  // torque, N m
+  // Line-aligned (cache_lines.hpp): the threads' ranges share no cache line.
+  using Array = LineVector<double>;
+  Array x, y, z;     // position, m
+  Array vx, vy, vz;  // velocity, m/s
+  Array wx, wy, wz;  // angular velocity, rad/s
+  Array fx, fy, fz;  // force, N (accumulated each step)
+  Array tx, ty, tz;  // torque, N m
   // Velocities at the end of the step being computed, predicted from the last accelerations: the
   // contact damping uses them, which makes the restitution second-order accurate in dt (with the
   // half-step velocity, as in LIGGGHTS' nve/sphere, it is first order: 1 % off at e = 0.1).
-  std::vector<double> pvx, pvy, pvz, pwx, pwy, pwz;
-  std::vector<double> radius;      // m
-  std::vector<double> mass;        // kg, the inertial mass (the solid's, unless scaled: inertial_radius)
-  std::vector<double> inv_mass, inv_inertia;  // 1/m, 1/I: the integration multiplies, never divides
+  Array pvx, pvy, pvz, pwx, pwy, pwz;
+  Array radius;      // m
+  Array mass;        // kg, the inertial mass (the solid's, unless scaled: inertial_radius)
+  Array inv_mass, inv_inertia;  // 1/m, 1/I: the integration multiplies, never divides
   // Heat: the surface temperature contacts see (K, set by the thermal model at each thermal update)
   // and the heat the contacts put in since then (J, the thermal model consumes it).
-  std::vector<double> temperature, heat;
+  Array temperature, heat;
   // The fluid's pull (set at each coupling, 0 without a fluid): the drag as a relaxation rate of the
   // velocity towards the fluid's (at rest: towards 0), c / m in 1/s, integrated implicitly (melt
   // makes it far faster than a time step), and other fluid forces (buoyancy), N.
-  std::vector<double> drag_rate, fext_x, fext_y, fext_z;
+  Array drag_rate, fext_x, fext_y, fext_z;
   // The fluid velocity the drag relaxes towards (m/s, the particle's cell; used when the fluid flows).
-  std::vector<double> fluid_vx, fluid_vy, fluid_vz;
+  Array fluid_vx, fluid_vy, fluid_vz;
   // The drag impulse since the fluid last reset it (N s; a flowing fluid): the fluid takes the
   // particle's mean velocity over the interval from it, v_mean = u_f - J / (c dt).
-  std::vector<double> drag_jx, drag_jy, drag_jz;
-  std::vector<double> drag_loss;  // J of kinetic energy the drag took since the fluid last collected it (its heat)
+  Array drag_jx, drag_jy, drag_jz;
+  Array drag_loss;  // J of kinetic energy the drag took since the fluid last collected it (its heat)
   std::vector<std::uint32_t> id;   // stable through re-sorting and removal
   double density = 0;              // kg/m^3, one material per scene
   // Mass scaling (numerics.mass_scaling; 0: off): a particle smaller than this radius (m) moves as
@@ -74,8 +78,9 @@ struct Particles {
   double solid_mass_total() const;  // kg, of all particles
 
   // Per-particle arrays of other modules (`stride` values per particle) follow every reorder/removal.
-  void attach(std::vector<double>* array, int stride = 1);
-  void attach(std::vector<std::uint32_t>* array, int stride = 1);
+  // Line-aligned as the particles' own, for the same reason (the walls' contact history).
+  void attach(LineVector<double>* array, int stride = 1);
+  void attach(LineVector<std::uint32_t>* array, int stride = 1);
   void detach(const void* array);
   void follow(ParticleFollower* f) { followers_.push_back(f); }
   void unfollow(ParticleFollower* f) { std::erase(followers_, f); }
@@ -88,10 +93,10 @@ struct Particles {
 
  private:
   static constexpr int kDoubles = 38;
-  std::array<std::vector<double>*, kDoubles> doubles();  // every built-in per-particle double array
+  std::array<Array*, kDoubles> doubles();  // every built-in per-particle double array
   struct Attached {
-    std::vector<double>* doubles = nullptr;  // one of the two
-    std::vector<std::uint32_t>* words = nullptr;
+    LineVector<double>* doubles = nullptr;  // one of the two
+    LineVector<std::uint32_t>* words = nullptr;
     int stride;
   };
   std::vector<Attached> attached_;

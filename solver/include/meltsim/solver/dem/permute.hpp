@@ -9,8 +9,8 @@
 
 namespace meltsim::solver::dem {
 
-template <class T>
-void permute_in_place(std::vector<T>& values, std::size_t stride, const std::vector<std::uint32_t>& order,
+template <class T, class Allocator>
+void permute_in_place(std::vector<T, Allocator>& values, std::size_t stride, const std::vector<std::uint32_t>& order,
                       std::vector<T>& held, std::vector<std::uint8_t>& placed) {
   const std::size_t n = order.size();
   T* v = values.data();

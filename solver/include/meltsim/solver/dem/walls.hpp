@@ -107,8 +107,8 @@ class Walls {
   // harmless), and its history values. A slot not seen in the previous step has ended: it is reused
   // (and zeroed) lazily, so ending contacts costs nothing. 32 B a slot with 3 history values.
   static constexpr std::uint32_t kFree = 0xffffffffu;
-  std::vector<std::uint32_t> keys_, seen_;
-  std::vector<double> history_values_;
+  LineVector<std::uint32_t> keys_, seen_;  // line-aligned: attached to the particles
+  LineVector<double> history_values_;
   std::uint64_t step_ = 0;
   void load_slots_of_older_checkpoint(StateArchive& ar, const Particles& p);
   // Mesh candidate triangles per mesh part and particle near it (in a slot of the part's pool, see
@@ -143,7 +143,7 @@ class Walls {
   // come back: the same triangles, so the same contacts). Most granules are near no mesh part or
   // one: 140 B a part and granule became 4 B and 140 B a listed pair.
   static constexpr std::uint32_t kNoSlot = 0xffffffffu;
-  std::vector<std::vector<std::uint32_t>> slot_;
+  std::vector<LineVector<std::uint32_t>> slot_;
   std::vector<std::vector<std::uint32_t>> free_slots_;  // per mesh part
   std::vector<std::uint8_t> slot_held_;                 // refresh()'s scratch
   std::uint32_t take_slot(std::size_t part);            // a free slot, its candidates not found yet
