@@ -24,8 +24,6 @@ double default_skin(const Particles& p, double skin) {
 // A cut between two threads' ranges moved to the nearest whole cache line of the particles' arrays
 // (line-aligned, cache_lines.hpp): no line then holds particles of both threads, which would hand
 // it back and forth between the cores at every pass that writes them (kick, forces, ghost sums).
-// On the shipped scene's pressed bed that, with the aligned arrays, took 1 -> 2 threads from
-// 1.37-1.46 to 1.43-1.73 (bench/README.md, session 29).
 std::size_t on_line(std::size_t cut, std::size_t n) {
   constexpr std::size_t kLine = kCacheLine / sizeof(double);
   return std::min(n, (cut + kLine / 2) / kLine * kLine);
