@@ -42,15 +42,20 @@ Closest closest(const Tri& t, const Vec3& p) {
 
 double angle(const Vec3& u, const Vec3& v) { return std::atan2(u.cross(v).norm(), u.dot(v)); }
 
-// Weight of a triangle in the angle-weighted pseudo-normal at its closest point: the angle it
-// spans around that point (computed here, not stored: corners are the rare case).
+// The angles a triangle spans at its corners a, b, c.
 template <class Tri>
-double weight(const Tri& t, int region) {
+std::array<double, 3> corner_angles(const Tri& t) {
+  return {angle(t.ab, t.ac), angle(-t.ab, t.ac - t.ab), angle(-t.ac, t.ab - t.ac)};
+}
+
+// Weight of a triangle in the angle-weighted pseudo-normal at its closest point: the angle it
+// spans around that point.
+double weight(const std::array<double, 3>& corners, int region) {
   switch (region) {
     case kFace: return 2 * std::numbers::pi;
-    case kVertA: return angle(t.ab, t.ac);
-    case kVertB: return angle(-t.ab, t.ac - t.ab);
-    case kVertC: return angle(-t.ac, t.ab - t.ac);
+    case kVertA: return corners[0];
+    case kVertB: return corners[1];
+    case kVertC: return corners[2];
     default: return std::numbers::pi;
   }
 }
@@ -67,6 +72,7 @@ MeshWall::MeshWall(const geometry::TriangleMesh& mesh, double bin_size) {
   const std::size_t n = mesh.triangles.size();
   tri_.resize(n);
   box_.resize(n);
+  corners_.resize(n);
   std::vector<bool> degenerate(n, false);
   for (std::size_t i = 0; i < n; ++i) {
     const auto& f = mesh.triangles[i];
@@ -87,6 +93,7 @@ MeshWall::MeshWall(const geometry::TriangleMesh& mesh, double bin_size) {
     t.n = degenerate[i] ? Vec3::Constant(std::numeric_limits<double>::quiet_NaN()) : Vec3(cr.normalized());
     box_[i] = {a.cwiseMin(b).cwiseMin(c), a.cwiseMax(b).cwiseMax(c)};
     t.d = t.n.dot(a);
+    corners_[i] = corner_angles(t);
     bounds_.expand(box_[i].lo);
     bounds_.expand(box_[i].hi);
   }
@@ -223,18 +230,25 @@ double MeshWall::keep_within(const Vec3& p, double reach, std::vector<std::uint3
 }
 
 bool MeshWall::covered(std::uint32_t t, const Vec3& q, const Vec3& p, const std::uint32_t* list, const Vec3* at,
-                       std::size_t count, double tol2) const {
+                       std::size_t count, std::size_t first, double tol2) const {
   const double tol = std::sqrt(tol2);
-  for (std::size_t e = 0; e < count; ++e) {
+  // Whether q lies on list[e] and list[e]'s closest point is elsewhere. The tests are a conjunction
+  // (their order changes no answer): first those on what the caller's pass already loaded.
+  const auto covers = [&](std::size_t e) {
     const std::uint32_t m = list[e];
-    if (m == t) continue;
-    const Box& b = box_[m];
-    if ((q.array() < b.lo.array() - tol).any() || (q.array() > b.hi.array() + tol).any()) continue;
+    if (m == t) return false;
+    if (at && (at[e] - q).squaredNorm() <= tol2) return false;  // shares this contact point
     const Tri& M = tri_[m];
-    if (!(std::abs(M.n.dot(q - M.a)) <= tol)) continue;
-    if (((at ? at[e] : closest(M, p).q) - q).squaredNorm() <= tol2) continue;  // shares this contact point
-    if ((closest(M, q).q - q).squaredNorm() <= tol2) return true;  // q is on M, M is closer
-  }
+    if (!(std::abs(M.n.dot(q - M.a)) <= tol)) return false;
+    const Box& b = box_[m];
+    if ((q.array() < b.lo.array() - tol).any() || (q.array() > b.hi.array() + tol).any()) return false;
+    if (!at && (closest(M, p).q - q).squaredNorm() <= tol2) return false;
+    return (closest(M, q).q - q).squaredNorm() <= tol2;  // q is on M, M is closer
+  };
+  // The triangle of the nearest point first: on a meshed face its neighbours' edge points lie on it.
+  if (first < count && covers(first)) return true;
+  for (std::size_t e = 0; e < count; ++e)
+    if (e != first && covers(e)) return true;
   return false;
 }
 
@@ -253,7 +267,7 @@ std::size_t MeshWall::contacts(const Vec3& p, double r, const std::vector<std::u
   std::array<std::uint32_t, kKeep> touching;
   std::array<Closest, kKeep> touching_at;
   std::array<Vec3, kKeep> touching_q;
-  std::size_t kept = 0;
+  std::size_t kept = 0, nearest = kKeep;
   bool overflow = false;
   for (const std::uint32_t t : candidates) {
     // cheap plane reject (and degenerate ones: NaN); the callers pass few that do not touch, so
@@ -263,17 +277,19 @@ std::size_t MeshWall::contacts(const Vec3& p, double r, const std::vector<std::u
     const Closest c = closest(T, p);
     const double d2 = (p - c.q).squaredNorm();
     if (d2 >= r2) continue;
+    const std::size_t here = kept;  // its index in touching (kKeep: not kept)
     if (kept < kKeep) touching[kept] = t, touching_q[kept] = c.q, touching_at[kept++] = c;
     else overflow = true;
     if (found && (c.q - qn).squaredNorm() <= tol2) {
-      pn += weight(T, c.region) * T.n;
+      pn += weight(corners_[t], c.region) * T.n;
       tn = std::min(tn, t);
     } else if (!found || d2 < dn2) {
       found = true;
       qn = c.q;
       dn2 = d2;
-      pn = weight(T, c.region) * T.n;
+      pn = weight(corners_[t], c.region) * T.n;
       tn = t;
+      nearest = here;
     }
   }
   if (!found) return 0;
@@ -300,8 +316,8 @@ std::size_t MeshWall::contacts(const Vec3& p, double r, const std::vector<std::u
     MeshContact k{t, c.q, T.n, r - s};
     if (c.region != kFace) {
       // A triangle that q lies on is within |p - q| < r of p, so it is one of the touching ones.
-      const bool on_another = overflow ? covered(t, c.q, p, candidates.data(), nullptr, candidates.size(), tol2)
-                                       : covered(t, c.q, p, touching.data(), touching_q.data(), kept, tol2);
+      const bool on_another = overflow ? covered(t, c.q, p, candidates.data(), nullptr, candidates.size(), 0, tol2)
+                                       : covered(t, c.q, p, touching.data(), touching_q.data(), kept, nearest, tol2);
       if (on_another) continue;
       const double d = std::sqrt(d2);
       k.overlap = r - d;

@@ -82,11 +82,16 @@ class MeshWall {
   static double box_distance2(const Box& b, const geometry::Vec3& p);  // 0 inside
   // Whether q (on triangle t, closest to p) lies on another of the `count` triangles `list` whose
   // closest point to p is elsewhere; at[e]: that closest point of list[e] if known (else null).
+  // list[first] is tried first (the likeliest; any index, or `count` or more for none).
   bool covered(std::uint32_t t, const geometry::Vec3& q, const geometry::Vec3& p, const std::uint32_t* list,
-               const geometry::Vec3* at, std::size_t count, double tol2) const;
+               const geometry::Vec3* at, std::size_t count, std::size_t first, double tol2) const;
 
   std::vector<Tri> tri_;
   std::vector<Box> box_;
+  // The angles each triangle spans at its corners a, b, c: a contact on a corner weighs the
+  // triangle's normal by its angle there (two atan2 a corner contact, 1.3 % of the pressed
+  // apparatus bed when computed at each contact).
+  std::vector<std::array<double, 3>> corners_;
   geometry::Aabb bounds_;
   std::uint64_t fingerprint_ = 0;
   double eps_ = 0;                         // absolute round-off scale of the part
